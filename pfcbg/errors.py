@@ -1,0 +1,21 @@
+"""The pfcbg package's error hierarchy."""
+
+
+class PfcbgError(Exception):
+    """Base of every error raised by the pfcbg package."""
+
+
+class MeasureError(PfcbgError, ValueError):
+    """Image measures were inconsistent (box outside the image, NaN, ...)."""
+
+
+class RewardError(PfcbgError, ValueError):
+    """A reward was NaN or infinite."""
+
+
+class PersistenceError(PfcbgError):
+    """A learner file was corrupt, of another schema version, or of another learner."""
+
+
+class ConfigError(PfcbgError, ValueError):
+    """A learner's configuration was invalid."""

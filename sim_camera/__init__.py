@@ -1,0 +1,1 @@
+"""Synthetic eyes: scene geometry, a pinhole projector, mono and stereo images, streaming."""
