@@ -19,3 +19,7 @@ class PersistenceError(PfcbgError):
 
 class ConfigError(PfcbgError, ValueError):
     """A learner's configuration was invalid."""
+
+
+class LearnerError(PfcbgError, ValueError):
+    """A learner was used wrongly (empty working memory, no allowed action, unknown name, ...)."""

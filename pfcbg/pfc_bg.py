@@ -1,0 +1,94 @@
+"""The PFC-BG learner (paper Eqs. 5-10): an actor-critic whose actor learns from the
+change of the continuous reward, r(t+1) - r(t), with r(t) kept in working memory.
+
+Tables: V(s) (ventral striatum, critic) and P(s, a) (dorsal striatum, actor), both 0
+when first seen. On a transition (s, a, r(t+1), s'):
+
+    delta_v = r(t+1)        + gamma V(s') - V(s)      (Eq. 6)
+    delta_p = r(t+1) - r(t) + gamma V(s') - V(s)      (Eq. 7)
+    P(s, a) <- P(s, a) + beta  delta_p                (Eq. 8)
+    V(s)    <- V(s)    + alpha delta_v                (Eq. 9)
+
+both deltas computed from the values before the update, V(s') = 0 when s' is
+terminal. The choice is greedy on P (epsilon = 0, Eq. 10), ties broken by the
+seeded rule of ``pfcbg.learner``. Without working memory (``working_memory=False``)
+the actor learns from delta_v instead: the traditional actor-critic update of
+Eqs. 3-4 with a greedy choice.
+"""
+
+from collections.abc import Hashable
+from dataclasses import dataclass
+
+from pfcbg.actions import Action
+from pfcbg.learner import (
+    TableLearner,
+    Transition,
+    argmax_set,
+    check_bool,
+    check_real,
+    check_signal,
+    finite_or_raise,
+    greedy_choice,
+    softmax,
+)
+from pfcbg.rewards import Reward, RewardSignal
+
+
+@dataclass(frozen=True, slots=True)
+class PfcbgConfig:
+    """Hyperparameters (the paper gives none for alpha, beta, gamma: docs/learners.md)."""
+
+    alpha: float = 0.1  # step of V (Eq. 9)
+    beta: float = 0.1  # step of P (Eq. 8); the greedy choice does not depend on it
+    gamma: float = (
+        1.0  # the scale factor of Eqs. 6-7; 1 makes delta_p = r(t+1) - r(t) in a self-loop
+    )
+    signal: RewardSignal = RewardSignal.CONTINUOUS
+    working_memory: bool = True  # False: delta_p = delta_v (the ablation)
+
+    def __post_init__(self) -> None:
+        check_real("PfcbgConfig", "alpha", self.alpha, 0.0, 1.0, lo_open=True)
+        check_real("PfcbgConfig", "beta", self.beta, 0.0, 1.0, lo_open=True)
+        check_real("PfcbgConfig", "gamma", self.gamma, 0.0, 1.0)
+        check_signal("PfcbgConfig", self.signal)
+        check_bool("PfcbgConfig", "working_memory", self.working_memory)
+
+
+class PfcbgLearner(TableLearner):
+    config_type = PfcbgConfig
+    state_table_names = ("V",)
+    action_table_names = ("P",)
+
+    def __init__(self, name, task, seed, config: PfcbgConfig) -> None:
+        super().__init__(name, task, seed, config)
+        self.V = self._state_tables["V"]
+        self.P = self._action_tables["P"]
+        self.last_delta_v = 0.0  # of the latest learn(), for inspection
+        self.last_delta_p = 0.0
+
+    def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
+        return greedy_choice(self.P.get(state, {}), allowed, self.rng)
+
+    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset:
+        return argmax_set(self.P.get(state, {}), allowed)
+
+    def action_probabilities(self, state: Hashable, allowed=None) -> dict[Action, float]:
+        """The Gibbs softmax of P over ``allowed`` (Eq. 2, temperature 1)."""
+        acts = self.allowed(state, allowed)
+        row = self.P.get(state, {})
+        return dict(zip(acts, softmax([row.get(a, 0.0) for a in acts]), strict=True))
+
+    def _update(self, t: Transition, prev: Reward) -> None:
+        c = self.config
+        r_next, dr = self.signal_pair(t, prev, c.signal)
+        v_s = self.V.get(t.state, 0.0)
+        v_next = 0.0 if t.done else self.V.get(t.next_state, 0.0)
+        boot = c.gamma * v_next - v_s
+        delta_v = r_next + boot  # Eq. 6
+        delta_p = (dr + boot) if c.working_memory else delta_v  # Eq. 7 (or the ablation)
+        row = self.row("P", t.state)
+        p_new = finite_or_raise(row.get(t.action, 0.0) + c.beta * delta_p, "P(s, a)")
+        v_new = finite_or_raise(v_s + c.alpha * delta_v, "V(s)")
+        row[t.action] = p_new  # Eq. 8
+        self.V[t.state] = v_new  # Eq. 9
+        self.last_delta_v, self.last_delta_p = delta_v, delta_p
