@@ -1,0 +1,178 @@
+"""Finding a coloured frame (the window's, the door's) in one BGR image.
+
+The stages follow the paper's window recognition (Sec. "The UAV Flying Through
+Window Task"): colour threshold in HSV and binarisation, erosion then dilation,
+a coarse image of ``block_px`` x ``block_px`` blocks to search in, the target's
+edges by the Hough transform, refined at full resolution. See FrameTargetConfig
+for the parameters.
+
+Pixel convention (as pfcbg.measures): pixel (col, row) covers [col, col + 1) x
+[row, row + 1), so a mask whose first lit column is c has x_min = c and whose
+last lit column is c has x_max = c + 1.
+"""
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from mission.vision.config import FrameTargetConfig, HsvRange
+from mission.vision.result import EdgeSegment
+from pfcbg.measures import BoundingBox
+
+
+@dataclass(frozen=True, slots=True)
+class FrameTarget:
+    """One detected frame: its visible bounding box, straight edges and shape figures."""
+
+    bbox: BoundingBox
+    edges: tuple[EdgeSegment, ...]
+    colour_px: int  # pixels of the target colour inside the outline's bounding rectangle
+    hull_fill: float  # colour_px / area of the outline's convex hull: ~0.3 for a frame
+
+
+@lru_cache(maxsize=8)
+def _kernel(size_px: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_RECT, (size_px, size_px))
+
+
+def colour_mask(image_bgr: np.ndarray, colour: HsvRange, morph_kernel_px: int) -> np.ndarray:
+    """The binarised (0/255) colour mask after one erosion and one dilation."""
+    hsv = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2HSV)
+    lo_sv = (colour.sat_min, colour.val_min)
+    hi_sv = (colour.sat_max, colour.val_max)
+    if colour.hue_min <= colour.hue_max:
+        mask = cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv))
+    else:  # the hue range wraps through 0
+        mask = cv2.bitwise_or(
+            cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
+            cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
+        )
+    k = _kernel(morph_kernel_px)
+    return cv2.dilate(cv2.erode(mask, k), k)
+
+
+def _coarse_regions(mask: np.ndarray, cfg: FrameTargetConfig) -> list[tuple[int, int, int, int]]:
+    """Full-resolution ROIs (x0, y0, x1, y1) of the largest connected regions of the block image.
+
+    Each ROI is its region's blocks grown by one block on every side, so that the
+    target's pixels in sparsely filled border blocks stay inside it.
+    """
+    h_px, w_px = mask.shape
+    gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
+    coarse = cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA)
+    lit = (coarse >= cfg.block_fill_min * 255.0).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(lit, connectivity=8)
+    if n <= 1:
+        return []
+    weight = np.bincount(labels.ravel(), weights=coarse.ravel().astype(np.float64), minlength=n)
+    order = sorted(range(1, n), key=lambda i: -weight[i])[: cfg.max_candidates]
+    sx, sy = w_px / gw, h_px / gh
+    rois = []
+    for i in order:
+        bx, by, bw, bh = (int(v) for v in stats[i, :4])
+        x0 = max(0, int((bx - 1) * sx))
+        y0 = max(0, int((by - 1) * sy))
+        x1 = min(w_px, math.ceil((bx + bw + 1) * sx))
+        y1 = min(h_px, math.ceil((by + bh + 1) * sy))
+        rois.append((x0, y0, x1, y1))
+    return rois
+
+
+def _hough_edges(
+    outline_xy: np.ndarray, roi: tuple[int, int, int, int], image_wh: tuple[int, int], cfg
+) -> tuple[EdgeSegment, ...]:
+    """Straight edges of an outline: probabilistic Hough on the outline, least-squares refined.
+
+    ``outline_xy`` is N x 2 (x, y) in full-resolution pixels. Outline points on the
+    image border are left out: the border is where the view ends, not an edge.
+    """
+    x0, y0, x1, y1 = roi
+    w_px, h_px = image_wh
+    b = cfg.border_band_px
+    inner = outline_xy[
+        (outline_xy[:, 0] > b - 1)
+        & (outline_xy[:, 0] < w_px - b)
+        & (outline_xy[:, 1] > b - 1)
+        & (outline_xy[:, 1] < h_px - b)
+    ]
+    if len(inner) < cfg.hough_length_min_px:
+        return ()
+    edge_img = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    edge_img[inner[:, 1] - y0, inner[:, 0] - x0] = 255
+    segs = cv2.HoughLinesP(
+        edge_img,
+        cfg.hough_rho_px,
+        math.radians(cfg.hough_theta_deg),
+        cfg.hough_votes_min,
+        minLineLength=cfg.hough_length_min_px,
+        maxLineGap=cfg.hough_gap_max_px,
+    )
+    if segs is None:
+        return ()
+    segs = segs.reshape(-1, 4).astype(np.float64) + np.array([x0, y0, x0, y0])
+    lengths = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
+    pts = inner.astype(np.float64)
+    free = np.ones(len(pts), bool)
+    edges = []
+    for k in np.argsort(-lengths):
+        sx0, sy0, sx1, sy1 = segs[k]
+        d = np.array([sx1 - sx0, sy1 - sy0]) / lengths[k]
+        rel = pts - (sx0, sy0)
+        along = rel @ d
+        across = np.abs(rel @ (-d[1], d[0]))
+        near = (
+            free
+            & (across <= cfg.refine_band_px)
+            & (along >= -cfg.hough_gap_max_px)
+            & (along <= lengths[k] + cfg.hough_gap_max_px)
+        )
+        if np.count_nonzero(near) < cfg.hough_length_min_px:
+            continue
+        free &= ~near
+        p = pts[near]
+        # refit at full resolution: the principal axis of the edge's outline points
+        vx, vy, cx, cy = cv2.fitLine(p.astype(np.float32), cv2.DIST_L2, 0, 0.01, 0.01).ravel()
+        t = (p - (cx, cy)) @ (vx, vy)
+        t0, t1 = float(t.min()), float(t.max())
+        edges.append(
+            EdgeSegment(
+                float(cx + vx * t0), float(cy + vy * t0), float(cx + vx * t1), float(cy + vy * t1)
+            )
+        )
+    return tuple(edges)
+
+
+def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTarget | None:
+    """The target frame in ``image_bgr`` (already checked), or None when there is none."""
+    h_px, w_px = image_bgr.shape[:2]
+    mask = colour_mask(image_bgr, cfg.colour, cfg.morph_kernel_px)
+    candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
+    seen: set[tuple[float, float, float, float]] = set()
+    for roi in _coarse_regions(mask, cfg):
+        x0, y0, x1, y1 = roi
+        sub = mask[y0:y1, x0:x1]
+        contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        if not contours:
+            continue
+        outline = max(contours, key=cv2.contourArea)
+        rx, ry, rw, rh = cv2.boundingRect(outline)
+        key = (float(x0 + rx), float(y0 + ry), float(x0 + rx + rw), float(y0 + ry + rh))
+        if key in seen:
+            continue
+        seen.add(key)
+        colour_px = int(cv2.countNonZero(sub[ry : ry + rh, rx : rx + rw]))
+        if colour_px < cfg.min_area_px:
+            continue
+        hull_area = max(float(cv2.contourArea(cv2.convexHull(outline))), 1.0)
+        hull_fill = colour_px / hull_area
+        outline_xy = outline.reshape(-1, 2) + np.array([x0, y0])
+        edges = _hough_edges(outline_xy, roi, (w_px, h_px), cfg)
+        target = FrameTarget(BoundingBox(*key), edges, colour_px, hull_fill)
+        rank = (hull_fill <= cfg.frame_fill_max, bool(edges), colour_px)
+        candidates.append((rank, target))
+    if not candidates:
+        return None
+    return max(candidates, key=lambda c: c[0])[1]

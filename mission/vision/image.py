@@ -1,0 +1,18 @@
+"""Checks on the images handed to the pipelines: the one place bad input is refused."""
+
+import numpy as np
+
+from mission.errors import VisionError
+
+
+def check_bgr(image_bgr: object, name: str = "image_bgr") -> np.ndarray:
+    """Return ``image_bgr`` if it is an H x W x 3 uint8 array (OpenCV's BGR order), else raise."""
+    if not isinstance(image_bgr, np.ndarray):
+        raise VisionError(f"{name} must be a numpy array, got {type(image_bgr).__name__}")
+    if image_bgr.dtype != np.uint8:
+        raise VisionError(f"{name} must be uint8 (8-bit BGR), got dtype {image_bgr.dtype}")
+    if image_bgr.ndim != 3 or image_bgr.shape[2] != 3:
+        raise VisionError(f"{name} must be H x W x 3 (BGR), got shape {image_bgr.shape}")
+    if image_bgr.shape[0] < 2 or image_bgr.shape[1] < 2:
+        raise VisionError(f"{name} is too small: {image_bgr.shape[1]}x{image_bgr.shape[0]} px")
+    return image_bgr
