@@ -54,9 +54,11 @@ class Transition:
     """One decision step: in ``state`` the learner took ``action`` and then observed
     ``next_state`` with reward r(t+1) = ``reward``.
 
-    ``done`` means ``next_state`` is terminal (goal reached, crash, lost): nothing is
-    bootstrapped from it (V(s') and max Q(s', .) count as 0). A timeout is not
-    terminal; pass ``done=False`` and call ``reset_episode`` for the next episode.
+    ``done`` means ``next_state`` is terminal: nothing is bootstrapped from it (V(s')
+    and max Q(s', .) count as 0). Pass it for the goal only. End a crash, a loss or a
+    timeout with ``done=False`` (then ``reset_episode``): every non-goal reward is
+    negative, so V(s) < 0, and a terminal failure would get delta_p = r(t+1) - r(t)
+    - V(s) > 0, reinforcing the action that failed (docs/learners.md).
     ``prev_reward`` is r(t); leave it ``None`` to use the learner's working memory.
     """
 
