@@ -15,3 +15,7 @@ class SetpointError(AircraftError, ValueError):
 
 class SimulatorStateError(AircraftError):
     """An operation was asked for in a simulator state that does not allow it."""
+
+
+class ConfigError(AircraftError, ValueError):
+    """A configuration (simulator, controller, battery) was out of range and was refused."""

@@ -1,0 +1,119 @@
+"""A TB47D-like 6S lithium-polymer pack: state of charge, open-circuit voltage, sag.
+
+Model: the pack is n cells in series, each an open-circuit voltage that falls
+with the state of charge (a typical LiPo discharge curve, interpolated from the
+table below) behind one series resistance for the whole pack. The load is a
+power: the motors' electrical power divided by the ESC efficiency, plus the
+avionics. For a power P the current solves P = (V_oc - I R) I, so
+I = (V_oc - sqrt(V_oc^2 - 4 R P)) / (2 R), and the terminal voltage is
+V_oc - I R (the sag).
+
+The figures are estimates: DJI publishes 4500 mAh, 22.2 V, 99.9 Wh for the
+TB47D and nothing about its resistance; 0.12 ohm for the pack (20 milliohm a
+cell) is typical of a 4.5 Ah 6S pack of that age, ESC efficiency 0.90 of
+part-load brushless ESCs, 12 W of the flight controller, GPS, radio and LEDs.
+The hover endurance these give is measured by scripts/bench_sim.py and
+written in docs/aircraft.md.
+"""
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+
+from aircraft.errors import ConfigError
+from aircraft.state import BatteryState
+
+# Open-circuit volts of one LiPo cell versus state of charge (a typical curve).
+_SOC = (0.0, 0.05, 0.10, 0.20, 0.30, 0.40, 0.50, 0.60, 0.70, 0.80, 0.90, 1.00)
+_CELL_OCV_V = (3.27, 3.50, 3.61, 3.69, 3.73, 3.77, 3.81, 3.85, 3.91, 3.98, 4.07, 4.20)
+
+
+def cell_ocv_v(soc_frac: float) -> float:
+    """Open-circuit volts of one cell at a state of charge in [0, 1] (clamped)."""
+    s = min(max(soc_frac, 0.0), 1.0)
+    i = min(bisect_right(_SOC, s), len(_SOC) - 1)
+    s0, s1 = _SOC[i - 1], _SOC[i]
+    v0, v1 = _CELL_OCV_V[i - 1], _CELL_OCV_V[i]
+    return v0 + (v1 - v0) * (s - s0) / (s1 - s0)
+
+
+@dataclass(frozen=True, slots=True)
+class BatteryConfig:
+    capacity_mah: float = 4500.0
+    cells_series: int = 6
+    internal_resistance_ohm: float = 0.12  # whole pack (estimate)
+    esc_efficiency: float = 0.90  # motor electrical power / battery power into the ESCs
+    avionics_power_w: float = 12.0
+    initial_charge_frac: float = 1.0
+    cutoff_cell_v: float = 3.3  # under load: the pack counts as empty below this
+
+    def __post_init__(self) -> None:
+        checks = (
+            ("capacity_mah", self.capacity_mah > 0.0),
+            ("cells_series", isinstance(self.cells_series, int) and self.cells_series > 0),
+            ("internal_resistance_ohm", self.internal_resistance_ohm > 0.0),
+            ("esc_efficiency", 0.0 < self.esc_efficiency <= 1.0),
+            ("avionics_power_w", self.avionics_power_w >= 0.0),
+            ("initial_charge_frac", 0.0 <= self.initial_charge_frac <= 1.0),
+            ("cutoff_cell_v", 0.0 < self.cutoff_cell_v < _CELL_OCV_V[-1]),
+        )
+        for name, ok in checks:
+            value = getattr(self, name)
+            if not ok or not math.isfinite(float(value)):
+                raise ConfigError(f"BatteryConfig.{name} out of range: {value!r}")
+
+    @property
+    def full_voltage_v(self) -> float:
+        return self.cells_series * _CELL_OCV_V[-1]
+
+
+class Battery:
+    """The pack's state, advanced by `draw` at the controller's rate (not thread-safe)."""
+
+    __slots__ = ("_cfg", "_current_a", "_used_mah", "_voltage_v")
+
+    def __init__(self, cfg: BatteryConfig) -> None:
+        self._cfg = cfg
+        self._used_mah = (1.0 - cfg.initial_charge_frac) * cfg.capacity_mah
+        self._current_a = 0.0
+        self._voltage_v = self.open_circuit_v
+
+    @property
+    def remaining_frac(self) -> float:
+        return max(0.0, 1.0 - self._used_mah / self._cfg.capacity_mah)
+
+    @property
+    def open_circuit_v(self) -> float:
+        return self._cfg.cells_series * cell_ocv_v(self.remaining_frac)
+
+    @property
+    def voltage_v(self) -> float:
+        return self._voltage_v
+
+    @property
+    def empty(self) -> bool:
+        """Out of charge, or sagging below the cut-off voltage under load."""
+        cutoff_v = self._cfg.cells_series * self._cfg.cutoff_cell_v
+        return self.remaining_frac <= 0.0 or self._voltage_v < cutoff_v
+
+    def draw(self, motor_power_w: float, dt_s: float) -> None:
+        """Supply the motors' electrical power (W, negative when braking) for dt_s."""
+        cfg = self._cfg
+        load_w = motor_power_w / cfg.esc_efficiency + cfg.avionics_power_w
+        v_oc = self.open_circuit_v
+        r = cfg.internal_resistance_ohm
+        disc = v_oc * v_oc - 4.0 * r * load_w
+        # Beyond the pack's maximum power (disc < 0) it delivers its short-circuit half.
+        current_a = (v_oc - math.sqrt(disc)) / (2.0 * r) if disc > 0.0 else v_oc / (2.0 * r)
+        self._current_a = current_a
+        self._voltage_v = v_oc - current_a * r
+        used = self._used_mah + current_a * dt_s / 3.6  # A s -> mAh
+        self._used_mah = min(max(used, 0.0), cfg.capacity_mah)
+
+    def state(self) -> BatteryState:
+        return BatteryState(
+            voltage_v=self._voltage_v,
+            current_a=self._current_a,
+            remaining_frac=self.remaining_frac,
+            used_mah=self._used_mah,
+        )

@@ -1,0 +1,298 @@
+"""The outer half of a PX4-style multicopter cascade, run in Python at its own rate.
+
+position -> velocity -> acceleration -> (collective thrust, roll, pitch) and
+yaw -> yaw rate. The inner half (attitude P loop, body-rate PID loop, mixer,
+ESCs) is JSBSim's flight control system in aircraft/jsbsim_root/aircraft/m100/
+m100.xml, which runs in C++ at the physics rate; this module writes its
+setpoints and reads back only what it needs, once per control period.
+
+Conventions: NED world frame, metres, yaw 0 north, positive clockwise seen
+from above. Accelerations are the desired kinematic acceleration (without
+gravity); the thrust the rotors must give per unit mass is a - g with
+g = (0, 0, +9.80665) in NED. Normalized thrust (`*_norm`) is thrust per motor
+over the full-scale thrust of one motor at full battery voltage.
+"""
+
+import math
+from dataclasses import dataclass, fields
+from enum import Enum
+
+from aircraft.errors import ConfigError
+from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityBody, VelocityNed
+
+G_MPS2 = 9.80665
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerConfig:
+    """Limits and gains. The PX4 parameter each one stands for is in its comment."""
+
+    # limits (DJI M100 figures)
+    xy_vel_max_mps: float = 17.0  # MPC_XY_VEL_MAX
+    z_vel_max_up_mps: float = 5.0  # MPC_Z_VEL_MAX_UP
+    z_vel_max_dn_mps: float = 4.0  # MPC_Z_VEL_MAX_DN
+    tilt_max_deg: float = 35.0  # MPC_TILTMAX_AIR
+    yaw_rate_max_degps: float = 150.0  # MC_YAWRATE_MAX
+    takeoff_speed_mps: float = 1.5  # MPC_TKO_SPEED
+    land_speed_mps: float = 0.7  # MPC_LAND_SPEED
+    # position loop: velocity per position error
+    pos_xy_p_per_s: float = 0.95  # MPC_XY_P
+    pos_z_p_per_s: float = 1.0  # MPC_Z_P
+    # velocity loop: acceleration per velocity error (and its integral)
+    vel_xy_p_per_s: float = 3.0  # MPC_XY_VEL_P_ACC
+    vel_xy_i_per_s2: float = 1.0  # MPC_XY_VEL_I_ACC
+    vel_z_p_per_s: float = 4.0  # MPC_Z_VEL_P_ACC
+    vel_z_i_per_s2: float = 2.0  # MPC_Z_VEL_I_ACC
+    # thrust
+    hover_thrust_norm: float = 0.25  # MPC_THR_HOVER (the simulator sets it from the mass)
+    idle_thrust_norm: float = 0.02  # MPC_THR_MIN, armed on the ground
+    # attitude and yaw
+    att_rp_p_per_s: float = 6.5  # MC_ROLL_P = MC_PITCH_P
+    yaw_p_per_s: float = 2.8  # MC_YAW_P
+    # body rates (normalized torque per rad/s, per rad, per rad/s2), in JSBSim's FCS
+    rate_rp_p: float = 0.06  # MC_ROLLRATE_P = MC_PITCHRATE_P
+    rate_rp_i: float = 0.15  # MC_ROLLRATE_I
+    rate_rp_d: float = 0.001  # MC_ROLLRATE_D
+    rate_yaw_p: float = 0.45  # MC_YAWRATE_P
+    rate_yaw_i: float = 0.2  # MC_YAWRATE_I
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(f"ControllerConfig.{f.name} must be a number, got {value!r}")
+            if not math.isfinite(value) or value < 0.0:
+                raise ConfigError(f"ControllerConfig.{f.name} must be finite and >= 0, got {value}")
+        positive = (
+            "xy_vel_max_mps",
+            "z_vel_max_up_mps",
+            "z_vel_max_dn_mps",
+            "tilt_max_deg",
+            "yaw_rate_max_degps",
+            "takeoff_speed_mps",
+            "land_speed_mps",
+            "hover_thrust_norm",
+            "att_rp_p_per_s",
+            "rate_rp_p",
+            "rate_yaw_p",
+        )
+        for name in positive:
+            if getattr(self, name) <= 0.0:
+                raise ConfigError(f"ControllerConfig.{name} must be positive")
+        if self.tilt_max_deg > 80.0:
+            raise ConfigError(
+                f"ControllerConfig.tilt_max_deg must be <= 80, got {self.tilt_max_deg}"
+            )
+        if not self.hover_thrust_norm < 0.9:
+            raise ConfigError("ControllerConfig.hover_thrust_norm must be < 0.9")
+        if self.idle_thrust_norm >= self.hover_thrust_norm:
+            raise ConfigError("ControllerConfig.idle_thrust_norm must be below the hover thrust")
+
+
+class FlightMode(Enum):
+    DISARMED = "disarmed"
+    IDLE = "idle"  # armed, motors at idle (on the ground, or landed after Land)
+    POSITION = "position"  # PositionNed and Takeoff
+    VELOCITY = "velocity"  # VelocityNed, VelocityBody
+    LAND = "land"
+
+
+@dataclass(frozen=True, slots=True)
+class Measurement:
+    """What the outer loop reads from the model once per period (SI, NED)."""
+
+    pos_n_m: float
+    pos_e_m: float
+    pos_d_m: float
+    vel_n_mps: float
+    vel_e_mps: float
+    vel_d_mps: float
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    wow_count: int  # landing-gear contacts touching the ground
+    volts_ratio: float  # battery terminal volts / the motors' 25.2 V full scale
+
+
+@dataclass(frozen=True, slots=True)
+class InnerCommand:
+    """What the outer loop writes to the inner loops (fcs/m100/* properties)."""
+
+    armed: bool
+    collective_norm: float
+    roll_sp_rad: float
+    pitch_sp_rad: float
+    yaw_rate_sp_radps: float
+    integrators_run: bool  # False: the inner integrators are reset and held at zero
+
+
+def wrap_pi(angle_rad: float) -> float:
+    """The angle in [-pi, pi)."""
+    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class OuterLoop:
+    """Position/velocity/acceleration controller; call `update` every 1/ctrl_hz seconds."""
+
+    def __init__(self, cfg: ControllerConfig, ctrl_hz: float) -> None:
+        self.cfg = cfg
+        self._dt_s = 1.0 / ctrl_hz
+        self._setpoint: Setpoint = Idle()
+        self._armed = False
+        self._landed = False  # touched down under a Land setpoint
+        self._touchdown_s = 0.0
+        self._hold: tuple[float, float, float, float] | None = None  # n, e, d, yaw targets
+        self._reset_integrators()
+
+    # --- commands ---------------------------------------------------------------------
+    def set_config(self, cfg: ControllerConfig) -> None:
+        self.cfg = cfg
+
+    def set_armed(self, armed: bool) -> None:
+        self._armed = armed
+        self._setpoint = Idle() if not armed else self._setpoint
+        self._landed = False
+        self._hold = None
+        self._reset_integrators()
+
+    def set_setpoint(self, sp: Setpoint) -> None:
+        self._setpoint = sp
+        self._landed = False
+        self._touchdown_s = 0.0
+        self._hold = None  # targets are taken from the next measurement
+
+    @property
+    def setpoint(self) -> Setpoint:
+        return self._setpoint
+
+    @property
+    def landed(self) -> bool:
+        return self._landed
+
+    @property
+    def mode(self) -> FlightMode:
+        sp = self._setpoint
+        if not self._armed:
+            return FlightMode.DISARMED
+        if isinstance(sp, Idle) or self._landed:
+            return FlightMode.IDLE
+        if isinstance(sp, Land):
+            return FlightMode.LAND
+        if isinstance(sp, PositionNed | Takeoff):
+            return FlightMode.POSITION
+        return FlightMode.VELOCITY
+
+    # --- the loop -----------------------------------------------------------------------
+    def _reset_integrators(self) -> None:
+        self._i_acc_n = 0.0
+        self._i_acc_e = 0.0
+        self._i_acc_d = 0.0
+
+    def update(self, m: Measurement) -> InnerCommand:
+        cfg = self.cfg
+        mode = self.mode
+        if mode is FlightMode.DISARMED:
+            self._reset_integrators()
+            return InnerCommand(False, 0.0, 0.0, 0.0, 0.0, False)
+        if mode is FlightMode.IDLE:
+            self._reset_integrators()
+            return InnerCommand(True, cfg.idle_thrust_norm, 0.0, 0.0, 0.0, False)
+
+        sp = self._setpoint
+        if self._hold is None:
+            self._hold = self._targets_from(sp, m)
+        hold_n, hold_e, hold_d, hold_yaw = self._hold
+
+        # velocity setpoint (NED) and yaw-rate setpoint
+        yaw_rate_max = math.radians(cfg.yaw_rate_max_degps)
+        z_up_max = cfg.z_vel_max_up_mps
+        if isinstance(sp, VelocityNed):
+            vn, ve, vd = sp.vel_ned_mps
+            yaw_rate = cfg.yaw_p_per_s * wrap_pi(sp.yaw_rad - m.yaw_rad)
+        elif isinstance(sp, VelocityBody):
+            f, r, vd = sp.vel_frd_mps
+            c, s = math.cos(m.yaw_rad), math.sin(m.yaw_rad)
+            vn, ve = c * f - s * r, s * f + c * r
+            yaw_rate = sp.yaw_rate_radps
+        else:  # position hold, takeoff, land
+            vn = cfg.pos_xy_p_per_s * (hold_n - m.pos_n_m)
+            ve = cfg.pos_xy_p_per_s * (hold_e - m.pos_e_m)
+            if mode is FlightMode.LAND:
+                vd = cfg.land_speed_mps
+            else:
+                vd = cfg.pos_z_p_per_s * (hold_d - m.pos_d_m)
+                if isinstance(sp, Takeoff):
+                    z_up_max = min(z_up_max, cfg.takeoff_speed_mps)
+            yaw_rate = cfg.yaw_p_per_s * wrap_pi(hold_yaw - m.yaw_rad)
+        yaw_rate = min(max(yaw_rate, -yaw_rate_max), yaw_rate_max)
+        vh = math.hypot(vn, ve)
+        if vh > cfg.xy_vel_max_mps:
+            k = cfg.xy_vel_max_mps / vh
+            vn, ve = vn * k, ve * k
+        vd = min(max(vd, -z_up_max), cfg.z_vel_max_dn_mps)
+
+        # velocity loop -> desired acceleration (NED)
+        on_ground = m.wow_count >= 3
+        en, ee, ed = vn - m.vel_n_mps, ve - m.vel_e_mps, vd - m.vel_d_mps
+        an = cfg.vel_xy_p_per_s * en + self._i_acc_n
+        ae = cfg.vel_xy_p_per_s * ee + self._i_acc_e
+        ad = cfg.vel_z_p_per_s * ed + self._i_acc_d
+
+        # thrust per unit mass the rotors must give: f = a - g (NED), upward at least 10 % g
+        fn, fe = an, ae
+        fd = min(ad - G_MPS2, -0.1 * G_MPS2)
+        # tilt limit, vertical first (PX4): shrink the horizontal part
+        tan_tilt = math.tan(math.radians(cfg.tilt_max_deg))
+        fh = math.hypot(fn, fe)
+        fh_max = -fd * tan_tilt
+        saturated_xy = fh > fh_max
+        if saturated_xy:
+            k = fh_max / fh
+            fn, fe = fn * k, fe * k
+        # integrate (held on the ground; no horizontal wind-up while tilt-limited)
+        dt = self._dt_s
+        if not on_ground:
+            if not saturated_xy:
+                self._i_acc_n += cfg.vel_xy_i_per_s2 * en * dt
+                self._i_acc_e += cfg.vel_xy_i_per_s2 * ee * dt
+            self._i_acc_d += cfg.vel_z_i_per_s2 * ed * dt
+            lim = 0.5 * G_MPS2
+            self._i_acc_n = min(max(self._i_acc_n, -lim), lim)
+            self._i_acc_e = min(max(self._i_acc_e, -lim), lim)
+            self._i_acc_d = min(max(self._i_acc_d, -lim), lim)
+
+        # attitude from the thrust direction, in the frame turned by the current yaw
+        c, s = math.cos(m.yaw_rad), math.sin(m.yaw_rad)
+        fx, fy = c * fn + s * fe, -s * fn + c * fe
+        f_mag = math.sqrt(fx * fx + fy * fy + fd * fd)
+        roll_sp = math.asin(fy / f_mag)
+        pitch_sp = math.atan2(-fx, -fd)
+        # collective: match the vertical thrust with the tilt the vehicle has now
+        cos_tilt = max(math.cos(m.roll_rad) * math.cos(m.pitch_rad), 0.5)
+        thrust_g = (-fd / cos_tilt) / G_MPS2  # thrust / weight
+        # full-scale thrust falls with the square of the battery voltage (PX4's battery scaling)
+        collective = cfg.hover_thrust_norm * thrust_g / (m.volts_ratio * m.volts_ratio)
+        collective = min(max(collective, cfg.idle_thrust_norm), 1.0)
+
+        if mode is FlightMode.LAND:
+            self._detect_touchdown(m, dt)
+        run_integrators = not on_ground
+        return InnerCommand(True, collective, roll_sp, pitch_sp, yaw_rate, run_integrators)
+
+    def _targets_from(self, sp: Setpoint, m: Measurement) -> tuple[float, float, float, float]:
+        if isinstance(sp, PositionNed):
+            n, e, d = sp.pos_ned_m
+            return (n, e, d, sp.yaw_rad)
+        if isinstance(sp, Takeoff):
+            return (m.pos_n_m, m.pos_e_m, m.pos_d_m - sp.alt_m, m.yaw_rad)
+        return (m.pos_n_m, m.pos_e_m, m.pos_d_m, m.yaw_rad)
+
+    def _detect_touchdown(self, m: Measurement, dt: float) -> None:
+        # PX4-like land detector: gear on the ground and no vertical motion for 0.3 s
+        if m.wow_count >= 2 and abs(m.vel_d_mps) < 0.25:
+            self._touchdown_s += dt
+            if self._touchdown_s >= 0.3:
+                self._landed = True
+                self._reset_integrators()
+        else:
+            self._touchdown_s = 0.0

@@ -1,0 +1,459 @@
+<?xml version="1.0"?>
+<!--
+  DJI Matrice 100-class quadrotor for JSBSim 1.3 (all units SI in the tags).
+
+  Sources (see docs/aircraft.md): DJI M100 specifications (2355 g with the TB47D
+  battery, 3600 g maximum takeoff weight, 650 mm diagonal wheelbase), DJI 3510
+  motors and 1345 (13 x 4.5 in) propellers, PX4's "DJI Matrice 100" airframe for
+  the motor order and spin, Sa et al. (arXiv 1701.08623) for the linear rotor
+  drag of 0.08 1/s identified on an M100.
+
+  Frames: the structural frame of the locations is JSBSim's (x aft, y right,
+  z up); the CG is the origin. Dynamics use body axes (x forward, y right,
+  z down).
+
+  Engine order (PX4 M100): 0 front right CCW, 1 back left CCW, 2 front left CW,
+  3 back right CW. Propeller sense +1 is a CCW propeller seen from above (its
+  reaction torque turns the nose right).
+
+  The flight control system below is the inner half of a PX4-style cascade
+  (attitude P loop, body-rate PID loop, mixer, ESCs), run by JSBSim in C++ at
+  the physics rate. The outer half (position, velocity, acceleration to
+  attitude and collective, yaw) is aircraft/controller.py, which writes the
+  fcs/m100/* setpoint and gain properties at its own, lower rate.
+-->
+<fdm_config name="m100" version="2.0" release="BETA">
+  <fileheader>
+    <author>pfcbg-uav project</author>
+    <description>DJI Matrice 100-class quadrotor with a PX4-style inner control loop</description>
+  </fileheader>
+
+  <metrics>
+    <!-- wingarea is the body's drag area C_D A (about 0.056 m2, derived from
+         22 m/s at 35 deg tilt at 2.431 kg: m g tan(35 deg) = 0.5 rho v^2 C_D A).
+         wingspan and chord are the wheelbase scale; no lift is modelled. -->
+    <wingarea unit="M2"> 0.056 </wingarea>
+    <wingspan unit="M"> 0.65 </wingspan>
+    <chord unit="M"> 0.30 </chord>
+    <location name="AERORP" unit="M"> <x> 0.0 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+    <location name="EYEPOINT" unit="M"> <x> 0.0 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+    <location name="VRP" unit="M"> <x> 0.0 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+  </metrics>
+
+  <mass_balance>
+    <!-- Inertia: an ESTIMATE (about +-30 %), no measured values are published.
+         Built up from: four motor + propeller + ESC units of about 0.12 kg at
+         0.325 m from the centre (0.2298 m on each axis): Ixx = Iyy = 4 x 0.12 x
+         0.2298^2 = 0.0254, Izz = 4 x 0.12 x 0.325^2 = 0.0507 kg m2; four carbon
+         arms of about 0.07 kg as rods from 0.05 m to 0.325 m: about 0.006 (Ixx,
+         Iyy) and 0.011 (Izz) kg m2; the landing gear, about 0.15 kg about 0.15 m
+         below the CG and 0.15 m out: about 0.005 (Ixx, Iyy), 0.003 (Izz); the
+         TB47D (0.6 kg) and the central body as a 0.2 x 0.2 x 0.1 m box of about
+         1.3 kg: about 0.006 (Ixx, Iyy), 0.009 (Izz). Sums: Ixx = Iyy about
+         0.043, Izz about 0.074 kg m2. -->
+    <emptywt unit="KG"> 2.355 </emptywt>
+    <location name="CG" unit="M"> <x> 0.0 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+    <ixx unit="KG*M2"> 0.043 </ixx>
+    <iyy unit="KG*M2"> 0.043 </iyy>
+    <izz unit="KG*M2"> 0.074 </izz>
+    <ixy unit="KG*M2"> 0.0 </ixy>
+    <ixz unit="KG*M2"> 0.0 </ixz>
+    <iyz unit="KG*M2"> 0.0 </iyz>
+    <!-- Payload slung under the body on the gimbal mount; its weight is set at
+         run time (inertia/pointmass-weight-lbs[0]), 0 to 1.245 kg (MTOW 3.6 kg). -->
+    <pointmass name="payload">
+      <weight unit="KG"> 0.0 </weight>
+      <location unit="M"> <x> 0.0 </x> <y> 0.0 </y> <z> -0.08 </z> </location>
+    </pointmass>
+  </mass_balance>
+
+  <ground_reactions>
+    <!-- Two skids, modelled as four contact points 0.20 m below the CG
+         (footprint 0.30 m x 0.34 m, estimate). Stiff enough to rest about 3 mm
+         compressed, damped near critical. -->
+    <contact type="BOGEY" name="skid front left">
+      <location unit="M"> <x> -0.15 </x> <y> -0.17 </y> <z> -0.20 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <rolling_friction> 0.5 </rolling_friction>
+      <spring_coeff unit="N/M"> 3000 </spring_coeff>
+      <damping_coeff unit="N/M/SEC"> 150 </damping_coeff>
+      <max_steer unit="DEG"> 0 </max_steer>
+      <brake_group> NONE </brake_group>
+      <retractable> 0 </retractable>
+    </contact>
+    <contact type="BOGEY" name="skid front right">
+      <location unit="M"> <x> -0.15 </x> <y> 0.17 </y> <z> -0.20 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <rolling_friction> 0.5 </rolling_friction>
+      <spring_coeff unit="N/M"> 3000 </spring_coeff>
+      <damping_coeff unit="N/M/SEC"> 150 </damping_coeff>
+      <max_steer unit="DEG"> 0 </max_steer>
+      <brake_group> NONE </brake_group>
+      <retractable> 0 </retractable>
+    </contact>
+    <contact type="BOGEY" name="skid back left">
+      <location unit="M"> <x> 0.15 </x> <y> -0.17 </y> <z> -0.20 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <rolling_friction> 0.5 </rolling_friction>
+      <spring_coeff unit="N/M"> 3000 </spring_coeff>
+      <damping_coeff unit="N/M/SEC"> 150 </damping_coeff>
+      <max_steer unit="DEG"> 0 </max_steer>
+      <brake_group> NONE </brake_group>
+      <retractable> 0 </retractable>
+    </contact>
+    <contact type="BOGEY" name="skid back right">
+      <location unit="M"> <x> 0.15 </x> <y> 0.17 </y> <z> -0.20 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <rolling_friction> 0.5 </rolling_friction>
+      <spring_coeff unit="N/M"> 3000 </spring_coeff>
+      <damping_coeff unit="N/M/SEC"> 150 </damping_coeff>
+      <max_steer unit="DEG"> 0 </max_steer>
+      <brake_group> NONE </brake_group>
+      <retractable> 0 </retractable>
+    </contact>
+  </ground_reactions>
+
+  <propulsion>
+    <engine file="DJI_3510" name="front right">
+      <thruster file="DJI_1345">
+        <location unit="M"> <x> -0.2298 </x> <y> 0.2298 </y> <z> 0.05 </z> </location>
+        <orient unit="DEG"> <roll> 0 </roll> <pitch> 90 </pitch> <yaw> 0 </yaw> </orient>
+        <sense> 1.0 </sense> <!-- CCW seen from above -->
+        <p_factor> 0.0 </p_factor>
+      </thruster>
+    </engine>
+    <engine file="DJI_3510" name="back left">
+      <thruster file="DJI_1345">
+        <location unit="M"> <x> 0.2298 </x> <y> -0.2298 </y> <z> 0.05 </z> </location>
+        <orient unit="DEG"> <roll> 0 </roll> <pitch> 90 </pitch> <yaw> 0 </yaw> </orient>
+        <sense> 1.0 </sense> <!-- CCW seen from above -->
+        <p_factor> 0.0 </p_factor>
+      </thruster>
+    </engine>
+    <engine file="DJI_3510" name="front left">
+      <thruster file="DJI_1345">
+        <location unit="M"> <x> -0.2298 </x> <y> -0.2298 </y> <z> 0.05 </z> </location>
+        <orient unit="DEG"> <roll> 0 </roll> <pitch> 90 </pitch> <yaw> 0 </yaw> </orient>
+        <sense> -1.0 </sense> <!-- CW seen from above -->
+        <p_factor> 0.0 </p_factor>
+      </thruster>
+    </engine>
+    <engine file="DJI_3510" name="back right">
+      <thruster file="DJI_1345">
+        <location unit="M"> <x> 0.2298 </x> <y> 0.2298 </y> <z> 0.05 </z> </location>
+        <orient unit="DEG"> <roll> 0 </roll> <pitch> 90 </pitch> <yaw> 0 </yaw> </orient>
+        <sense> -1.0 </sense> <!-- CW seen from above -->
+        <p_factor> 0.0 </p_factor>
+      </thruster>
+    </engine>
+  </propulsion>
+
+  <flight_control name="m100 inner loops">
+    <!-- Written by aircraft/controller.py at the outer-loop rate. -->
+    <property value="0"> fcs/m100/armed-norm </property>          <!-- 1 armed, 0 motors stopped -->
+    <property value="0"> fcs/m100/collective-norm </property>     <!-- thrust per motor / full-scale thrust -->
+    <property value="0"> fcs/m100/roll-sp-rad </property>
+    <property value="0"> fcs/m100/pitch-sp-rad </property>
+    <property value="0"> fcs/m100/yaw-rate-sp-radps </property>   <!-- Euler yaw rate (d psi / dt) -->
+    <property value="1"> fcs/m100/volts-ratio </property>         <!-- battery terminal volts / 25.2 V -->
+    <property value="-1"> fcs/m100/integrator-trigger </property> <!-- -1 reset, 0 integrate, 1 hold -->
+    <property value="6.5"> fcs/m100/gain/att-rp-p-per-s </property>
+    <property value="0.06"> fcs/m100/gain/rate-rp-p </property>
+    <property value="0.15"> fcs/m100/gain/rate-rp-i </property>
+    <property value="0.001"> fcs/m100/gain/rate-rp-d </property>
+    <property value="0.45"> fcs/m100/gain/rate-yaw-p </property>
+    <property value="0.2"> fcs/m100/gain/rate-yaw-i </property>
+
+    <channel name="attitude">
+      <!-- Euler-angle P loop for roll and pitch; the tilt stays within 35 deg,
+           where this is close to PX4's quaternion error. -->
+      <summer name="m100-roll-err-rad">
+        <input> fcs/m100/roll-sp-rad </input>
+        <input> -attitude/phi-rad </input>
+      </summer>
+      <pure_gain name="m100-roll-dot-sp-radps">
+        <input> fcs/m100-roll-err-rad </input>
+        <gain> fcs/m100/gain/att-rp-p-per-s </gain>
+        <clipto> <min> -3.8 </min> <max> 3.8 </max> </clipto>
+      </pure_gain>
+      <summer name="m100-pitch-err-rad">
+        <input> fcs/m100/pitch-sp-rad </input>
+        <input> -attitude/theta-rad </input>
+      </summer>
+      <pure_gain name="m100-pitch-dot-sp-radps">
+        <input> fcs/m100-pitch-err-rad </input>
+        <gain> fcs/m100/gain/att-rp-p-per-s </gain>
+        <clipto> <min> -3.8 </min> <max> 3.8 </max> </clipto>
+      </pure_gain>
+      <!-- Euler rates to body rates (3-2-1):
+           p = phi' - sin(theta) psi'
+           q = cos(phi) theta' + sin(phi) cos(theta) psi'
+           r = -sin(phi) theta' + cos(phi) cos(theta) psi' -->
+      <fcs_function name="m100-p-sp-radps">
+        <function>
+          <difference>
+            <property> fcs/m100-roll-dot-sp-radps </property>
+            <product>
+              <sin> <property> attitude/theta-rad </property> </sin>
+              <property> fcs/m100/yaw-rate-sp-radps </property>
+            </product>
+          </difference>
+        </function>
+      </fcs_function>
+      <fcs_function name="m100-q-sp-radps">
+        <function>
+          <sum>
+            <product>
+              <cos> <property> attitude/phi-rad </property> </cos>
+              <property> fcs/m100-pitch-dot-sp-radps </property>
+            </product>
+            <product>
+              <sin> <property> attitude/phi-rad </property> </sin>
+              <cos> <property> attitude/theta-rad </property> </cos>
+              <property> fcs/m100/yaw-rate-sp-radps </property>
+            </product>
+          </sum>
+        </function>
+      </fcs_function>
+      <fcs_function name="m100-r-sp-radps">
+        <function>
+          <difference>
+            <product>
+              <cos> <property> attitude/phi-rad </property> </cos>
+              <cos> <property> attitude/theta-rad </property> </cos>
+              <property> fcs/m100/yaw-rate-sp-radps </property>
+            </product>
+            <product>
+              <sin> <property> attitude/phi-rad </property> </sin>
+              <property> fcs/m100-pitch-dot-sp-radps </property>
+            </product>
+          </difference>
+        </function>
+      </fcs_function>
+    </channel>
+
+    <channel name="body rates">
+      <!-- PID on the rate error; the D term acts on the measured angular
+           acceleration (derivative on measurement, as PX4), hence the
+           negated pdot/qdot/rdot fed as the process variable's derivative. -->
+      <summer name="m100-p-err-radps">
+        <input> fcs/m100-p-sp-radps </input>
+        <input> -velocities/p-rad_sec </input>
+      </summer>
+      <pure_gain name="m100-p-dot-neg-radps2">
+        <input> -accelerations/pdot-rad_sec2 </input>
+        <gain> 1.0 </gain>
+      </pure_gain>
+      <pid name="m100-p-torque-norm">
+        <input> fcs/m100-p-err-radps </input>
+        <kp> fcs/m100/gain/rate-rp-p </kp>
+        <ki type="rect"> fcs/m100/gain/rate-rp-i </ki>
+        <kd> fcs/m100/gain/rate-rp-d </kd>
+        <pvdot> fcs/m100-p-dot-neg-radps2 </pvdot>
+        <trigger> fcs/m100/integrator-trigger </trigger>
+        <clipto> <min> -0.5 </min> <max> 0.5 </max> </clipto>
+      </pid>
+      <summer name="m100-q-err-radps">
+        <input> fcs/m100-q-sp-radps </input>
+        <input> -velocities/q-rad_sec </input>
+      </summer>
+      <pure_gain name="m100-q-dot-neg-radps2">
+        <input> -accelerations/qdot-rad_sec2 </input>
+        <gain> 1.0 </gain>
+      </pure_gain>
+      <pid name="m100-q-torque-norm">
+        <input> fcs/m100-q-err-radps </input>
+        <kp> fcs/m100/gain/rate-rp-p </kp>
+        <ki type="rect"> fcs/m100/gain/rate-rp-i </ki>
+        <kd> fcs/m100/gain/rate-rp-d </kd>
+        <pvdot> fcs/m100-q-dot-neg-radps2 </pvdot>
+        <trigger> fcs/m100/integrator-trigger </trigger>
+        <clipto> <min> -0.5 </min> <max> 0.5 </max> </clipto>
+      </pid>
+      <summer name="m100-r-err-radps">
+        <input> fcs/m100-r-sp-radps </input>
+        <input> -velocities/r-rad_sec </input>
+      </summer>
+      <pid name="m100-r-torque-norm">
+        <input> fcs/m100-r-err-radps </input>
+        <kp> fcs/m100/gain/rate-yaw-p </kp>
+        <ki type="rect"> fcs/m100/gain/rate-yaw-i </ki>
+        <trigger> fcs/m100/integrator-trigger </trigger>
+        <clipto> <min> -0.15 </min> <max> 0.15 </max> </clipto>
+      </pid>
+    </channel>
+
+    <channel name="mixer">
+      <!-- Normalized thrust per motor u = collective + roll + pitch + yaw terms,
+           clipped to [0, 1]; thrust grows about as the square of the duty, so
+           the ESC duty is sqrt(u). The motor sees duty x battery volts: the
+           throttle JSBSim's motor model reads is duty x (battery volts / 25.2). -->
+      <summer name="m100-u-fr-norm">
+        <input> fcs/m100/collective-norm </input>
+        <input> -fcs/m100-p-torque-norm </input>
+        <input> fcs/m100-q-torque-norm </input>
+        <input> fcs/m100-r-torque-norm </input>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+      </summer>
+      <fcs_function name="m100-esc-fr">
+        <function>
+          <product>
+            <pow> <property> fcs/m100-u-fr-norm </property> <value> 0.5 </value> </pow>
+            <property> fcs/m100/armed-norm </property>
+            <property> fcs/m100/volts-ratio </property>
+          </product>
+        </function>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+        <output> fcs/throttle-pos-norm[0] </output>
+      </fcs_function>
+      <summer name="m100-u-bl-norm">
+        <input> fcs/m100/collective-norm </input>
+        <input> fcs/m100-p-torque-norm </input>
+        <input> -fcs/m100-q-torque-norm </input>
+        <input> fcs/m100-r-torque-norm </input>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+      </summer>
+      <fcs_function name="m100-esc-bl">
+        <function>
+          <product>
+            <pow> <property> fcs/m100-u-bl-norm </property> <value> 0.5 </value> </pow>
+            <property> fcs/m100/armed-norm </property>
+            <property> fcs/m100/volts-ratio </property>
+          </product>
+        </function>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+        <output> fcs/throttle-pos-norm[1] </output>
+      </fcs_function>
+      <summer name="m100-u-fl-norm">
+        <input> fcs/m100/collective-norm </input>
+        <input> fcs/m100-p-torque-norm </input>
+        <input> fcs/m100-q-torque-norm </input>
+        <input> -fcs/m100-r-torque-norm </input>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+      </summer>
+      <fcs_function name="m100-esc-fl">
+        <function>
+          <product>
+            <pow> <property> fcs/m100-u-fl-norm </property> <value> 0.5 </value> </pow>
+            <property> fcs/m100/armed-norm </property>
+            <property> fcs/m100/volts-ratio </property>
+          </product>
+        </function>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+        <output> fcs/throttle-pos-norm[2] </output>
+      </fcs_function>
+      <summer name="m100-u-br-norm">
+        <input> fcs/m100/collective-norm </input>
+        <input> -fcs/m100-p-torque-norm </input>
+        <input> -fcs/m100-q-torque-norm </input>
+        <input> -fcs/m100-r-torque-norm </input>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+      </summer>
+      <fcs_function name="m100-esc-br">
+        <function>
+          <product>
+            <pow> <property> fcs/m100-u-br-norm </property> <value> 0.5 </value> </pow>
+            <property> fcs/m100/armed-norm </property>
+            <property> fcs/m100/volts-ratio </property>
+          </product>
+        </function>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+        <output> fcs/throttle-pos-norm[3] </output>
+      </fcs_function>
+    </channel>
+
+    <channel name="telemetry">
+      <!-- Electrical power into the four motors, V_motor x I_motor
+           (V_motor = 25.2 V x throttle), for the battery model. -->
+      <fcs_function name="m100-motor-power-w">
+        <function>
+          <product>
+            <value> 25.2 </value>
+            <sum>
+              <product> <property> fcs/throttle-pos-norm[0] </property> <property> propulsion/engine[0]/current-amperes </property> </product>
+              <product> <property> fcs/throttle-pos-norm[1] </property> <property> propulsion/engine[1]/current-amperes </property> </product>
+              <product> <property> fcs/throttle-pos-norm[2] </property> <property> propulsion/engine[2]/current-amperes </property> </product>
+              <product> <property> fcs/throttle-pos-norm[3] </property> <property> propulsion/engine[3]/current-amperes </property> </product>
+            </sum>
+          </product>
+        </function>
+      </fcs_function>
+      <summer name="m100-wow-count">
+        <input> gear/unit[0]/WOW </input>
+        <input> gear/unit[1]/WOW </input>
+        <input> gear/unit[2]/WOW </input>
+        <input> gear/unit[3]/WOW </input>
+      </summer>
+    </channel>
+  </flight_control>
+
+  <aerodynamics>
+    <!-- Body axes (x forward, y right, z down), forces in lbf from ft/s and
+         slug/ft3. Quadratic body drag on the whole air-relative velocity,
+         -0.5 rho (C_D A) |V| V, C_D A = metrics/Sw-sqft; linear rotor drag in
+         the rotor plane, -0.08 1/s x mass x V (Sa et al., arXiv 1701.08623).
+         No aerodynamic moments. -->
+    <axis name="X">
+      <function name="aero/force/m100-body-drag-x-lbs">
+        <product>
+          <value> -0.5 </value>
+          <property> atmosphere/rho-slugs_ft3 </property>
+          <property> metrics/Sw-sqft </property>
+          <property> velocities/vt-fps </property>
+          <property> velocities/u-aero-fps </property>
+        </product>
+      </function>
+      <function name="aero/force/m100-rotor-drag-x-lbs">
+        <product>
+          <value> -0.08 </value>
+          <property> inertia/mass-slugs </property>
+          <property> velocities/u-aero-fps </property>
+        </product>
+      </function>
+    </axis>
+    <axis name="Y">
+      <function name="aero/force/m100-body-drag-y-lbs">
+        <product>
+          <value> -0.5 </value>
+          <property> atmosphere/rho-slugs_ft3 </property>
+          <property> metrics/Sw-sqft </property>
+          <property> velocities/vt-fps </property>
+          <property> velocities/v-aero-fps </property>
+        </product>
+      </function>
+      <function name="aero/force/m100-rotor-drag-y-lbs">
+        <product>
+          <value> -0.08 </value>
+          <property> inertia/mass-slugs </property>
+          <property> velocities/v-aero-fps </property>
+        </product>
+      </function>
+    </axis>
+    <axis name="Z">
+      <function name="aero/force/m100-body-drag-z-lbs">
+        <product>
+          <value> -0.5 </value>
+          <property> atmosphere/rho-slugs_ft3 </property>
+          <property> metrics/Sw-sqft </property>
+          <property> velocities/vt-fps </property>
+          <property> velocities/w-aero-fps </property>
+        </product>
+      </function>
+    </axis>
+    <!-- No aerodynamic moments: the three moment axes are declared empty of
+         effect so that JSBSim knows their axis system. -->
+    <axis name="ROLL">
+      <function name="aero/moment/m100-roll-lbsft"> <value> 0.0 </value> </function>
+    </axis>
+    <axis name="PITCH">
+      <function name="aero/moment/m100-pitch-lbsft"> <value> 0.0 </value> </function>
+    </axis>
+    <axis name="YAW">
+      <function name="aero/moment/m100-yaw-lbsft"> <value> 0.0 </value> </function>
+    </axis>
+  </aerodynamics>
+</fdm_config>

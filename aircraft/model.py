@@ -1,0 +1,29 @@
+"""Loading the project's JSBSim Matrice 100 model (aircraft/jsbsim_root/aircraft/m100)."""
+
+import os
+from pathlib import Path
+
+from aircraft.errors import ModelLoadError
+
+JSBSIM_ROOT = Path(__file__).resolve().parent / "jsbsim_root"
+MODEL_NAME = "m100"
+
+# JSBSim reads its console verbosity from this variable when an FGFDMExec is
+# built; anything but "0" prints a banner and the model's echo on stdout.
+os.environ["JSBSIM_DEBUG"] = "0"
+
+import jsbsim  # noqa: E402  (after JSBSIM_DEBUG is set)
+
+
+def load_fdm(physics_hz: float) -> "jsbsim.FGFDMExec":
+    """A fresh JSBSim instance with the M100 loaded, stepping at physics_hz.
+
+    The time step is set before the model is loaded, because JSBSim's flight
+    control components (the PID integrators) take it when they are built.
+    """
+    fdm = jsbsim.FGFDMExec(str(JSBSIM_ROOT))
+    fdm.set_debug_level(0)
+    fdm.set_dt(1.0 / physics_hz)
+    if not fdm.load_model(MODEL_NAME):
+        raise ModelLoadError(f"JSBSim could not load {MODEL_NAME} from {JSBSIM_ROOT}")
+    return fdm

@@ -1,0 +1,412 @@
+"""The in-process lockstep simulator: JSBSim M100 + PX4-style controller + battery.
+
+One API for the MAVLink SITL, the camera and the fast experiment path:
+
+    sim = Simulator(SimConfig())
+    state = sim.reset(seed=0, wind=None)     # on the ground at the origin, disarmed
+    sim.arm(); sim.set_setpoint(Takeoff(alt_m=2.0))
+    state = sim.step(0.02)                   # advance simulated time
+
+Time is simulated only: `step(duration_s)` runs exactly
+round(duration_s * physics_hz) physics steps (at least one). The outer control
+loop runs every 1/ctrl_hz seconds of simulated time, on a fixed schedule from
+reset, so the trajectory does not depend on how the caller slices its steps.
+Same seed, same config and the same calls give a bit-identical trajectory.
+
+Not thread-safe: one caller at a time (the SITL serialises every call in one
+worker thread).
+"""
+
+import math
+from dataclasses import dataclass, field, replace
+
+from aircraft import properties as P
+from aircraft.battery import Battery, BatteryConfig
+from aircraft.controller import G_MPS2, ControllerConfig, InnerCommand, Measurement, OuterLoop
+from aircraft.errors import ConfigError, SetpointError, SimulatorStateError
+from aircraft.frames import Euler, Frd, Ned
+from aircraft.model import load_fdm
+from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityBody, VelocityNed
+from aircraft.state import VehicleState
+
+EMPTY_MASS_KG = 2.355  # with the TB47D battery, as in m100.xml
+MAX_TAKEOFF_MASS_KG = 3.6
+GEAR_HEIGHT_M = 0.20  # CG above the skid contacts, as in m100.xml
+MOTOR_FULL_VOLTS_V = 25.2  # the motors' maxvolts in DJI_3510.xml
+# Thrust of one motor per unit of normalized collective at full battery voltage,
+# measured in hover with this model (docs/aircraft.md); it sets MPC_THR_HOVER from the mass.
+THRUST_PER_NORM_N = 25.9
+SETTLE_S = 0.5  # at reset, the model settles on its gear for this long before time 0
+_HOME_LAT_DEG, _HOME_LON_DEG = 47.397742, 8.545594  # PX4's default SITL home
+_CALM = Ned(0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class Wind:
+    """Steady wind (the air's velocity, NED) plus optional Dryden turbulence.
+
+    turbulence_20ft_mps is MIL-F-8785C's reference wind speed at 20 ft that sets
+    the low-altitude turbulence intensity (about 0.1 of it as the horizontal gust
+    standard deviation); 0 turns turbulence off.
+    """
+
+    vel_ned_mps: Ned = _CALM
+    turbulence_20ft_mps: float = 0.0
+
+    def __post_init__(self) -> None:
+        values = (*self.vel_ned_mps, self.turbulence_20ft_mps)
+        if len(self.vel_ned_mps) != 3 or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            for v in values
+        ):
+            raise ConfigError(f"Wind must hold finite numbers, got {self!r}")
+        if self.turbulence_20ft_mps < 0.0 or math.hypot(*self.vel_ned_mps) > 30.0:
+            raise ConfigError(f"Wind out of range (|wind| <= 30 m/s, turbulence >= 0): {self!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class SimConfig:
+    physics_hz: float = 400.0
+    ctrl_hz: float = 50.0  # outer loop (position/velocity/attitude setpoint) rate
+    payload_kg: float = 0.0  # up to MAX_TAKEOFF_MASS_KG - EMPTY_MASS_KG
+    battery: BatteryConfig = field(default_factory=BatteryConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("physics_hz", "ctrl_hz", "payload_kg"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(f"SimConfig.{name} must be a finite number, got {v!r}")
+        if not 50.0 <= self.physics_hz <= 5000.0:
+            raise ConfigError(f"SimConfig.physics_hz must be in [50, 5000], got {self.physics_hz}")
+        if not 10.0 <= self.ctrl_hz <= self.physics_hz:
+            raise ConfigError(f"SimConfig.ctrl_hz must be in [10, physics_hz], got {self.ctrl_hz}")
+        ratio = self.physics_hz / self.ctrl_hz
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ConfigError("SimConfig.physics_hz must be a whole multiple of ctrl_hz")
+        if not 0.0 <= self.payload_kg <= MAX_TAKEOFF_MASS_KG - EMPTY_MASS_KG + 1e-9:
+            raise ConfigError(
+                f"SimConfig.payload_kg must be in [0, {MAX_TAKEOFF_MASS_KG - EMPTY_MASS_KG:.3f}]"
+            )
+        if not isinstance(self.battery, BatteryConfig):
+            raise ConfigError("SimConfig.battery must be a BatteryConfig")
+        if not isinstance(self.controller, ControllerConfig):
+            raise ConfigError("SimConfig.controller must be a ControllerConfig")
+
+
+def hover_thrust_norm(mass_kg: float) -> float:
+    """MPC_THR_HOVER for this model at a take-off mass, at full battery voltage."""
+    return mass_kg * G_MPS2 / (4.0 * THRUST_PER_NORM_N)
+
+
+def _check_setpoint(sp: object) -> Setpoint:
+    if not isinstance(sp, Idle | Takeoff | Land | PositionNed | VelocityNed | VelocityBody):
+        raise SetpointError(f"not a setpoint: {sp!r}")
+    # The setpoints validate themselves when built; check again in case one was
+    # built around its __init__ (frozen dataclasses can be).
+    for name in getattr(type(sp), "__slots__", ()):
+        value = getattr(sp, name)
+        for item in value if isinstance(value, tuple) else (value,):
+            if isinstance(item, bool) or not isinstance(item, int | float):
+                raise SetpointError(f"{type(sp).__name__}.{name} is not a number: {item!r}")
+            if not math.isfinite(item):
+                raise SetpointError(f"{type(sp).__name__}.{name} is not finite: {item!r}")
+    if isinstance(sp, Takeoff) and sp.alt_m <= 0.0:
+        raise SetpointError("Takeoff.alt_m must be positive")
+    return sp
+
+
+class Simulator:
+    """See the module docstring. Not thread-safe: callers serialise every call."""
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        cfg = SimConfig() if config is None else config
+        if not isinstance(cfg, SimConfig):
+            raise ConfigError("Simulator needs a SimConfig")
+        self._cfg = cfg
+        self._ctrl_div = round(cfg.physics_hz / cfg.ctrl_hz)
+        mass_kg = EMPTY_MASS_KG + cfg.payload_kg
+        self._ctrl_cfg = replace(cfg.controller, hover_thrust_norm=hover_thrust_norm(mass_kg))
+        self._fdm = None
+        self.reset(seed=0)
+
+    # --- lifecycle --------------------------------------------------------------------
+    @property
+    def config(self) -> SimConfig:
+        return self._cfg
+
+    def reset(self, seed: int = 0, wind: Wind | None = None, yaw_rad: float = 0.0) -> VehicleState:
+        """A fresh JSBSim instance, the vehicle resting level on its gear at the origin."""
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
+            raise ConfigError(f"seed must be an int in [0, 2**31), got {seed!r}")
+        wind = Wind() if wind is None else wind
+        if not isinstance(wind, Wind):
+            raise ConfigError("wind must be a Wind or None")
+        if not isinstance(yaw_rad, int | float) or not math.isfinite(yaw_rad):
+            raise ConfigError(f"yaw_rad must be finite, got {yaw_rad!r}")
+        cfg = self._cfg
+        if self._fdm is not None:
+            self.close()
+        fdm = load_fdm(cfg.physics_hz)
+        io = P.PropertyIO(fdm)
+        io.write(P.PAYLOAD_KG, cfg.payload_kg)
+        io.write(P.IC_LAT_DEG, _HOME_LAT_DEG)
+        io.write(P.IC_LON_DEG, _HOME_LON_DEG)
+        io.write(P.IC_TERRAIN_M, 0.0)
+        io.write(P.IC_H_AGL_M, GEAR_HEIGHT_M)
+        io.write(P.IC_YAW_RAD, yaw_rad % (2.0 * math.pi))
+        io.write(P.IC_ROLL_RAD, 0.0)
+        io.write(P.IC_PITCH_RAD, 0.0)
+        for prop in (P.IC_U_MPS, P.IC_V_MPS, P.IC_W_MPS):
+            io.write(prop, 0.0)
+        io.write(P.WIND_NORTH_MPS, float(wind.vel_ned_mps[0]))
+        io.write(P.WIND_EAST_MPS, float(wind.vel_ned_mps[1]))
+        io.write(P.WIND_DOWN_MPS, float(wind.vel_ned_mps[2]))
+        io.write(P.TURB_RANDOM_SEED, float(seed))
+        if wind.turbulence_20ft_mps > 0.0:
+            io.write(P.TURB_TYPE, 3.0)  # Milspec, Dryden form
+            io.write(P.TURB_WIND_20FT_MPS, float(wind.turbulence_20ft_mps))
+            io.write(P.TURB_SEVERITY, 3.0)  # only used above 2000 ft
+        else:
+            io.write(P.TURB_TYPE, 0.0)
+        if not fdm.run_ic():
+            raise SimulatorStateError("JSBSim refused the initial conditions")
+        self._fdm, self._io, self._seed, self._wind = fdm, io, seed, wind
+        self._bind_hot_properties()
+        self._loop = OuterLoop(self._ctrl_cfg, cfg.ctrl_hz)
+        self._battery = Battery(cfg.battery)
+        self._write_gains(self._ctrl_cfg)
+        self._armed = False
+        self._crashed = False
+        self._crash_reason = ""
+        self._apply(InnerCommand(False, 0.0, 0.0, 0.0, 0.0, False), self._battery_ratio())
+        for _ in range(round(SETTLE_S * cfg.physics_hz)):
+            fdm.run()
+        self._origin_ft = (self._get_n(), self._get_e(), self._get_u())
+        self._step_count = 0
+        self._steps_to_ctrl = 0  # the outer loop runs first thing at time 0
+        self._state: VehicleState | None = None
+        return self.state
+
+    def close(self) -> None:
+        """Release the JSBSim instance (the simulator must be reset to be used again)."""
+        self._fdm = None
+        self._io = None
+        self._state = None
+
+    # --- commands ---------------------------------------------------------------------
+    def arm(self) -> None:
+        self._require_open()
+        if self._crashed:
+            raise SimulatorStateError(f"cannot arm: crashed ({self._crash_reason})")
+        if self._battery.empty:
+            raise SimulatorStateError("cannot arm: battery empty")
+        if not self._armed:
+            self._armed = True
+            self._loop.set_armed(True)
+
+    def disarm(self) -> None:
+        """Stop the motors now (also in the air: the vehicle falls)."""
+        self._require_open()
+        self._armed = False
+        self._loop.set_armed(False)
+        self._state = None
+
+    def set_setpoint(self, sp: Setpoint) -> None:
+        """Hand a setpoint to the controller; it acts while armed (from arm() if set before)."""
+        self._require_open()
+        sp = _check_setpoint(sp)
+        if self._crashed:
+            raise SimulatorStateError(f"crashed ({self._crash_reason})")
+        self._loop.set_setpoint(sp)
+
+    def crash(self, reason: str) -> None:
+        """Mark the vehicle crashed: motors stop, disarmed, arming refused until reset."""
+        self._require_open()
+        self._crashed = True
+        self._crash_reason = str(reason)
+        self._armed = False
+        self._loop.set_armed(False)
+        self._apply(InnerCommand(False, 0.0, 0.0, 0.0, 0.0, False), self._battery_ratio())
+        self._state = None
+
+    @property
+    def crash_reason(self) -> str:
+        return self._crash_reason
+
+    @property
+    def setpoint(self) -> Setpoint:
+        return self._loop.setpoint
+
+    @property
+    def controller_config(self) -> ControllerConfig:
+        return self._ctrl_cfg
+
+    def set_controller_config(self, cfg: ControllerConfig) -> None:
+        """Replace limits and gains on the live simulator (validated when cfg was built)."""
+        self._require_open()
+        if not isinstance(cfg, ControllerConfig):
+            raise ConfigError("set_controller_config needs a ControllerConfig")
+        ControllerConfig.__post_init__(cfg)  # in case it was built around its __init__
+        self._ctrl_cfg = cfg
+        self._loop.set_config(cfg)
+        self._write_gains(cfg)
+
+    # --- time -------------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return self._step_count / self._cfg.physics_hz
+
+    def step(self, duration_s: float) -> VehicleState:
+        """Advance round(duration_s * physics_hz) physics steps (at least 1)."""
+        self._require_open()
+        if isinstance(duration_s, bool) or not isinstance(duration_s, int | float):
+            raise ConfigError(f"duration_s must be a number, got {duration_s!r}")
+        if not math.isfinite(duration_s) or duration_s < 0.0 or duration_s > 3600.0:
+            raise ConfigError(f"duration_s must be in [0, 3600], got {duration_s}")
+        n = max(1, round(duration_s * self._cfg.physics_hz))
+        run = self._fdm.run
+        left = self._steps_to_ctrl
+        remaining = n
+        while remaining > 0:
+            if left == 0:
+                self._control_tick()
+                left = self._ctrl_div
+            k = min(left, remaining)
+            for _ in range(k):
+                run()
+            left -= k
+            remaining -= k
+        self._steps_to_ctrl = left
+        self._step_count += n
+        self._state = None
+        return self.state
+
+    # --- internals --------------------------------------------------------------------
+    def _require_open(self) -> None:
+        if self._fdm is None:
+            raise SimulatorStateError("the simulator is closed; call reset() first")
+
+    def _bind_hot_properties(self) -> None:
+        io = self._io
+        self._get_n = io.reader(P.POS_NORTH_M)
+        self._get_e = io.reader(P.POS_EAST_M)
+        self._get_u = io.reader(P.POS_DOWN_M)  # raw: ft up
+        self._get_vn = io.reader(P.VEL_NORTH_MPS)
+        self._get_ve = io.reader(P.VEL_EAST_MPS)
+        self._get_vd = io.reader(P.VEL_DOWN_MPS)
+        self._get_roll = io.reader(P.ROLL_RAD)
+        self._get_pitch = io.reader(P.PITCH_RAD)
+        self._get_yaw = io.reader(P.YAW_RAD)
+        self._get_wow = io.reader(P.WOW_COUNT)
+        self._get_power = io.reader(P.MOTOR_POWER_W)
+        self._set_armed = io.writer(P.ARMED_NORM)
+        self._set_collective = io.writer(P.COLLECTIVE_NORM)
+        self._set_roll = io.writer(P.ROLL_SP_RAD)
+        self._set_pitch = io.writer(P.PITCH_SP_RAD)
+        self._set_yaw_rate = io.writer(P.YAW_RATE_SP_RADPS)
+        self._set_volts = io.writer(P.VOLTS_RATIO)
+        self._set_trigger = io.writer(P.INTEGRATOR_TRIGGER)
+
+    def _write_gains(self, cfg: ControllerConfig) -> None:
+        io = self._io
+        io.write(P.GAIN_ATT_RP_P_PER_S, cfg.att_rp_p_per_s)
+        io.write(P.GAIN_RATE_RP_P, cfg.rate_rp_p)
+        io.write(P.GAIN_RATE_RP_I, cfg.rate_rp_i)
+        io.write(P.GAIN_RATE_RP_D, cfg.rate_rp_d)
+        io.write(P.GAIN_RATE_YAW_P, cfg.rate_yaw_p)
+        io.write(P.GAIN_RATE_YAW_I, cfg.rate_yaw_i)
+
+    def _battery_ratio(self) -> float:
+        return self._battery.voltage_v / MOTOR_FULL_VOLTS_V
+
+    def _measure(self, volts_ratio: float) -> Measurement:
+        n0, e0, u0 = self._origin_ft
+        ft = P.FT_TO_M
+        return Measurement(
+            pos_n_m=(self._get_n() - n0) * ft,
+            pos_e_m=(self._get_e() - e0) * ft,
+            pos_d_m=-(self._get_u() - u0) * ft,
+            vel_n_mps=self._get_vn() * ft,
+            vel_e_mps=self._get_ve() * ft,
+            vel_d_mps=self._get_vd() * ft,
+            roll_rad=self._get_roll(),
+            pitch_rad=self._get_pitch(),
+            yaw_rad=self._get_yaw(),
+            wow_count=round(self._get_wow()),
+            volts_ratio=volts_ratio,
+        )
+
+    def _control_tick(self) -> None:
+        dt_s = 1.0 / self._cfg.ctrl_hz
+        self._battery.draw(self._get_power(), dt_s)
+        ratio = self._battery_ratio()
+        cmd = self._loop.update(self._measure(ratio))
+        self._apply(cmd, ratio)
+
+    def _apply(self, cmd: InnerCommand, volts_ratio: float) -> None:
+        self._set_armed(1.0 if cmd.armed else 0.0)
+        self._set_collective(cmd.collective_norm)
+        self._set_roll(cmd.roll_sp_rad)
+        self._set_pitch(cmd.pitch_sp_rad)
+        self._set_yaw_rate(cmd.yaw_rate_sp_radps)
+        self._set_volts(volts_ratio)
+        self._set_trigger(0.0 if cmd.integrators_run else -1.0)
+
+    @property
+    def state(self) -> VehicleState:
+        """The vehicle's state now (built on first access after each step)."""
+        self._require_open()
+        if self._state is None:
+            self._state = self._build_state()
+        return self._state
+
+    def _build_state(self) -> VehicleState:
+        io = self._io
+        m = self._measure(self._battery_ratio())
+        roll, pitch, yaw = m.roll_rad, m.pitch_rad, m.yaw_rad
+        yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
+        cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+        cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+        cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+        quat = (
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        )
+        mass_kg = io.read(P.MASS_KG)
+        accel = Frd(
+            io.read(P.FORCE_X_N) / mass_kg,
+            io.read(P.FORCE_Y_N) / mass_kg,
+            io.read(P.FORCE_Z_N) / mass_kg,
+        )
+        vel = Ned(m.vel_n_mps, m.vel_e_mps, m.vel_d_mps)
+        on_ground = m.wow_count >= 2 and math.sqrt(sum(v * v for v in vel)) < 0.5
+        return VehicleState(
+            time_s=self.time_s,
+            pos_ned_m=Ned(m.pos_n_m, m.pos_e_m, m.pos_d_m),
+            vel_ned_mps=vel,
+            euler_rad=Euler(roll, pitch, yaw),
+            quat_wxyz=quat,
+            rate_frd_radps=Frd(
+                io.read(P.RATE_P_RADPS), io.read(P.RATE_Q_RADPS), io.read(P.RATE_R_RADPS)
+            ),
+            accel_frd_mps2=accel,
+            motor_rpm=tuple(io.read(P.motor_rpm(i)) for i in range(4)),  # type: ignore[arg-type]
+            motor_current_a=tuple(io.read(P.motor_current_a(i)) for i in range(4)),  # type: ignore[arg-type]
+            battery=self._battery.state(),
+            armed=self._armed,
+            on_ground=on_ground,
+            crashed=self._crashed,
+        )
+
+    # --- diagnostics for tests and benchmarks ------------------------------------------
+    def motor_thrust_n(self) -> tuple[float, float, float, float]:
+        """Each propeller's thrust now (N), PX4 motor order."""
+        self._require_open()
+        return tuple(self._io.read(P.motor_thrust_n(i)) for i in range(4))  # type: ignore[return-value]
+
+    def mass_kg(self) -> float:
+        self._require_open()
+        return self._io.read(P.MASS_KG)
