@@ -7,9 +7,9 @@ The file is JSON (UTF-8, indented), human-readable::
       "learner": "pfcbg", "task": "window", "seed": 0,
       "config": {"alpha": 0.001, ..., "signal": "continuous"},
       "working_memory": {"basic": -300.0, "continuous": -312.5} | null,
-      "rng_state": {"version": 3, "internal": "<625 integers>", "gauss_next": null},
       "state_tables": {"V": {"WindowState.S1": -2.5, ...}},
       "action_tables": {"P": {"WindowState.S1": {"left": 0.31, "up": -0.2}, ...}},
+      "rng_state": {"version": 3, "internal": "<625 integers>", "gauss_next": null},
       "checksum": "sha256:<hex of the canonical JSON of everything above>"
     }
 
@@ -60,9 +60,9 @@ _KEYS = (
     "seed",
     "config",
     "working_memory",
-    "rng_state",
     "state_tables",
     "action_tables",
+    "rng_state",
     "checksum",
 )
 _UNSET: Any = object()
@@ -169,17 +169,17 @@ def learner_to_document(learner: Learner) -> dict[str, Any]:
         "working_memory": None
         if mem is None
         else {"basic": mem.basic, "continuous": mem.continuous},
-        "rng_state": {
-            "version": version,
-            "internal": " ".join(str(i) for i in internal),
-            "gauss_next": gauss,
-        },
         "state_tables": {
             n: {encode_state(s): v for s, v in t.items()} for n, t in state_tables.items()
         },
         "action_tables": {
             n: {encode_state(s): {a.value: v for a, v in row.items()} for s, row in t.items()}
             for n, t in action_tables.items()
+        },
+        "rng_state": {
+            "version": version,
+            "internal": " ".join(str(i) for i in internal),
+            "gauss_next": gauss,
         },
     }
     doc["checksum"] = document_checksum(doc)
