@@ -1,0 +1,193 @@
+"""A MAVLink camera component (MAV_COMP_ID_CAMERA, 100) that advertises a video stream.
+
+It answers REQUEST_MESSAGE for CAMERA_INFORMATION (259), CAMERA_SETTINGS (260) and
+VIDEO_STREAM_INFORMATION (269) / VIDEO_STREAM_STATUS (270), and the older
+REQUEST_CAMERA_INFORMATION (521) / REQUEST_VIDEO_STREAM_INFORMATION (2504) commands.
+The stream itself is served elsewhere (sim_camera.stream); this component only tells
+clients its URI.
+"""
+
+import math
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from aircraft.sitl.errors import SitlConfigError
+
+CAMERA_COMPONENT_ID = mavlink.MAV_COMP_ID_CAMERA
+
+CAMERA_INFORMATION = 259
+CAMERA_SETTINGS = 260
+VIDEO_STREAM_INFORMATION = 269
+VIDEO_STREAM_STATUS = 270
+
+CMD_REQUEST_MESSAGE = 512
+CMD_REQUEST_CAMERA_INFORMATION = 521
+CMD_REQUEST_CAMERA_SETTINGS = 522
+CMD_REQUEST_VIDEO_STREAM_INFORMATION = 2504
+CMD_REQUEST_VIDEO_STREAM_STATUS = 2505
+
+_CAMERA_MESSAGES = {
+    CAMERA_INFORMATION,
+    CAMERA_SETTINGS,
+    VIDEO_STREAM_INFORMATION,
+    VIDEO_STREAM_STATUS,
+}
+_CAMERA_COMMANDS = {
+    CMD_REQUEST_CAMERA_INFORMATION,
+    CMD_REQUEST_CAMERA_SETTINGS,
+    CMD_REQUEST_VIDEO_STREAM_INFORMATION,
+    CMD_REQUEST_VIDEO_STREAM_STATUS,
+}
+
+# VIDEO_STREAM_TYPE by URI scheme.
+_STREAM_TYPES = {
+    "rtsp": mavlink.VIDEO_STREAM_TYPE_RTSP,
+    "udp": mavlink.VIDEO_STREAM_TYPE_RTPUDP,
+    "tcp": mavlink.VIDEO_STREAM_TYPE_TCP_MPEG,
+    "http": mavlink.VIDEO_STREAM_TYPE_MPEG_TS,
+}
+
+
+@dataclass(frozen=True, slots=True)
+class CameraConfig:
+    stream_uri: str  # e.g. "udp://127.0.0.1:5600" or "rtsp://127.0.0.1:8554/cam"
+    resolution_px: tuple[int, int] = (640, 480)  # width, height
+    framerate_hz: float = 30.0
+    hfov_deg: float = 90.0
+    bitrate_bps: int = 2_000_000
+    name: str = "m100-fpv"
+
+    def __post_init__(self) -> None:
+        if len(self.stream_uri) > 160 or not self.stream_uri.isascii():
+            raise SitlConfigError("camera stream URI must be ASCII, at most 160 characters")
+        w, h = self.resolution_px
+        if not (0 < w <= 65535 and 0 < h <= 65535):
+            raise SitlConfigError(f"camera resolution out of range: {self.resolution_px}")
+        if not (math.isfinite(self.framerate_hz) and self.framerate_hz > 0):
+            raise SitlConfigError(f"camera frame rate must be positive, got {self.framerate_hz}")
+        if not (math.isfinite(self.hfov_deg) and 0 < self.hfov_deg < 360):
+            raise SitlConfigError(f"camera hfov out of range: {self.hfov_deg}")
+
+    @property
+    def stream_type(self) -> int:
+        scheme = self.stream_uri.split(":", 1)[0].lower()
+        return _STREAM_TYPES.get(scheme, mavlink.VIDEO_STREAM_TYPE_RTPUDP)
+
+
+def _bytes32(text: str) -> list[int]:
+    raw = text.encode("ascii", errors="replace")[:32]
+    return list(raw.ljust(32, b"\0"))
+
+
+class CameraComponent:
+    """Builds the camera's messages; the vehicle routes commands to it and sends them."""
+
+    def __init__(self, config: CameraConfig) -> None:
+        self.config = config
+
+    @staticmethod
+    def handles(command: int, param1: float) -> bool:
+        """Whether a command sent to component 0 (broadcast) is the camera's to answer."""
+        if command in _CAMERA_COMMANDS:
+            return True
+        return (
+            command == CMD_REQUEST_MESSAGE
+            and math.isfinite(param1)
+            and int(param1) in _CAMERA_MESSAGES
+        )
+
+    def heartbeat(self) -> mavlink.MAVLink_heartbeat_message:
+        return mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_CAMERA,
+            mavlink.MAV_AUTOPILOT_INVALID,
+            0,
+            0,
+            mavlink.MAV_STATE_ACTIVE,
+            3,
+        )
+
+    def answer(
+        self, command: int, param1: float, time_boot_ms: int
+    ) -> tuple[int, list[mavlink.MAVLink_message]]:
+        """(MAV_RESULT, messages to send after the ack) for a command addressed to the camera."""
+        if command == CMD_REQUEST_MESSAGE:
+            if not math.isfinite(param1):
+                return mavlink.MAV_RESULT_DENIED, []
+            wanted = int(param1)
+        else:
+            wanted = {
+                CMD_REQUEST_CAMERA_INFORMATION: CAMERA_INFORMATION,
+                CMD_REQUEST_CAMERA_SETTINGS: CAMERA_SETTINGS,
+                CMD_REQUEST_VIDEO_STREAM_INFORMATION: VIDEO_STREAM_INFORMATION,
+                CMD_REQUEST_VIDEO_STREAM_STATUS: VIDEO_STREAM_STATUS,
+            }.get(command, -1)
+        if wanted == CAMERA_INFORMATION:
+            return mavlink.MAV_RESULT_ACCEPTED, [self.camera_information(time_boot_ms)]
+        if wanted == CAMERA_SETTINGS:
+            return mavlink.MAV_RESULT_ACCEPTED, [
+                mavlink.MAVLink_camera_settings_message(
+                    time_boot_ms, mavlink.CAMERA_MODE_VIDEO, math.nan, math.nan, 0
+                )
+            ]
+        if wanted == VIDEO_STREAM_INFORMATION:
+            return mavlink.MAV_RESULT_ACCEPTED, [self.video_stream_information()]
+        if wanted == VIDEO_STREAM_STATUS:
+            return mavlink.MAV_RESULT_ACCEPTED, [self.video_stream_status()]
+        return mavlink.MAV_RESULT_UNSUPPORTED, []
+
+    def camera_information(self, time_boot_ms: int) -> mavlink.MAVLink_camera_information_message:
+        w, h = self.config.resolution_px
+        flags = mavlink.CAMERA_CAP_FLAGS_HAS_VIDEO_STREAM | mavlink.CAMERA_CAP_FLAGS_CAPTURE_VIDEO
+        return mavlink.MAVLink_camera_information_message(
+            time_boot_ms,
+            _bytes32("pfcbg-uav"),
+            _bytes32("sim_camera"),
+            0,
+            math.nan,  # focal length unknown
+            math.nan,
+            math.nan,
+            w,
+            h,
+            0,
+            flags,
+            0,
+            b"",
+            0,
+            0,
+        )
+
+    def video_stream_information(self) -> mavlink.MAVLink_video_stream_information_message:
+        c = self.config
+        w, h = c.resolution_px
+        return mavlink.MAVLink_video_stream_information_message(
+            1,  # stream id
+            1,  # count
+            c.stream_type,
+            mavlink.VIDEO_STREAM_STATUS_FLAGS_RUNNING,
+            c.framerate_hz,
+            w,
+            h,
+            c.bitrate_bps,
+            0,
+            round(c.hfov_deg),
+            c.name.encode("ascii", errors="replace")[:32],
+            c.stream_uri.encode("ascii"),
+            mavlink.VIDEO_STREAM_ENCODING_H264,
+            0,
+        )
+
+    def video_stream_status(self) -> mavlink.MAVLink_video_stream_status_message:
+        c = self.config
+        w, h = c.resolution_px
+        return mavlink.MAVLink_video_stream_status_message(
+            1,
+            mavlink.VIDEO_STREAM_STATUS_FLAGS_RUNNING,
+            c.framerate_hz,
+            w,
+            h,
+            c.bitrate_bps,
+            0,
+            round(c.hfov_deg),
+            0,
+        )

@@ -1,0 +1,129 @@
+"""``m100-sitl``: run one simulated vehicle until SIGINT or SIGTERM."""
+
+import argparse
+import asyncio
+import logging
+import signal
+import sys
+from pathlib import Path
+
+from aircraft.errors import AircraftError
+from aircraft.sitl.camera_component import CameraConfig
+from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint
+from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+
+log = logging.getLogger("m100-sitl")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="m100-sitl",
+        description="A PX4-compatible MAVLink SITL of a Matrice 100-class quadrotor (JSBSim).",
+    )
+    p.add_argument(
+        "-i",
+        "--instance",
+        type=int,
+        default=0,
+        help="instance N: ports +N and system id 1+N (default 0)",
+    )
+    p.add_argument(
+        "--home",
+        type=float,
+        nargs=3,
+        metavar=("LAT_DEG", "LON_DEG", "ALT_M"),
+        default=(DEFAULT_HOME.lat_deg, DEFAULT_HOME.lon_deg, DEFAULT_HOME.alt_amsl_m),
+        help="home latitude, longitude (deg) and altitude AMSL (m)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    p.add_argument(
+        "--speed-factor",
+        type=float,
+        default=1.0,
+        help="simulated seconds per wall second, 0.05..100 (default 1)",
+    )
+    p.add_argument("--scene", type=Path, default=None, help="sim_camera scene file (.toml)")
+    p.add_argument(
+        "--camera-uri",
+        default=None,
+        help="video stream URI the camera component advertises (enables it)",
+    )
+    p.add_argument("--log-dir", type=Path, default=None, help="write a .tlog here")
+    p.add_argument("--bind", default="127.0.0.1", help="local address to bind (default loopback)")
+    p.add_argument("--remote", default="127.0.0.1", help="address to transmit to first")
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a parameter at start (repeatable)",
+    )
+    p.add_argument("-v", "--verbose", action="store_true")
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> SitlConfig:
+    overrides: dict[str, float] = {}
+    for item in args.param:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise AircraftError(f"--param needs NAME=VALUE, got {item!r}")
+        overrides[name.strip().upper()] = float(value)
+    camera = None
+    if args.camera_uri is not None or args.scene is not None:
+        uri = args.camera_uri or f"udp://127.0.0.1:{5600 + args.instance}"
+        camera = CameraConfig(stream_uri=uri)
+    return SitlConfig(
+        instance=args.instance,
+        ports=SitlPorts.for_instance(args.instance),
+        bind_host=args.bind,
+        remote_host=args.remote,
+        home=GeoPoint(*args.home),
+        seed=args.seed,
+        speed_factor=args.speed_factor,
+        log_dir=args.log_dir,
+        scene_path=args.scene,
+        camera=camera,
+        param_overrides=overrides,
+    )
+
+
+async def run(config: SitlConfig) -> None:
+    vehicle = SitlVehicle(config)
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, stop.set)
+    await vehicle.start()
+    try:
+        ports = config.resolved_ports
+        print(
+            f"m100-sitl {config.sys_id}: API udp {vehicle.api_address[1]} -> "
+            f"{config.remote_host}:{ports.api_remote}, GCS udp {vehicle.gcs_address[1]} -> "
+            f"{config.remote_host}:{ports.gcs_remote}, speed x{config.speed_factor:g}"
+            + (f", tlog {vehicle.tlog_path}" if vehicle.tlog_path else ""),
+            flush=True,
+        )
+        await stop.wait()
+    finally:
+        await vehicle.stop()
+        print("m100-sitl: stopped", flush=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO,
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        config = config_from_args(args)
+        asyncio.run(run(config))
+    except (AircraftError, ValueError) as exc:
+        print(f"m100-sitl: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

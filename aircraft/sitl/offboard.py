@@ -1,0 +1,189 @@
+"""Offboard setpoint messages -> aircraft.setpoints, with MAVLink's type_mask semantics.
+
+SET_POSITION_TARGET_LOCAL_NED / _GLOBAL_INT ``type_mask`` bits (POSITION_TARGET_TYPEMASK)
+mark fields to IGNORE: 1 x, 2 y, 4 z, 8 vx, 16 vy, 32 vz, 64/128/256 acceleration,
+512 force, 1024 yaw, 2048 yaw rate. MAVSDK's set_velocity_ned sends 0x09C7 (velocity and
+yaw) in MAV_FRAME_LOCAL_NED; set_velocity_body 0x05C7 (velocity and yaw rate) in
+MAV_FRAME_BODY_NED; set_position_ned 0x09F8 (position and yaw) in LOCAL_NED.
+Yaw and yaw rate are radians and rad/s, yaw 0 north, positive east (clockwise from above).
+"""
+
+import math
+from dataclasses import dataclass
+
+from aircraft.errors import SetpointError
+from aircraft.frames import Frd, Ned
+from aircraft.setpoints import PositionNed, Setpoint, VelocityBody, VelocityNed
+from aircraft.sitl.errors import SetpointDecodeError
+from aircraft.sitl.geo import LocalFrame
+
+IGNORE_POS = 0x007
+IGNORE_VEL = 0x038
+IGNORE_ACC = 0x1C0
+IGNORE_FORCE = 0x200
+IGNORE_YAW = 0x400
+IGNORE_YAW_RATE = 0x800
+
+# MAV_FRAME values.
+FRAME_GLOBAL = 0
+FRAME_LOCAL_NED = 1
+FRAME_GLOBAL_RELATIVE_ALT = 3
+FRAME_GLOBAL_INT = 5
+FRAME_GLOBAL_RELATIVE_ALT_INT = 6
+FRAME_LOCAL_OFFSET_NED = 7
+FRAME_BODY_NED = 8
+FRAME_BODY_OFFSET_NED = 9
+FRAME_GLOBAL_TERRAIN_ALT = 10
+FRAME_GLOBAL_TERRAIN_ALT_INT = 11
+
+MAX_OFFSET_M = 10_000.0
+MAX_SPEED_MPS = 100.0
+MAX_YAW_RATE_RADPS = 20.0
+
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    """Where the vehicle is, for setpoints relative to it."""
+
+    pos_ned_m: Ned
+    yaw_rad: float
+
+
+@dataclass(frozen=True, slots=True)
+class TargetFields:
+    """The fields common to both SET_POSITION_TARGET_* messages (SI units, NED)."""
+
+    type_mask: int
+    pos: tuple[float, float, float]  # metres (local) or already converted to local NED
+    vel: tuple[float, float, float]  # m/s, in the message's frame
+    yaw_rad: float
+    yaw_rate_radps: float
+
+
+def _used(type_mask: int, bits: int) -> str:
+    """'all', 'none' or 'some' of the fields under ``bits`` are used."""
+    ignored = type_mask & bits
+    if ignored == 0:
+        return "all"
+    if ignored == bits:
+        return "none"
+    return "some"
+
+
+def _check(values: tuple[float, ...], limit: float, what: str) -> None:
+    for v in values:
+        if not math.isfinite(v):
+            raise SetpointDecodeError(f"{what} must be finite, got {values}")
+        if abs(v) > limit:
+            raise SetpointDecodeError(f"{what} beyond {limit}: {values}")
+
+
+def _rotate_body_to_ned(forward: float, right: float, yaw_rad: float) -> tuple[float, float]:
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return c * forward - s * right, s * forward + c * right
+
+
+def _rotate_ned_to_body(north: float, east: float, yaw_rad: float) -> tuple[float, float]:
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return c * north + s * east, -s * north + c * east
+
+
+def _wrap_pi(angle_rad: float) -> float:
+    return math.atan2(math.sin(angle_rad), math.cos(angle_rad))
+
+
+def decode_target(fields: TargetFields, frame: int, pose: Pose) -> Setpoint:
+    """The simulator setpoint a SET_POSITION_TARGET_LOCAL_NED asks for.
+
+    ``frame`` is LOCAL_NED, LOCAL_OFFSET_NED, BODY_NED or BODY_OFFSET_NED (positions in
+    the body frames are offsets from the vehicle, rotated by its yaw). Raises
+    SetpointDecodeError for what PX4 would not follow either.
+    """
+    mask = fields.type_mask
+    if frame not in (
+        FRAME_LOCAL_NED,
+        FRAME_LOCAL_OFFSET_NED,
+        FRAME_BODY_NED,
+        FRAME_BODY_OFFSET_NED,
+    ):
+        raise SetpointDecodeError(f"unsupported coordinate frame {frame}")
+    pos_use, vel_use = _used(mask, IGNORE_POS), _used(mask, IGNORE_VEL)
+    if "some" in (pos_use, vel_use):
+        raise SetpointDecodeError(f"partial position/velocity in type_mask 0x{mask:04X}")
+    yaw_used = not mask & IGNORE_YAW
+    rate_used = not mask & IGNORE_YAW_RATE
+    if yaw_used:
+        _check((fields.yaw_rad,), 4 * math.pi, "yaw")
+    if rate_used:
+        _check((fields.yaw_rate_radps,), MAX_YAW_RATE_RADPS, "yaw rate")
+    yaw_rad = _wrap_pi(fields.yaw_rad) if yaw_used else pose.yaw_rad
+    body = frame in (FRAME_BODY_NED, FRAME_BODY_OFFSET_NED)
+    try:
+        if pos_use == "all":
+            _check(fields.pos, MAX_OFFSET_M, "position")
+            x, y, z = fields.pos
+            here = pose.pos_ned_m
+            if frame == FRAME_LOCAL_NED:
+                target = Ned(x, y, z)
+            elif frame == FRAME_LOCAL_OFFSET_NED:
+                target = Ned(here.north + x, here.east + y, here.down + z)
+            else:
+                dn, de = _rotate_body_to_ned(x, y, pose.yaw_rad)
+                target = Ned(here.north + dn, here.east + de, here.down + z)
+            return PositionNed(target, yaw_rad)
+        if vel_use == "all":
+            _check(fields.vel, MAX_SPEED_MPS, "velocity")
+            vx, vy, vz = fields.vel
+            if body:
+                if yaw_used:
+                    vn, ve = _rotate_body_to_ned(vx, vy, pose.yaw_rad)
+                    return VelocityNed(Ned(vn, ve, vz), yaw_rad)
+                rate = fields.yaw_rate_radps if rate_used else 0.0
+                return VelocityBody(Frd(vx, vy, vz), rate)
+            if rate_used and not yaw_used:
+                # NED velocity with a yaw rate: body velocity at the present heading;
+                # clients re-send at 20 Hz, so the track stays on the NED direction.
+                fwd, right = _rotate_ned_to_body(vx, vy, pose.yaw_rad)
+                return VelocityBody(Frd(fwd, right, vz), fields.yaw_rate_radps)
+            return VelocityNed(Ned(vx, vy, vz), yaw_rad)
+    except SetpointError as exc:
+        raise SetpointDecodeError(str(exc)) from exc
+    if _used(mask, IGNORE_ACC) != "none":
+        raise SetpointDecodeError("acceleration setpoints are not supported")
+    raise SetpointDecodeError(f"type_mask 0x{mask:04X} asks for nothing this vehicle follows")
+
+
+def decode_global_target(
+    fields: TargetFields,
+    frame: int,
+    lat_int: int,
+    lon_int: int,
+    alt_m: float,
+    pose: Pose,
+    local: LocalFrame,
+) -> Setpoint:
+    """SET_POSITION_TARGET_GLOBAL_INT: lat/lon in degE7, alt in m (AMSL, or above home for
+    the relative and terrain frames: the ground is flat at home's altitude)."""
+    if frame in (FRAME_GLOBAL, FRAME_GLOBAL_INT):
+        alt_amsl_m = alt_m
+    elif frame in (
+        FRAME_GLOBAL_RELATIVE_ALT,
+        FRAME_GLOBAL_RELATIVE_ALT_INT,
+        FRAME_GLOBAL_TERRAIN_ALT,
+        FRAME_GLOBAL_TERRAIN_ALT_INT,
+    ):
+        alt_amsl_m = local.home.alt_amsl_m + alt_m
+    else:
+        raise SetpointDecodeError(f"unsupported global frame {frame}")
+    pos = fields.pos
+    if _used(fields.type_mask, IGNORE_POS) == "all":
+        lat_deg, lon_deg = lat_int * 1e-7, lon_int * 1e-7
+        _check((lat_deg, lon_deg, alt_amsl_m), 1e6, "global position")
+        if abs(lat_deg) > 90.0 or abs(lon_deg) > 180.0:
+            raise SetpointDecodeError(f"latitude/longitude out of range: {lat_deg}, {lon_deg}")
+        target = local.to_ned(lat_deg, lon_deg, alt_amsl_m)
+        pos = (target.north, target.east, target.down)
+    local_fields = TargetFields(
+        fields.type_mask, pos, fields.vel, fields.yaw_rad, fields.yaw_rate_radps
+    )
+    return decode_target(local_fields, FRAME_LOCAL_NED, pose)

@@ -1,0 +1,302 @@
+"""PX4-named parameters and their MAVLink encoding.
+
+PX4 speaks PARAM_* with MAV_PARAM_TYPE_INT32 (6) and MAV_PARAM_TYPE_REAL32 (9) only.
+Integers travel *byte-wise* in PARAM_VALUE.param_value / PARAM_SET.param_value (a
+float32 field): the int's four little-endian bytes are reinterpreted as a float32, so
+2 is sent as 2.8e-45 (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE).
+Names are at most 16 characters (the PARAM_VALUE.param_id field).
+"""
+
+import math
+import struct
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from enum import IntEnum
+
+from aircraft.sitl.errors import ParamError
+
+PARAM_ID_LEN = 16
+
+
+class ParamType(IntEnum):
+    """MAV_PARAM_TYPE values."""
+
+    UINT8 = 1
+    INT8 = 2
+    UINT16 = 3
+    INT16 = 4
+    UINT32 = 5
+    INT32 = 6
+    UINT64 = 7
+    INT64 = 8
+    REAL32 = 9
+    REAL64 = 10
+
+
+# struct formats of the integer types that fit byte-wise in a float32 field.
+_INT_FORMATS = {
+    ParamType.UINT8: "<B",
+    ParamType.INT8: "<b",
+    ParamType.UINT16: "<H",
+    ParamType.INT16: "<h",
+    ParamType.UINT32: "<I",
+    ParamType.INT32: "<i",
+}
+
+
+def encode_param_value(value: float | int, param_type: ParamType) -> float:
+    """The float32 field value that carries ``value`` of ``param_type``."""
+    if param_type == ParamType.REAL32:
+        return float(value)
+    fmt = _INT_FORMATS.get(param_type)
+    if fmt is None:
+        raise ParamError(f"parameter type {param_type!r} does not fit a float32 field")
+    try:
+        raw = struct.pack(fmt, int(value)).ljust(4, b"\0")
+    except struct.error as exc:
+        raise ParamError(f"{value!r} does not fit {param_type.name}") from exc
+    return struct.unpack("<f", raw)[0]
+
+
+def decode_param_value(field: float, param_type: int) -> float | int:
+    """The value a float32 field carries for ``param_type`` (int types are byte-wise)."""
+    try:
+        ptype = ParamType(param_type)
+    except ValueError as exc:
+        raise ParamError(f"unknown MAV_PARAM_TYPE {param_type}") from exc
+    if ptype == ParamType.REAL32:
+        return float(field)
+    fmt = _INT_FORMATS.get(ptype)
+    if fmt is None:
+        raise ParamError(f"parameter type {ptype.name} does not fit a float32 field")
+    raw = struct.pack("<f", field)
+    return struct.unpack(fmt, raw[: struct.calcsize(fmt)])[0]
+
+
+def param_id_to_str(param_id: str | bytes) -> str:
+    """PARAM_*.param_id as text: NUL-terminated unless all 16 bytes are used."""
+    if isinstance(param_id, bytes):
+        param_id = param_id.decode("ascii", errors="replace")
+    return param_id.split("\0", 1)[0][:PARAM_ID_LEN]
+
+
+def _f32(value: float) -> float:
+    """``value`` rounded to the nearest float32 (what a PARAM_* field carries)."""
+    try:
+        return struct.unpack("<f", struct.pack("<f", value))[0]
+    except OverflowError as exc:
+        raise ParamError(f"{value!r} does not fit a float32") from exc
+
+
+@dataclass(frozen=True, slots=True)
+class ParamSpec:
+    name: str
+    param_type: ParamType  # INT32 or REAL32, as PX4
+    default: float | int
+    min_value: float | int
+    max_value: float | int
+    description: str
+    read_only: bool = False
+
+    def __post_init__(self) -> None:
+        if not (0 < len(self.name) <= PARAM_ID_LEN and self.name.isascii()):
+            raise ParamError(f"bad parameter name {self.name!r}")
+        if self.param_type not in (ParamType.INT32, ParamType.REAL32):
+            raise ParamError(f"{self.name}: PX4 parameters are INT32 or REAL32")
+        if not (self.min_value <= self.default <= self.max_value):
+            raise ParamError(f"{self.name}: default {self.default} outside its range")
+
+    def coerce(self, value: float | int) -> float | int:
+        """``value`` as this parameter's type, or ParamError if it is not finite or in range."""
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParamError(f"{self.name}: value must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ParamError(f"{self.name}: value must be finite, got {value!r}")
+        if self.param_type == ParamType.INT32:
+            if value != int(value):
+                raise ParamError(f"{self.name}: integer parameter, got {value!r}")
+            value = int(value)
+        else:
+            # Store what a float32 field can carry, so the echo compares equal.
+            value = _f32(float(value))
+        lo, hi = self.min_value, self.max_value
+        if self.param_type == ParamType.REAL32:
+            lo, hi = _f32(float(lo)), _f32(float(hi))
+        if not (lo <= value <= hi):
+            raise ParamError(f"{self.name}: {value} outside [{self.min_value}, {self.max_value}]")
+        return value
+
+
+@dataclass(frozen=True, slots=True)
+class ParamChange:
+    name: str
+    old_value: float | int
+    new_value: float | int
+
+
+class ParamStore:
+    """An ordered set of parameters (the index is the PARAM_VALUE.param_index).
+
+    Thread-safe enough for one writer: values are replaced, never mutated in place.
+    ``on_change`` listeners run synchronously after a successful set; a listener that
+    raises ParamError rolls the change back.
+    """
+
+    def __init__(self, specs: Iterable[ParamSpec]) -> None:
+        self._specs: dict[str, ParamSpec] = {}
+        for spec in specs:
+            if spec.name in self._specs:
+                raise ParamError(f"duplicate parameter {spec.name}")
+            self._specs[spec.name] = spec
+        self._names = list(self._specs)
+        self._values: dict[str, float | int] = {
+            n: s.coerce(s.default) for n, s in self._specs.items()
+        }
+        self._listeners: list[Callable[[ParamChange], None]] = []
+
+    def add(self, spec: ParamSpec) -> None:
+        """Append a parameter (its index is the next one)."""
+        if spec.name in self._specs:
+            raise ParamError(f"duplicate parameter {spec.name}")
+        self._specs[spec.name] = spec
+        self._names.append(spec.name)
+        self._values[spec.name] = spec.coerce(spec.default)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._specs
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._names)
+
+    def spec(self, name: str) -> ParamSpec:
+        try:
+            return self._specs[name]
+        except KeyError:
+            raise ParamError(f"unknown parameter {name!r}") from None
+
+    def index_of(self, name: str) -> int:
+        self.spec(name)
+        return self._names.index(name)
+
+    def name_at(self, index: int) -> str:
+        if not 0 <= index < len(self._names):
+            raise ParamError(f"parameter index {index} out of range 0..{len(self._names) - 1}")
+        return self._names[index]
+
+    def get(self, name: str) -> float | int:
+        self.spec(name)
+        return self._values[name]
+
+    def get_float(self, name: str) -> float:
+        return float(self.get(name))
+
+    def add_listener(self, listener: Callable[[ParamChange], None]) -> None:
+        self._listeners.append(listener)
+
+    def set(self, name: str, value: float | int, *, force: bool = False) -> ParamChange:
+        """Set a parameter (ParamError if unknown, read-only, not finite or out of range)."""
+        spec = self.spec(name)
+        if spec.read_only and not force:
+            raise ParamError(f"{name} is read-only")
+        new_value = spec.coerce(value)
+        change = ParamChange(name, self._values[name], new_value)
+        self._values[name] = new_value
+        try:
+            for listener in self._listeners:
+                listener(change)
+        except ParamError:
+            self._values[name] = change.old_value
+            raise
+        return change
+
+    def set_encoded(self, name: str, field: float, param_type: int) -> ParamChange:
+        """Set from a PARAM_SET (value decoded by the sender's declared type)."""
+        return self.set(name, decode_param_value(field, param_type))
+
+    def encoded(self, name: str) -> tuple[float, ParamType]:
+        """(param_value field, param_type) for a PARAM_VALUE."""
+        spec = self.spec(name)
+        return encode_param_value(self._values[name], spec.param_type), spec.param_type
+
+
+def _f(name: str, default: float, lo: float, hi: float, doc: str, **kw: bool) -> ParamSpec:
+    return ParamSpec(name, ParamType.REAL32, default, lo, hi, doc, **kw)
+
+
+def _i(name: str, default: int, lo: int, hi: int, doc: str, **kw: bool) -> ParamSpec:
+    return ParamSpec(name, ParamType.INT32, default, lo, hi, doc, **kw)
+
+
+def commander_param_specs(sys_id: int) -> list[ParamSpec]:
+    """The mode/failsafe parameters, PX4 names and units (PX4's defaults unless noted)."""
+    return [
+        _i("MAV_SYS_ID", sys_id, 1, 254, "system id (set by -i; read-only here)", read_only=True),
+        _i("SYS_AUTOSTART", 4001, 0, 9999999, "airframe (4001: generic quadrotor)", read_only=True),
+        _f("MIS_TAKEOFF_ALT", 2.5, 0.5, 100.0, "takeoff altitude above home, m"),
+        _f("RTL_RETURN_ALT", 10.0, 1.0, 150.0, "RTL return altitude above home, m (PX4: 60)"),
+        _f("RTL_MIN_DIST", 1.0, 0.0, 100.0, "within this horizontal distance RTL lands at once, m"),
+        _f("COM_DISARM_LAND", 2.0, -1.0, 20.0, "auto-disarm after landing, s (<0 off)"),
+        _f(
+            "COM_DISARM_PRFLT", 10.0, -1.0, 20.0, "disarm if not taken off after arming, s (<0 off)"
+        ),
+        _f("COM_OF_LOSS_T", 1.0, 0.0, 60.0, "offboard setpoint loss timeout (wall clock), s"),
+        _f(
+            "SIM_OBL_LAND_T",
+            5.0,
+            0.0,
+            600.0,
+            "SITL: after an offboard-loss HOLD, LAND if no one takes over, s (wall)",
+        ),
+        _i("COM_DL_LOSS_T", 10, 5, 300, "GCS heartbeat loss timeout (wall clock), s"),
+        _i("NAV_DLL_ACT", 2, 0, 3, "GCS link loss action: 0 none, 1 hold, 2 RTL, 3 land"),
+        _i("COM_LOW_BAT_ACT", 3, 0, 3, "0 warn only; 3 RTL at low, LAND at critical"),
+        _f("BAT_LOW_THR", 0.15, 0.0, 1.0, "low battery: remaining fraction"),
+        _f("BAT_CRIT_THR", 0.07, 0.0, 1.0, "critical battery: remaining fraction"),
+        _f("FD_FAIL_R", 60.0, 10.0, 180.0, "crash if |roll| exceeds, deg"),
+        _f("FD_FAIL_P", 60.0, 10.0, 180.0, "crash if |pitch| exceeds, deg"),
+        _f("NAV_ACC_RAD", 1.0, 0.05, 50.0, "acceptance radius for RTL / reposition, m"),
+    ]
+
+
+# PX4 parameter -> aircraft.controller.ControllerConfig field, (min, max). The units are
+# PX4's (m/s, deg, deg/s, 1/s); MC_ROLL_P and MC_ROLLRATE_* act on roll and pitch.
+CONTROLLER_PARAMS: dict[str, tuple[str, float, float]] = {
+    "MPC_XY_VEL_MAX": ("xy_vel_max_mps", 0.1, 30.0),
+    "MPC_Z_VEL_MAX_UP": ("z_vel_max_up_mps", 0.1, 10.0),
+    "MPC_Z_VEL_MAX_DN": ("z_vel_max_dn_mps", 0.1, 10.0),
+    "MPC_TILTMAX_AIR": ("tilt_max_deg", 1.0, 80.0),
+    "MC_YAWRATE_MAX": ("yaw_rate_max_degps", 1.0, 1000.0),
+    "MPC_TKO_SPEED": ("takeoff_speed_mps", 0.1, 10.0),
+    "MPC_LAND_SPEED": ("land_speed_mps", 0.1, 10.0),
+    "MPC_XY_P": ("pos_xy_p_per_s", 0.0, 10.0),
+    "MPC_Z_P": ("pos_z_p_per_s", 0.0, 10.0),
+    "MPC_XY_VEL_P_ACC": ("vel_xy_p_per_s", 0.0, 20.0),
+    "MPC_XY_VEL_I_ACC": ("vel_xy_i_per_s2", 0.0, 20.0),
+    "MPC_Z_VEL_P_ACC": ("vel_z_p_per_s", 0.0, 20.0),
+    "MPC_Z_VEL_I_ACC": ("vel_z_i_per_s2", 0.0, 20.0),
+    "MPC_THR_HOVER": ("hover_thrust_norm", 0.05, 0.85),
+    "MPC_THR_MIN": ("idle_thrust_norm", 0.0, 0.5),
+    "MC_ROLL_P": ("att_rp_p_per_s", 0.1, 30.0),
+    "MC_YAW_P": ("yaw_p_per_s", 0.0, 30.0),
+    "MC_ROLLRATE_P": ("rate_rp_p", 0.0001, 2.0),
+    "MC_ROLLRATE_I": ("rate_rp_i", 0.0, 5.0),
+    "MC_ROLLRATE_D": ("rate_rp_d", 0.0, 0.5),
+    "MC_YAWRATE_P": ("rate_yaw_p", 0.0001, 5.0),
+    "MC_YAWRATE_I": ("rate_yaw_i", 0.0, 5.0),
+}
+
+
+def controller_param_specs(controller_config: object) -> list[ParamSpec]:
+    """REAL32 parameters for the controller fields that ``controller_config`` has."""
+    specs = []
+    for name, (field_name, lo, hi) in CONTROLLER_PARAMS.items():
+        if not hasattr(controller_config, field_name):
+            continue
+        value = float(getattr(controller_config, field_name))
+        value = min(max(value, lo), hi)
+        specs.append(_f(name, value, lo, hi, f"controller {field_name}"))
+    return specs

@@ -1,0 +1,199 @@
+"""The physics thread: the only thread that touches the Simulator.
+
+It steps the simulator in fixed chunks of simulated time and paces them against the
+wall clock by the speed factor (sim seconds per wall second). Between chunks it runs
+requests (closures) queued by the event loop, at once, so a command is answered within
+one chunk's compute time whatever the speed factor. If the machine cannot keep up, the
+pacing anchor is moved (the sim slows down) instead of bursting to catch up.
+"""
+
+import concurrent.futures
+import logging
+import math
+import queue
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from aircraft.sitl.errors import SitlConfigError
+
+log = logging.getLogger(__name__)
+
+MIN_SPEED_FACTOR = 0.05
+MAX_SPEED_FACTOR = 100.0
+# Behind the wall-clock schedule by more than this, re-anchor instead of catching up (s).
+MAX_LAG_WALL_S = 0.25
+
+
+def check_speed_factor(speed_factor: float) -> float:
+    if not (math.isfinite(speed_factor) and MIN_SPEED_FACTOR <= speed_factor <= MAX_SPEED_FACTOR):
+        raise SitlConfigError(
+            f"speed factor must be in [{MIN_SPEED_FACTOR}, {MAX_SPEED_FACTOR}], got {speed_factor}"
+        )
+    return float(speed_factor)
+
+
+@dataclass(frozen=True, slots=True)
+class PacingStats:
+    sim_s: float  # simulated time since start
+    wall_s: float  # wall time since start
+    chunks: int
+    reanchors: int  # times the sim fell behind and slowed down
+    step_errors: int
+
+
+class PhysicsRunner:
+    """Owns a thread that builds the world (``setup``), then repeatedly calls ``step``.
+
+    ``setup()`` runs in the thread and returns the per-chunk callable ``step(wall_s)``
+    that advances the simulation by ``chunk_s`` of simulated time and returns the new
+    simulated time. Requests are callables run in the thread between chunks.
+    """
+
+    def __init__(
+        self,
+        setup: Callable[[], Callable[[float], float]],
+        *,
+        chunk_s: float,
+        speed_factor: float,
+        teardown: Callable[[], None] | None = None,
+    ) -> None:
+        if not (math.isfinite(chunk_s) and 0.0 < chunk_s <= 0.1):
+            raise SitlConfigError(f"chunk must be in (0, 0.1] s, got {chunk_s}")
+        self._setup = setup
+        self._teardown = teardown
+        self.chunk_s = chunk_s
+        self._speed_factor = check_speed_factor(speed_factor)
+        self._requests: queue.SimpleQueue[tuple[Callable[[], Any], concurrent.futures.Future]] = (
+            queue.SimpleQueue()
+        )
+        self._stop = threading.Event()
+        self._ready = threading.Event()
+        self._setup_error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        self._sim_s = 0.0
+        self._start_wall_s = 0.0
+        self._chunks = 0
+        self._reanchors = 0
+        self._step_errors = 0
+        self._reanchor_requested = False
+
+    # ----- control from other threads ---------------------------------------------------
+
+    def start(self, timeout_s: float = 30.0) -> None:
+        self._thread = threading.Thread(target=self._run, name="sitl-physics", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(timeout_s):
+            self.stop()
+            raise SitlConfigError(f"simulator did not start within {timeout_s} s")
+        if self._setup_error is not None:
+            self.join(timeout_s)
+            raise SitlConfigError(f"simulator failed to start: {self._setup_error}") from (
+                self._setup_error
+            )
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._requests.put((lambda: None, concurrent.futures.Future()))  # wake the thread
+
+    def join(self, timeout_s: float = 10.0) -> None:
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+    @property
+    def alive(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    @property
+    def speed_factor(self) -> float:
+        return self._speed_factor
+
+    def set_speed_factor(self, speed_factor: float) -> None:
+        self._speed_factor = check_speed_factor(speed_factor)
+        self._reanchor_requested = True
+
+    def submit(self, fn: Callable[[], Any]) -> concurrent.futures.Future:
+        """Run ``fn`` in the physics thread between chunks; its result or error in the future."""
+        fut: concurrent.futures.Future = concurrent.futures.Future()
+        if self._stop.is_set():
+            fut.set_exception(SitlConfigError("physics runner stopped"))
+            return fut
+        self._requests.put((fn, fut))
+        return fut
+
+    def stats(self) -> PacingStats:
+        wall_s = time.monotonic() - self._start_wall_s if self._start_wall_s else 0.0
+        return PacingStats(self._sim_s, wall_s, self._chunks, self._reanchors, self._step_errors)
+
+    # ----- the thread ------------------------------------------------------------------
+
+    def _run_request(self, fn: Callable[[], Any], fut: concurrent.futures.Future) -> None:
+        if not fut.set_running_or_notify_cancel():
+            return
+        try:
+            fut.set_result(fn())
+        except Exception as exc:  # delivered to the requester, never kills the thread
+            fut.set_exception(exc)
+
+    def _drain(self, until_wall_s: float | None) -> None:
+        """Run queued requests; with a deadline, wait for more until then."""
+        while not self._stop.is_set():
+            timeout_s = 0.0 if until_wall_s is None else until_wall_s - time.monotonic()
+            try:
+                if timeout_s <= 0.0:
+                    fn, fut = self._requests.get_nowait()
+                else:
+                    fn, fut = self._requests.get(timeout=timeout_s)
+            except queue.Empty:
+                return
+            self._run_request(fn, fut)
+
+    def _run(self) -> None:
+        try:
+            step = self._setup()
+        except Exception as exc:
+            log.exception("simulator setup failed")
+            self._setup_error = exc
+            self._ready.set()
+            return
+        self._start_wall_s = time.monotonic()
+        self._ready.set()
+        anchor_wall_s = self._start_wall_s
+        anchor_sim_s = self._sim_s
+        try:
+            while not self._stop.is_set():
+                self._drain(None)
+                try:
+                    self._sim_s = step(time.monotonic())
+                except Exception:
+                    self._step_errors += 1
+                    if self._step_errors <= 5 or self._step_errors % 1000 == 0:
+                        log.exception("physics step failed (%d)", self._step_errors)
+                    self._sim_s += self.chunk_s
+                self._chunks += 1
+                now_s = time.monotonic()
+                if self._reanchor_requested:
+                    self._reanchor_requested = False
+                    anchor_wall_s, anchor_sim_s = now_s, self._sim_s
+                target_s = anchor_wall_s + (self._sim_s - anchor_sim_s) / self._speed_factor
+                if now_s - target_s > MAX_LAG_WALL_S:
+                    self._reanchors += 1
+                    anchor_wall_s, anchor_sim_s = now_s, self._sim_s
+                    target_s = now_s
+                self._drain(target_s)
+        finally:
+            # Fail what is still queued so no requester waits forever.
+            while True:
+                try:
+                    _, fut = self._requests.get_nowait()
+                except queue.Empty:
+                    break
+                if fut.set_running_or_notify_cancel():
+                    fut.set_exception(SitlConfigError("physics runner stopped"))
+            if self._teardown is not None:
+                try:
+                    self._teardown()
+                except Exception:
+                    log.exception("simulator teardown failed")
