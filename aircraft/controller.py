@@ -40,9 +40,11 @@ class ControllerConfig:
     pos_z_p_per_s: float = 1.0  # MPC_Z_P
     # velocity loop: acceleration per velocity error (and its integral)
     vel_xy_p_per_s: float = 3.0  # MPC_XY_VEL_P_ACC
-    vel_xy_i_per_s2: float = 1.0  # MPC_XY_VEL_I_ACC
+    vel_xy_i_per_s2: float = 0.5  # MPC_XY_VEL_I_ACC
     vel_z_p_per_s: float = 4.0  # MPC_Z_VEL_P_ACC
     vel_z_i_per_s2: float = 2.0  # MPC_Z_VEL_I_ACC
+    z_acc_max_up_mps2: float = 4.0  # MPC_ACC_UP_MAX
+    z_acc_max_dn_mps2: float = 3.0  # MPC_ACC_DOWN_MAX
     # thrust
     hover_thrust_norm: float = 0.25  # MPC_THR_HOVER (the simulator sets it from the mass)
     idle_thrust_norm: float = 0.02  # MPC_THR_MIN, armed on the ground
@@ -71,6 +73,8 @@ class ControllerConfig:
             "yaw_rate_max_degps",
             "takeoff_speed_mps",
             "land_speed_mps",
+            "z_acc_max_up_mps2",
+            "z_acc_max_dn_mps2",
             "hover_thrust_norm",
             "att_rp_p_per_s",
             "rate_rp_p",
@@ -237,6 +241,8 @@ class OuterLoop:
         an = cfg.vel_xy_p_per_s * en + self._i_acc_n
         ae = cfg.vel_xy_p_per_s * ee + self._i_acc_e
         ad = cfg.vel_z_p_per_s * ed + self._i_acc_d
+        saturated_z = not -cfg.z_acc_max_up_mps2 <= ad <= cfg.z_acc_max_dn_mps2
+        ad = min(max(ad, -cfg.z_acc_max_up_mps2), cfg.z_acc_max_dn_mps2)
 
         # thrust per unit mass the rotors must give: f = a - g (NED), upward at least 10 % g
         fn, fe = an, ae
@@ -249,13 +255,14 @@ class OuterLoop:
         if saturated_xy:
             k = fh_max / fh
             fn, fe = fn * k, fe * k
-        # integrate (held on the ground; no horizontal wind-up while tilt-limited)
+        # integrate (held on the ground; no wind-up while limited)
         dt = self._dt_s
         if not on_ground:
             if not saturated_xy:
                 self._i_acc_n += cfg.vel_xy_i_per_s2 * en * dt
                 self._i_acc_e += cfg.vel_xy_i_per_s2 * ee * dt
-            self._i_acc_d += cfg.vel_z_i_per_s2 * ed * dt
+            if not saturated_z:
+                self._i_acc_d += cfg.vel_z_i_per_s2 * ed * dt
             lim = 0.5 * G_MPS2
             self._i_acc_n = min(max(self._i_acc_n, -lim), lim)
             self._i_acc_e = min(max(self._i_acc_e, -lim), lim)

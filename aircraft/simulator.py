@@ -94,6 +94,18 @@ class SimConfig:
             raise ConfigError("SimConfig.controller must be a ControllerConfig")
 
 
+def _write_wind(io: P.PropertyIO, wind: Wind) -> None:
+    io.write(P.WIND_NORTH_MPS, float(wind.vel_ned_mps[0]))
+    io.write(P.WIND_EAST_MPS, float(wind.vel_ned_mps[1]))
+    io.write(P.WIND_DOWN_MPS, float(wind.vel_ned_mps[2]))
+    if wind.turbulence_20ft_mps > 0.0:
+        io.write(P.TURB_TYPE, 3.0)  # Milspec, Dryden form
+        io.write(P.TURB_WIND_20FT_MPS, float(wind.turbulence_20ft_mps))
+        io.write(P.TURB_SEVERITY, 3.0)  # only used above 2000 ft
+    else:
+        io.write(P.TURB_TYPE, 0.0)
+
+
 def hover_thrust_norm(mass_kg: float) -> float:
     """MPC_THR_HOVER for this model at a take-off mass, at full battery voltage."""
     return mass_kg * G_MPS2 / (4.0 * THRUST_PER_NORM_N)
@@ -159,16 +171,8 @@ class Simulator:
         io.write(P.IC_PITCH_RAD, 0.0)
         for prop in (P.IC_U_MPS, P.IC_V_MPS, P.IC_W_MPS):
             io.write(prop, 0.0)
-        io.write(P.WIND_NORTH_MPS, float(wind.vel_ned_mps[0]))
-        io.write(P.WIND_EAST_MPS, float(wind.vel_ned_mps[1]))
-        io.write(P.WIND_DOWN_MPS, float(wind.vel_ned_mps[2]))
         io.write(P.TURB_RANDOM_SEED, float(seed))
-        if wind.turbulence_20ft_mps > 0.0:
-            io.write(P.TURB_TYPE, 3.0)  # Milspec, Dryden form
-            io.write(P.TURB_WIND_20FT_MPS, float(wind.turbulence_20ft_mps))
-            io.write(P.TURB_SEVERITY, 3.0)  # only used above 2000 ft
-        else:
-            io.write(P.TURB_TYPE, 0.0)
+        _write_wind(io, wind)
         if not fdm.run_ic():
             raise SimulatorStateError("JSBSim refused the initial conditions")
         self._fdm, self._io, self._seed, self._wind = fdm, io, seed, wind
@@ -204,6 +208,7 @@ class Simulator:
         if not self._armed:
             self._armed = True
             self._loop.set_armed(True)
+            self._state = None
 
     def disarm(self) -> None:
         """Stop the motors now (also in the air: the vehicle falls)."""
@@ -229,6 +234,18 @@ class Simulator:
         self._loop.set_armed(False)
         self._apply(InnerCommand(False, 0.0, 0.0, 0.0, 0.0, False), self._battery_ratio())
         self._state = None
+
+    def set_wind(self, wind: Wind) -> None:
+        """Change the wind from now on (a gust front); the turbulence keeps its seed."""
+        self._require_open()
+        if not isinstance(wind, Wind):
+            raise ConfigError("set_wind needs a Wind")
+        _write_wind(self._io, wind)
+        self._wind = wind
+
+    @property
+    def wind(self) -> Wind:
+        return self._wind
 
     @property
     def crash_reason(self) -> str:
