@@ -41,7 +41,7 @@ class PfcbgConfig:
     # alpha: step of V (Eq. 9). Small on purpose: the bootstrap terms gamma V(s') - V(s)
     # of delta_p grow with V and swamp r(t+1) - r(t) (a few units per step against
     # R_b of hundreds); measured on the toy problem in docs/learners.md.
-    alpha: float = 0.001
+    alpha: float = 0.0001
     beta: float = 0.1  # step of P (Eq. 8); P starts at 0, so the greedy choice ignores it
     gamma: float = 0.9  # scale factor of Eqs. 6-7; < 1 bounds V by max|r| / (1 - gamma)
     signal: RewardSignal = RewardSignal.CONTINUOUS

@@ -132,6 +132,7 @@ class TrainingRecord:
     visits: dict[Hashable, int] = field(default_factory=dict)  # decisions taken per state
     # per state: 1-based visit index after which the greedy set was last NOT all correct
     last_wrong_visit: dict[Hashable, int] = field(default_factory=dict)
+    wrong_choices: dict[Hashable, int] = field(default_factory=dict)  # incorrect actions taken
     actions: list[Action] = field(default_factory=list)
 
     def visits_to_learn(self, state: Hashable) -> int | None:
@@ -163,6 +164,8 @@ def run_episode(
             k = record.visits[s] = record.visits.get(s, 0) + 1
             good = correct_actions(task, s, m)
             if good:
+                if a not in good:
+                    record.wrong_choices[s] = record.wrong_choices.get(s, 0) + 1
                 best = learner.best_actions(s, allowed_actions(task, s), measures=m)
                 if not best <= good:
                     record.last_wrong_visit[s] = k
