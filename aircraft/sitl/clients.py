@@ -1,0 +1,222 @@
+"""Client-side helpers for flying a SitlVehicle: used by the tests and scripts/bench_sitl.py.
+
+- :func:`mavsdk_system`: an unmodified MAVSDK 4 (``mavsdk.asyncio``) connection, destroyed
+  on exit (MAVSDK 4 is an in-process native library: no mavsdk_server process to stop).
+- :class:`GcsMonitor`: a plain pymavlink listener on a ground-station port that records
+  heartbeats (mode, armed, gaps), STATUSTEXTs and message counts, and can send commands.
+"""
+
+import asyncio
+import contextlib
+import itertools
+import math
+import socket
+import time
+from collections import Counter
+from collections.abc import AsyncIterator, Callable
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from aircraft.sitl.links import DatagramDecoder
+from aircraft.sitl.modes import BASE_MODE_SAFETY_ARMED, FlightMode
+
+T = TypeVar("T")
+
+
+def free_udp_port(host: str = "127.0.0.1") -> int:
+    """A UDP port free right now (the caller binds it soon after)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.bind((host, 0))
+        return sock.getsockname()[1]
+
+
+async def first_match(
+    stream: AsyncIterator[T], predicate: Callable[[T], bool], timeout_s: float
+) -> T:
+    """The first item of an async stream that satisfies ``predicate`` (TimeoutError if none)."""
+    async with asyncio.timeout(timeout_s):
+        async for item in stream:
+            if predicate(item):
+                return item
+    raise EOFError("stream ended")
+
+
+@contextlib.asynccontextmanager
+async def mavsdk_system(port: int, timeout_s: float = 10.0) -> AsyncIterator[Any]:
+    """Listen like a PX4 API client (udpin on ``port``) and yield the first autopilot."""
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+
+    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    mav = Mavsdk(config)
+    try:
+        await mav.add_any_connection(f"udpin://127.0.0.1:{port}")
+        system = await mav.first_autopilot(timeout_s=timeout_s)
+        if system is None:
+            raise TimeoutError(f"no autopilot on udp port {port} within {timeout_s} s")
+        yield system
+    finally:
+        mav.destroy()
+
+
+async def wait_healthy(system: Any, timeout_s: float = 10.0) -> None:
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    telemetry = TelemetryAsync(system)
+    await first_match(
+        telemetry.subscribe_health(),
+        lambda h: h.is_global_position_ok and h.is_home_position_ok and h.is_armable,
+        timeout_s,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class HeartbeatSeen:
+    wall_s: float
+    mode: FlightMode | None
+    armed: bool
+    system_id: int
+
+
+class _MonitorProtocol(asyncio.DatagramProtocol):
+    def __init__(self, monitor: "GcsMonitor") -> None:
+        self._monitor = monitor
+
+    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
+        self._monitor._on_datagram(data, addr)
+
+
+class GcsMonitor:
+    """A pymavlink ground station bound to ``port`` (the vehicle transmits to it first)."""
+
+    def __init__(self, port: int, system_id: int = 255, component_id: int = 190) -> None:
+        self.port = port
+        self._mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+        self._decoder = DatagramDecoder()
+        self._transport: asyncio.DatagramTransport | None = None
+        self.vehicle_address: tuple[str, int] | None = None
+        self.heartbeats: list[HeartbeatSeen] = []
+        self.statustexts: list[str] = []
+        self.counts: Counter[str] = Counter()
+        self.first_seen_s: dict[str, float] = {}
+        self.messages: dict[str, Any] = {}  # the last of each type
+        self._waiters: list[tuple[Callable[[Any], bool], asyncio.Future]] = []
+
+    async def start(self) -> "GcsMonitor":
+        loop = asyncio.get_running_loop()
+        self._transport, _ = await loop.create_datagram_endpoint(
+            lambda: _MonitorProtocol(self), local_addr=("127.0.0.1", self.port)
+        )
+        return self
+
+    def close(self) -> None:
+        if self._transport is not None:
+            self._transport.close()
+            self._transport = None
+
+    async def __aenter__(self) -> "GcsMonitor":
+        return await self.start()
+
+    async def __aexit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def _on_datagram(self, data: bytes, addr: tuple[str, int]) -> None:
+        now_s = time.monotonic()
+        for msg in self._decoder.decode(data):
+            kind = msg.get_type()
+            self.counts[kind] += 1
+            self.first_seen_s.setdefault(kind, now_s)
+            self.messages[kind] = msg
+            if kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                self.vehicle_address = addr
+                self.heartbeats.append(
+                    HeartbeatSeen(
+                        now_s,
+                        FlightMode.from_custom_mode(msg.custom_mode),
+                        bool(msg.base_mode & BASE_MODE_SAFETY_ARMED),
+                        msg.get_srcSystem(),
+                    )
+                )
+            elif kind == "STATUSTEXT":
+                text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
+                self.statustexts.append(text)
+            for predicate, fut in list(self._waiters):
+                if not fut.done() and predicate(msg):
+                    fut.set_result(msg)
+
+    async def wait_for(self, predicate: Callable[[Any], bool], timeout_s: float) -> Any:
+        """The next received message that satisfies ``predicate``."""
+        fut: asyncio.Future = asyncio.get_running_loop().create_future()
+        entry = (predicate, fut)
+        self._waiters.append(entry)
+        try:
+            async with asyncio.timeout(timeout_s):
+                return await fut
+        finally:
+            self._waiters.remove(entry)
+
+    async def wait_mode(self, mode: FlightMode, timeout_s: float) -> None:
+        await self.wait_for(
+            lambda m: (
+                m.get_type() == "HEARTBEAT"
+                and m.get_srcComponent() == 1
+                and FlightMode.from_custom_mode(m.custom_mode) == mode
+            ),
+            timeout_s,
+        )
+
+    async def wait_armed(self, armed: bool, timeout_s: float) -> None:
+        await self.wait_for(
+            lambda m: (
+                m.get_type() == "HEARTBEAT"
+                and m.get_srcComponent() == 1
+                and bool(m.base_mode & BASE_MODE_SAFETY_ARMED) == armed
+            ),
+            timeout_s,
+        )
+
+    def max_heartbeat_gap_s(self, since_s: float = -math.inf) -> float:
+        times = [h.wall_s for h in self.heartbeats if h.wall_s >= since_s]
+        if len(times) < 2:
+            return math.inf
+        return max(b - a for a, b in itertools.pairwise(times))
+
+    def send(self, msg: mavlink.MAVLink_message) -> None:
+        if self._transport is None or self.vehicle_address is None:
+            raise ConnectionError("no vehicle heard yet")
+        packet = msg.pack(self._mav)
+        self._mav.seq = (self._mav.seq + 1) % 256
+        self._transport.sendto(bytes(packet), self.vehicle_address)
+
+    def send_raw(self, data: bytes) -> None:
+        if self._transport is not None and self.vehicle_address is not None:
+            self._transport.sendto(data, self.vehicle_address)
+
+    def pack(self, msg: mavlink.MAVLink_message) -> bytes:
+        packet = msg.pack(self._mav)
+        self._mav.seq = (self._mav.seq + 1) % 256
+        return bytes(packet)
+
+    async def command(
+        self,
+        command: int,
+        params: tuple[float, ...] = (),
+        *,
+        target_system: int = 1,
+        target_component: int = 1,
+        timeout_s: float = 3.0,
+    ) -> int:
+        """COMMAND_LONG and its COMMAND_ACK result."""
+        p = [*params, *([math.nan] * (7 - len(params)))]
+        waiter = asyncio.ensure_future(
+            self.wait_for(
+                lambda m: m.get_type() == "COMMAND_ACK" and m.command == command, timeout_s
+            )
+        )
+        await asyncio.sleep(0)
+        self.send(
+            mavlink.MAVLink_command_long_message(target_system, target_component, command, 0, *p)
+        )
+        ack = await waiter
+        return int(ack.result)
