@@ -49,7 +49,7 @@ class ControllerConfig:
     hover_thrust_norm: float = 0.25  # MPC_THR_HOVER (the simulator sets it from the mass)
     idle_thrust_norm: float = 0.02  # MPC_THR_MIN, armed on the ground
     # attitude and yaw
-    att_rp_p_per_s: float = 6.5  # MC_ROLL_P = MC_PITCH_P
+    att_rp_p_per_s: float = 8.0  # MC_ROLL_P = MC_PITCH_P
     yaw_p_per_s: float = 2.8  # MC_YAW_P
     # body rates (normalized torque per rad/s, per rad, per rad/s2), in JSBSim's FCS
     rate_rp_p: float = 0.06  # MC_ROLLRATE_P = MC_PITCHRATE_P
@@ -290,8 +290,8 @@ class OuterLoop:
         if isinstance(sp, PositionNed):
             n, e, d = sp.pos_ned_m
             return (n, e, d, sp.yaw_rad)
-        if isinstance(sp, Takeoff):
-            return (m.pos_n_m, m.pos_e_m, m.pos_d_m - sp.alt_m, m.yaw_rad)
+        if isinstance(sp, Takeoff):  # alt_m above the takeoff point, the NED origin
+            return (m.pos_n_m, m.pos_e_m, -sp.alt_m, m.yaw_rad)
         return (m.pos_n_m, m.pos_e_m, m.pos_d_m, m.yaw_rad)
 
     def _detect_touchdown(self, m: Measurement, dt: float) -> None:

@@ -37,7 +37,8 @@ MOTOR_FULL_VOLTS_V = 25.2  # the motors' maxvolts in DJI_3510.xml
 # measured in hover with this model (docs/aircraft.md); it sets MPC_THR_HOVER from the mass.
 THRUST_PER_NORM_N = 25.9
 SETTLE_S = 0.5  # at reset, the model settles on its gear for this long before time 0
-_HOME_LAT_DEG, _HOME_LON_DEG = 47.397742, 8.545594  # PX4's default SITL home
+# Where the origin (the reset position) is on the Earth: PX4's default SITL home; ground at 0 m MSL.
+HOME_LAT_DEG, HOME_LON_DEG, HOME_ALT_MSL_M = 47.397742, 8.545594, 0.0
 _CALM = Ned(0.0, 0.0, 0.0)
 
 
@@ -162,9 +163,9 @@ class Simulator:
         fdm = load_fdm(cfg.physics_hz)
         io = P.PropertyIO(fdm)
         io.write(P.PAYLOAD_KG, cfg.payload_kg)
-        io.write(P.IC_LAT_DEG, _HOME_LAT_DEG)
-        io.write(P.IC_LON_DEG, _HOME_LON_DEG)
-        io.write(P.IC_TERRAIN_M, 0.0)
+        io.write(P.IC_LAT_DEG, HOME_LAT_DEG)
+        io.write(P.IC_LON_DEG, HOME_LON_DEG)
+        io.write(P.IC_TERRAIN_M, HOME_ALT_MSL_M)
         io.write(P.IC_H_AGL_M, GEAR_HEIGHT_M)
         io.write(P.IC_YAW_RAD, yaw_rad % (2.0 * math.pi))
         io.write(P.IC_ROLL_RAD, 0.0)

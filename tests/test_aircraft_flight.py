@@ -209,3 +209,16 @@ def test_battery_drains_and_sags_in_flight():
     rested = sim.step(10.0).battery
     assert rested.voltage_v > b.voltage_v + 0.5  # recovers when the load goes
     assert rested.used_mah > b.used_mah
+
+
+def test_hover_endurance_is_within_15_percent_of_dji_22_min():
+    sim = Simulator(SimConfig())
+    sim.arm()
+    sim.set_setpoint(Takeoff(alt_m=2.0))
+    s = sim.step(10.0)
+    cutoff_v = sim.config.battery.cells_series * sim.config.battery.cutoff_cell_v
+    while s.battery.remaining_frac > 0.0 and s.battery.voltage_v >= cutoff_v:
+        assert s.time_s < 40.0 * 60.0
+        s = sim.step(5.0)
+    assert abs(s.pos_ned_m.down + 2.0) < 0.1  # it hovered all along
+    assert 22.0 * 0.85 <= s.time_s / 60.0 <= 22.0 * 1.15

@@ -161,7 +161,7 @@
     <property value="0"> fcs/m100/yaw-rate-sp-radps </property>   <!-- Euler yaw rate (d psi / dt) -->
     <property value="1"> fcs/m100/volts-ratio </property>         <!-- battery terminal volts / 25.2 V -->
     <property value="-1"> fcs/m100/integrator-trigger </property> <!-- -1 reset, 0 integrate, 1 hold -->
-    <property value="6.5"> fcs/m100/gain/att-rp-p-per-s </property>
+    <property value="8.0"> fcs/m100/gain/att-rp-p-per-s </property>
     <property value="0.06"> fcs/m100/gain/rate-rp-p </property>
     <property value="0.15"> fcs/m100/gain/rate-rp-i </property>
     <property value="0.001"> fcs/m100/gain/rate-rp-d </property>
@@ -248,13 +248,29 @@
         <input> -accelerations/pdot-rad_sec2 </input>
         <gain> 1.0 </gain>
       </pure_gain>
+      <!-- Conditional integration (anti-windup): the integrator holds while the
+           rate error is large (a manoeuvre, the output likely clipped) and resets
+           while the outer loop asks for it (on the ground, disarmed). -->
+      <fcs_function name="m100-p-int-trigger">
+        <function>
+          <ifthen>
+            <lt> <property> fcs/m100/integrator-trigger </property> <value> -0.5 </value> </lt>
+            <value> -1.0 </value>
+            <ifthen>
+              <gt> <abs> <property> fcs/m100-p-err-radps </property> </abs> <value> 1.0 </value> </gt>
+              <value> 1.0 </value>
+              <value> 0.0 </value>
+            </ifthen>
+          </ifthen>
+        </function>
+      </fcs_function>
       <pid name="m100-p-torque-norm">
         <input> fcs/m100-p-err-radps </input>
         <kp> fcs/m100/gain/rate-rp-p </kp>
         <ki type="rect"> fcs/m100/gain/rate-rp-i </ki>
         <kd> fcs/m100/gain/rate-rp-d </kd>
         <pvdot> fcs/m100-p-dot-neg-radps2 </pvdot>
-        <trigger> fcs/m100/integrator-trigger </trigger>
+        <trigger> fcs/m100-p-int-trigger </trigger>
         <clipto> <min> -0.5 </min> <max> 0.5 </max> </clipto>
       </pid>
       <summer name="m100-q-err-radps">
@@ -265,25 +281,57 @@
         <input> -accelerations/qdot-rad_sec2 </input>
         <gain> 1.0 </gain>
       </pure_gain>
+      <!-- Conditional integration (anti-windup): the integrator holds while the
+           rate error is large (a manoeuvre, the output likely clipped) and resets
+           while the outer loop asks for it (on the ground, disarmed). -->
+      <fcs_function name="m100-q-int-trigger">
+        <function>
+          <ifthen>
+            <lt> <property> fcs/m100/integrator-trigger </property> <value> -0.5 </value> </lt>
+            <value> -1.0 </value>
+            <ifthen>
+              <gt> <abs> <property> fcs/m100-q-err-radps </property> </abs> <value> 1.0 </value> </gt>
+              <value> 1.0 </value>
+              <value> 0.0 </value>
+            </ifthen>
+          </ifthen>
+        </function>
+      </fcs_function>
       <pid name="m100-q-torque-norm">
         <input> fcs/m100-q-err-radps </input>
         <kp> fcs/m100/gain/rate-rp-p </kp>
         <ki type="rect"> fcs/m100/gain/rate-rp-i </ki>
         <kd> fcs/m100/gain/rate-rp-d </kd>
         <pvdot> fcs/m100-q-dot-neg-radps2 </pvdot>
-        <trigger> fcs/m100/integrator-trigger </trigger>
+        <trigger> fcs/m100-q-int-trigger </trigger>
         <clipto> <min> -0.5 </min> <max> 0.5 </max> </clipto>
       </pid>
       <summer name="m100-r-err-radps">
         <input> fcs/m100-r-sp-radps </input>
         <input> -velocities/r-rad_sec </input>
       </summer>
+      <!-- Conditional integration (anti-windup): the integrator holds while the
+           rate error is large (a manoeuvre, the output likely clipped) and resets
+           while the outer loop asks for it (on the ground, disarmed). -->
+      <fcs_function name="m100-r-int-trigger">
+        <function>
+          <ifthen>
+            <lt> <property> fcs/m100/integrator-trigger </property> <value> -0.5 </value> </lt>
+            <value> -1.0 </value>
+            <ifthen>
+              <gt> <abs> <property> fcs/m100-r-err-radps </property> </abs> <value> 0.5 </value> </gt>
+              <value> 1.0 </value>
+              <value> 0.0 </value>
+            </ifthen>
+          </ifthen>
+        </function>
+      </fcs_function>
       <pid name="m100-r-torque-norm">
         <input> fcs/m100-r-err-radps </input>
         <kp> fcs/m100/gain/rate-yaw-p </kp>
         <ki type="rect"> fcs/m100/gain/rate-yaw-i </ki>
-        <trigger> fcs/m100/integrator-trigger </trigger>
-        <clipto> <min> -0.15 </min> <max> 0.15 </max> </clipto>
+        <trigger> fcs/m100-r-int-trigger </trigger>
+        <clipto> <min> -0.2 </min> <max> 0.2 </max> </clipto>
       </pid>
     </channel>
 
