@@ -1,0 +1,74 @@
+"""Render-speed benchmark: mono and stereo 640 x 480 frames/s for each default scene, one core.
+
+Usage: .venv/bin/python scripts/bench_render.py [--frames N] [--seed S]
+Poses sweep sideways and vertically around the decision point with small
+attitude changes, like the decision flights do.
+"""
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import cv2
+import numpy as np
+
+from pfcbg.states import Task
+from sim_camera.camera import PinholeCamera, StereoRig
+from sim_camera.render import Renderer
+from sim_camera.scene import default_scene
+
+
+def poses(n: int, alt_m: float, seed: int):
+    rng = np.random.default_rng(seed)
+    east = rng.uniform(-2.5, 2.5, n)
+    down = -alt_m + rng.uniform(-0.5, 0.5, n)
+    north = rng.uniform(-0.3, 0.3, n)
+    att = rng.normal(0.0, 0.03, (n, 3))
+    return [((north[i], east[i], down[i]), tuple(att[i])) for i in range(n)]
+
+
+def rate(fn, items) -> float:
+    for p in items[:20]:  # warm up the caches
+        fn(p)
+    t0 = time.perf_counter()
+    for p in items:
+        fn(p)
+    return len(items) / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--frames", type=int, default=2000)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    cv2.setNumThreads(1)
+    cam = PinholeCamera()
+    rig = StereoRig(cam)
+    print(
+        f"OpenCV {cv2.__version__}, numpy {np.__version__}, one thread, {cam.width_px}x{cam.height_px}"
+    )
+    print(
+        f"{'scene':10s} {'mono fps':>10s} {'mono+gt fps':>12s} {'stereo fps':>11s} {'stereo+gt fps':>14s}"
+    )
+    for task in Task:
+        scene = default_scene(task, args.seed)
+        r = Renderer(scene, cam)
+        ps = poses(args.frames, scene.decision_alt_m, args.seed)
+        half = ps[: args.frames // 2]
+        mono = rate(lambda p, r=r: r.render(*p, ground_truth=False), ps)
+        mono_gt = rate(lambda p, r=r: r.render(*p), ps)
+        st = rate(lambda p, r=r: r.render_stereo(rig, *p, ground_truth=False), half)
+        st_gt = rate(lambda p, r=r: r.render_stereo(rig, *p), half)
+        print(f"{task.value:10s} {mono:10.0f} {mono_gt:12.0f} {st:11.0f} {st_gt:14.0f}")
+    print("mono/stereo: image only; +gt: also the face-id buffer behind depth_m and labels")
+    print("(depth_m and labels themselves are computed on first access, not timed here)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,185 @@
+"""Rotations and polygon clipping shared by the renderer and the ground truth.
+
+Conventions: world NED (metres), body FRD, Euler roll/pitch/yaw 3-2-1
+(``aircraft.frames``); camera OpenCV (x right, y down, z forward). The matrix
+``R_ab`` maps vectors expressed in frame b into frame a.
+"""
+
+import math
+
+import numpy as np
+
+# Camera (OpenCV x right, y down, z forward) -> body FRD: v_frd = CAM_TO_FRD @ v_cam.
+CAM_TO_FRD = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def rotation_ned_from_euler(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
+    """R_nb for the aerospace 3-2-1 sequence: R = Rz(yaw) @ Ry(pitch) @ Rx(roll)."""
+    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
+    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def clip_quads_near(quads_c: np.ndarray, near_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Clip a batch of convex quads (M, 4, 3), camera coordinates, to the half space z >= near_m.
+
+    Sutherland-Hodgman against one plane, vectorised: every output polygon has
+    5 vertices (M, 5, 3), the last kept vertex repeated when fewer are needed;
+    ``valid`` (M,) is False for quads entirely behind the plane.
+    """
+    m = quads_c.shape[0]
+    v0 = quads_c
+    v1 = np.roll(quads_c, -1, axis=1)
+    z0 = v0[..., 2] - near_m
+    z1 = v1[..., 2] - near_m
+    in0 = z0 >= 0.0
+    in1 = z1 >= 0.0
+    cross = in0 != in1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(cross, z0 / (z0 - z1), 0.0)
+    inter = v0 + t[..., None] * (v1 - v0)
+    inter[..., 2] = np.where(cross, near_m, inter[..., 2])
+    # candidates in boundary order: v0, i01, v1, i12, v2, i23, v3, i30
+    cand = np.empty((m, 8, 3))
+    cand[:, 0::2] = v0
+    cand[:, 1::2] = inter
+    keep = np.empty((m, 8), dtype=bool)
+    keep[:, 0::2] = in0
+    keep[:, 1::2] = cross
+    count = keep.sum(axis=1)
+    order = np.argsort(~keep, axis=1, kind="stable")
+    j = np.minimum(np.arange(5)[None, :], np.maximum(count - 1, 0)[:, None])
+    idx = np.take_along_axis(order, j, axis=1)
+    out = np.take_along_axis(cand, idx[..., None], axis=1)
+    return out, count
+
+
+def inset_polygons(pix: np.ndarray, counts: np.ndarray, d_px: float = 0.5):
+    """Move every edge of convex 2-D polygons (N, 5, 2; ``counts`` real vertices, the last
+    repeated) inward by ``d_px``. Returns (polygons (N, 5, 2), ok (N,)); ok is False where
+    the polygon vanished (thinner than 2 d_px).
+
+    Why: OpenCV's polygon fill includes every pixel the outline touches, which grows a
+    polygon by about half a pixel on each side; filling the inset polygon instead gives the
+    pixel-centre coverage of the true one (mean area bias below 0.2%).
+    """
+    out = pix.copy()
+    ok = np.zeros(len(pix), dtype=bool)
+    for c in (3, 4, 5):
+        sel = np.nonzero(counts == c)[0]
+        if len(sel) == 0:
+            continue
+        v = pix[sel, :c]
+        e = np.roll(v, -1, axis=1) - v
+        length = np.maximum(np.hypot(e[..., 0], e[..., 1]), 1e-12)
+        x, y = v[..., 0], v[..., 1]
+        area2 = np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+        sgn = np.where(area2 >= 0.0, 1.0, -1.0)[:, None]
+        n = np.stack((-e[..., 1], e[..., 0]), axis=-1) * (sgn / length)[..., None]  # inward
+        n_prev = np.roll(n, 1, axis=1)
+        denom = np.maximum(1.0 + np.sum(n * n_prev, axis=-1), 0.05)
+        w = v + d_px * (n + n_prev) / denom[..., None]
+        xw, yw = w[..., 0], w[..., 1]
+        area2w = np.sum(xw * np.roll(yw, -1, axis=1) - np.roll(xw, -1, axis=1) * yw, axis=1)
+        good = (area2w * sgn[:, 0] > 0.0) & (np.abs(area2) > 0.0)
+        # the inset of a convex polygon keeps every edge's direction; a flipped edge means
+        # the polygon collapsed
+        ew = np.roll(w, -1, axis=1) - w
+        good &= np.all(np.sum(ew * e, axis=-1) >= 0.0, axis=1)
+        out[sel, :c] = w
+        if c < 5:
+            out[sel, c:] = w[:, c - 1 : c]
+        ok[sel] = good
+    return out, ok
+
+
+def clip_polygon_halfplane(poly: np.ndarray, a: float, b: float, c: float) -> np.ndarray:
+    """Keep the part of a convex 2-D polygon (N, 2) where a*x + b*y + c >= 0."""
+    if len(poly) == 0:
+        return poly
+    s = poly @ np.array([a, b]) + c
+    out = []
+    n = len(poly)
+    for i in range(n):
+        p, q = poly[i], poly[(i + 1) % n]
+        sp, sq = s[i], s[(i + 1) % n]
+        if sp >= 0.0:
+            out.append(p)
+        if (sp >= 0.0) != (sq >= 0.0):
+            t = sp / (sp - sq)
+            out.append(p + t * (q - p))
+    if len(out) < 3:
+        return np.empty((0, 2))
+    return np.array(out)
+
+
+def clip_polygon_rect(poly: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    """Clip a convex 2-D polygon to the rectangle [x0, x1] x [y0, y1]."""
+    poly = clip_polygon_halfplane(poly, 1.0, 0.0, -x0)
+    poly = clip_polygon_halfplane(poly, -1.0, 0.0, x1)
+    poly = clip_polygon_halfplane(poly, 0.0, 1.0, -y0)
+    return clip_polygon_halfplane(poly, 0.0, -1.0, y1)
+
+
+def polygon_area(poly: np.ndarray) -> float:
+    """Absolute area of a simple 2-D polygon (shoelace)."""
+    if len(poly) < 3:
+        return 0.0
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def subtract_convex(p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
+    """P minus Q for convex 2-D polygons: a list of convex pieces covering P outside Q."""
+    if len(p) < 3 or len(q) < 3:
+        return [p] if len(p) >= 3 else []
+    if _signed_area(q) < 0.0:
+        q = q[::-1]
+    pieces = []
+    rest = p
+    n = len(q)
+    for i in range(n):
+        a, b = q[i], q[(i + 1) % n]
+        # inside Q (counter-clockwise in a y-down frame still means "left" of each edge
+        # for a positively signed area): cross(b - a, x - a) >= 0
+        ea, eb = -(b[1] - a[1]), b[0] - a[0]
+        ec = -(ea * a[0] + eb * a[1])
+        outside = clip_polygon_halfplane(rest, -ea, -eb, -ec)
+        if len(outside) >= 3 and polygon_area(outside) > 1e-12:
+            pieces.append(outside)
+        rest = clip_polygon_halfplane(rest, ea, eb, ec)
+        if len(rest) < 3:
+            break
+    return pieces
+
+
+def _signed_area(poly: np.ndarray) -> float:
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def clip_polygon_plane_3d(poly: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+    """Keep the part of a convex 3-D polygon (N, 3) where normal . x + offset >= 0."""
+    if len(poly) == 0:
+        return poly
+    s = poly @ normal + offset
+    out = []
+    n = len(poly)
+    for i in range(n):
+        p, q = poly[i], poly[(i + 1) % n]
+        sp, sq = s[i], s[(i + 1) % n]
+        if sp >= 0.0:
+            out.append(p)
+        if (sp >= 0.0) != (sq >= 0.0):
+            t = sp / (sp - sq)
+            out.append(p + t * (q - p))
+    if len(out) < 3:
+        return np.empty((0, 3))
+    return np.array(out)

@@ -1,0 +1,209 @@
+"""Geometric ground truth: what the camera sees of a target or an obstacle, from the scene.
+
+For tests and benchmarks only; the vision pipeline never uses it. The visible
+region of an object is computed exactly in the image plane: its camera-facing
+faces are clipped to the near plane and projected, clipped to the image, and
+every face of every box drawn after it in the renderer's back-to-front order
+(so possibly in front of it) is subtracted. Boxes returned are in the edge
+convention of ``pfcbg.measures`` (a box over the whole image is (0, 0, I_w, I_h)).
+"""
+
+import math
+
+import numpy as np
+
+from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures, corridor_band_px
+from sim_camera.camera import PinholeCamera, StereoRig, as_euler, as_ned
+from sim_camera.errors import CameraError
+from sim_camera.geometry import (
+    clip_polygon_plane_3d,
+    clip_polygon_rect,
+    polygon_area,
+    subtract_convex,
+)
+from sim_camera.render import _project, _Raster, face_polygons_camera
+from sim_camera.scene import Scene
+from sim_camera.solids import solids_of
+
+DEPTH_THRESHOLD_M = 6.0  # spec: obstacle pixels are those nearer than this
+MIN_PIECE_AREA_PX2 = 1e-6
+_DISTORT_SAMPLES_PER_EDGE = 24
+
+_rasters: dict[PinholeCamera, _Raster] = {}
+
+
+def _raster_of(cam: PinholeCamera) -> _Raster:
+    r = _rasters.get(cam)
+    if r is None:
+        if len(_rasters) > 16:
+            _rasters.clear()
+        r = _Raster(cam)
+        _rasters[cam] = r
+    return r
+
+
+def _unique_face_poly(poly5: np.ndarray) -> np.ndarray:
+    keep = [poly5[0]]
+    for p in poly5[1:]:
+        if np.max(np.abs(p - keep[-1])) > 1e-12:
+            keep.append(p)
+    if len(keep) > 1 and np.max(np.abs(keep[-1] - keep[0])) <= 1e-12:
+        keep.pop()
+    return np.array(keep)
+
+
+def visible_pieces(
+    scene: Scene, camera: PinholeCamera, pos_ned_m, euler_rad, name: str
+) -> list[np.ndarray]:
+    """Convex polygons (canvas pixels, OpenCV convention) covering the visible part of ``name``.
+
+    Without distortion the canvas is the image; with distortion it is the
+    renderer's larger undistorted canvas.
+    """
+    obj = scene.object(name)
+    geo = solids_of(scene)
+    ras = _raster_of(camera)
+    pose = camera.pose(as_ned(pos_ned_m), as_euler(euler_rad))
+    centre = pose.centre_ned_m
+    visible = geo.front_faces(centre)
+    polys, _counts, ok = face_polygons_camera(geo, pose.r_cw, pose.t_cw, camera.near_m, visible)
+    visible &= ok
+    pix = _project(polys, ras.fx, ras.fy, ras.cx, ras.cy)
+    x0, y0, x1, y1 = -0.5, -0.5, ras.w - 0.5, ras.h - 0.5
+    pieces: list[np.ndarray] = []
+    for b in geo.order(centre):
+        own = geo.scene.objects[geo.box_obj[b]] is obj
+        for f in geo.box_faces[b]:
+            if not visible[f]:
+                continue
+            poly = _unique_face_poly(pix[f])
+            if len(poly) < 3:
+                continue
+            if own:
+                clipped = clip_polygon_rect(poly, x0, y0, x1, y1)
+                if len(clipped) >= 3 and polygon_area(clipped) > MIN_PIECE_AREA_PX2:
+                    pieces.append(clipped)
+            elif pieces:
+                pieces = [q for p in pieces for q in subtract_convex(p, poly)]
+    return [p for p in pieces if polygon_area(p) > MIN_PIECE_AREA_PX2]
+
+
+def _bbox_edges(camera: PinholeCamera, pieces: list[np.ndarray]) -> BoundingBox | None:
+    """The bounding box (edge convention, clipped to the image) of canvas polygons."""
+    if not pieces:
+        return None
+    w, h = camera.width_px, camera.height_px
+    if camera.distorted:
+        ras = _raster_of(camera)
+        pts_list = []
+        t = np.linspace(0.0, 1.0, _DISTORT_SAMPLES_PER_EDGE, endpoint=False)[:, None]
+        for p in pieces:
+            q = np.roll(p, -1, axis=0)
+            dense = (p[:, None, :] + t[None] * (q - p)[:, None, :]).reshape(-1, 2)
+            xy = np.column_stack(((dense[:, 0] - ras.cx) / ras.fx, (dense[:, 1] - ras.cy) / ras.fy))
+            xy = camera.distort_normalised(xy)
+            img = np.column_stack(
+                (camera.fx_px * xy[:, 0] + camera.cx_px, camera.fy_px * xy[:, 1] + camera.cy_px)
+            )
+            clipped = clip_polygon_rect(img, -0.5, -0.5, w - 0.5, h - 0.5)
+            if len(clipped) >= 3 and polygon_area(clipped) > MIN_PIECE_AREA_PX2:
+                pts_list.append(clipped)
+        if not pts_list:
+            return None
+        pts = np.vstack(pts_list)
+    else:
+        pts = np.vstack(pieces)
+    x_min, y_min = pts.min(axis=0) + 0.5
+    x_max, y_max = pts.max(axis=0) + 0.5
+    return BoundingBox(
+        float(min(max(x_min, 0.0), w)),
+        float(min(max(y_min, 0.0), h)),
+        float(min(max(x_max, 0.0), w)),
+        float(min(max(y_max, 0.0), h)),
+    )
+
+
+def _camera_of(rig_or_camera) -> PinholeCamera:
+    if isinstance(rig_or_camera, StereoRig):
+        return rig_or_camera.left
+    if isinstance(rig_or_camera, PinholeCamera):
+        return rig_or_camera
+    raise CameraError(
+        f"camera: must be a PinholeCamera or StereoRig, got {type(rig_or_camera).__name__}"
+    )
+
+
+def target_measures(
+    scene: Scene, camera, pos_ned_m, euler_rad, target: str | None = None
+) -> ImageMeasures:
+    """The visible bounding box of ``target`` (default: the scene's) from geometry.
+
+    ``bbox`` is None when no part of the target is visible.
+    """
+    cam = _camera_of(camera)
+    name = scene.target_name if target is None else target
+    pieces = visible_pieces(scene, cam, pos_ned_m, euler_rad, name)
+    return ImageMeasures(cam.width_px, cam.height_px, _bbox_edges(cam, pieces))
+
+
+def nearest_depth_m(scene: Scene, camera: PinholeCamera, pos_ned_m, euler_rad, name: str) -> float:
+    """The smallest camera z of the object's camera-facing surface inside the view frustum.
+
+    Occlusion is not considered; inf when no part is inside the frustum.
+    """
+    obj = scene.object(name)
+    geo = solids_of(scene)
+    ras = _raster_of(camera)
+    pose = camera.pose(as_ned(pos_ned_m), as_euler(euler_rad))
+    visible = geo.front_faces(pose.centre_ned_m)
+    # frustum planes in camera coordinates (n . X >= 0), canvas edges at -0.5 and size - 0.5
+    planes = [
+        (np.array([1.0, 0.0, (0.5 + ras.cx) / ras.fx]), 0.0),
+        (np.array([-1.0, 0.0, (ras.w - 0.5 - ras.cx) / ras.fx]), 0.0),
+        (np.array([0.0, 1.0, (0.5 + ras.cy) / ras.fy]), 0.0),
+        (np.array([0.0, -1.0, (ras.h - 0.5 - ras.cy) / ras.fy]), 0.0),
+        (np.array([0.0, 0.0, 1.0]), -camera.near_m),
+    ]
+    best = math.inf
+    for f in np.nonzero(visible & (geo.face_obj == scene.objects.index(obj)))[0]:
+        poly = pose.to_camera(geo.face_quads[f])
+        for n, off in planes:
+            poly = clip_polygon_plane_3d(poly, n, off)
+            if len(poly) == 0:
+                break
+        if len(poly):
+            best = min(best, float(poly[:, 2].min()))
+    return best
+
+
+def obstacle_measures(
+    scene: Scene,
+    rig_or_camera,
+    pos_ned_m,
+    euler_rad,
+    depth_threshold_m: float = DEPTH_THRESHOLD_M,
+    half_width_m: float = 0.5,
+) -> ObstacleMeasures:
+    """The nearest visible obstacle nearer than ``depth_threshold_m`` (left camera of a rig).
+
+    Depth is the nearest point of the obstacle's visible-side surface in the view
+    frustum (``nearest_depth_m``); the corridor is ``corridor_band_px`` at that depth.
+    """
+    cam = _camera_of(rig_or_camera)
+    best = None
+    for obj in scene.obstacles:
+        pieces = visible_pieces(scene, cam, pos_ned_m, euler_rad, obj.name)
+        if not pieces:
+            continue
+        depth = nearest_depth_m(scene, cam, pos_ned_m, euler_rad, obj.name)
+        if depth > depth_threshold_m:
+            continue
+        bbox = _bbox_edges(cam, pieces)
+        if bbox is not None and (best is None or depth < best[0]):
+            best = (depth, bbox)
+    w, h = cam.width_px, cam.height_px
+    if best is None:
+        return ObstacleMeasures(ImageMeasures(w, h, None), None, None, None)
+    depth, bbox = best
+    c0, c1 = corridor_band_px(w, float(cam.fx_px), depth, half_width_m)
+    return ObstacleMeasures(ImageMeasures(w, h, bbox), depth, c0, c1)

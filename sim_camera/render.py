@@ -1,0 +1,509 @@
+"""A fast painter's-order rasteriser of box scenes: colour, depth and label images.
+
+How it works (per frame): the sky is a copy of a prebuilt image; the floor is
+the image region below the horizon line (exact: the infinite plane down = 0
+seen from above), with grid lines; then every solid box is drawn, its
+camera-facing faces only, in an exact back-to-front order: two disjoint
+axis-aligned boxes always have an axis-aligned separating plane, and the box
+on the camera's side of it is drawn later. Faces are clipped against the near
+plane before projection. Alongside the colour image a face-id image is filled
+with the same polygons; depth (camera z, metres; inf for sky) and labels
+(object ids, ``Scene.label_names``) are derived from it on first access, from
+each face's plane equation (1/z is affine in pixel coordinates).
+
+With radial distortion the scene is rendered on a larger undistorted canvas
+and remapped (colour bilinear, ids nearest).
+"""
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import cv2
+import numpy as np
+
+from aircraft.frames import Euler, Ned
+from sim_camera.camera import PinholeCamera, StereoRig, as_euler, as_ned
+from sim_camera.errors import CameraError
+from sim_camera.geometry import clip_quads_near, inset_polygons
+from sim_camera.scene import FLOOR_LABEL, SKY_LABEL, Scene, stripe_seed
+from sim_camera.solids import solids_of
+
+SHIFT = 4  # sub-pixel bits for OpenCV's drawing functions
+_SCALE = float(1 << SHIFT)
+SKY_ID = 0
+FLOOR_ID = 1
+FIRST_FACE_ID = 2
+
+
+@dataclass(frozen=True)
+class SensorEffects:
+    """Optional image degradations, applied in this order: exposure, blur, noise."""
+
+    noise_sigma: float = 0.0  # Gaussian noise, grey levels (0..255 scale)
+    blur_sigma_px: float = 0.0  # Gaussian blur
+    exposure_gain: float = 1.0  # multiplies the image before saturation
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("noise_sigma", "blur_sigma_px", "exposure_gain"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise CameraError(f"{name}: must be a finite number, got {v!r}")
+            if v < 0.0:
+                raise CameraError(f"{name}: must not be negative, got {v}")
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One rendered image and its ground truth. Arrays are read-only.
+
+    ``image_bgr`` (H, W, 3) uint8; ``depth_m`` (H, W) float32 camera z (inf for sky);
+    ``labels`` (H, W) int16 object labels, names in ``label_names`` (0 sky, 1 floor).
+    ``depth_m`` and ``labels`` are None when rendered with ``ground_truth=False``.
+    """
+
+    image_bgr: np.ndarray
+    pos_ned_m: Ned
+    euler_rad: Euler
+    camera: PinholeCamera
+    label_names: dict[int, str]
+    sim_time_s: float | None = None
+    _ids: np.ndarray | None = field(default=None, repr=False)
+    _inv_depth: np.ndarray | None = field(default=None, repr=False)  # (n_ids, 3): a, b, c
+    _uv: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+    _label_of_id: np.ndarray | None = field(default=None, repr=False)
+
+    @cached_property
+    def depth_m(self) -> np.ndarray | None:
+        if self._ids is None or self._inv_depth is None or self._uv is None:
+            return None
+        coef = self._inv_depth.astype(np.float32)
+        ids = self._ids
+        u, v = self._uv
+        inv = coef[:, 0][ids] * u + coef[:, 1][ids] * v + coef[:, 2][ids]
+        with np.errstate(divide="ignore"):
+            depth = np.where(inv > 0.0, 1.0 / inv, np.float32(np.inf)).astype(np.float32)
+        depth.flags.writeable = False
+        return depth
+
+    @cached_property
+    def labels(self) -> np.ndarray | None:
+        if self._ids is None or self._label_of_id is None:
+            return None
+        lab = self._label_of_id[self._ids]
+        lab.flags.writeable = False
+        return lab
+
+    def mask_of(self, name: str) -> np.ndarray:
+        """Boolean mask of the pixels showing the object ``name``."""
+        if self.labels is None:
+            raise CameraError("this frame was rendered without ground truth")
+        ids = [k for k, v in self.label_names.items() if v == name]
+        if not ids:
+            raise CameraError(f"no object named {name!r} in this frame's scene")
+        return self.labels == ids[0]
+
+
+@dataclass(frozen=True, eq=False)
+class StereoFrame:
+    left: Frame
+    right: Frame
+    rig: StereoRig
+
+
+class _Raster:
+    """What one camera needs per frame: canvas intrinsics, remap tables, pixel grids."""
+
+    def __init__(self, cam: PinholeCamera) -> None:
+        self.cam = cam
+        w, h = cam.width_px, cam.height_px
+        self.maps = None
+        if not cam.distorted:
+            self.fx, self.fy, self.cx, self.cy = cam.fx_px, cam.fy_px, cam.cx_px, cam.cy_px
+            self.w, self.h = w, h
+            uu, vv = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+            self.uv = (uu, vv)
+            return
+        # undistorted normalised coordinates of every output pixel
+        uu, vv = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        pts = np.stack([uu.ravel(), vv.ravel()], axis=1).reshape(-1, 1, 2)
+        und = cv2.undistortPointsIter(
+            pts,
+            cam.K,
+            cam.dist_coeffs,
+            None,
+            None,
+            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-10),
+        ).reshape(h, w, 2)
+        self.fx, self.fy = cam.fx_px, cam.fy_px
+        xu = und[..., 0] * self.fx
+        yv = und[..., 1] * self.fy
+        pad = 2.0
+        x0, x1 = float(xu.min()) - pad, float(xu.max()) + pad
+        y0, y1 = float(yv.min()) - pad, float(yv.max()) + pad
+        self.cx, self.cy = -x0, -y0
+        self.w, self.h = math.ceil(x1 - x0) + 1, math.ceil(y1 - y0) + 1
+        mapx = (xu + self.cx).astype(np.float32)
+        mapy = (yv + self.cy).astype(np.float32)
+        self.maps = (mapx, mapy)
+        self.uv = (mapx, mapy)
+
+    def finish(self, img: np.ndarray, ids: np.ndarray | None):
+        if self.maps is None:
+            return img, ids
+        mx, my = self.maps
+        img = cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        if ids is not None:
+            ids = cv2.remap(ids, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+        return img, ids
+
+
+def _shade(colour, normal, light, ambient) -> tuple[int, int, int]:
+    lam = max(0.0, float(np.dot(normal, light)))
+    k = ambient + (1.0 - ambient) * lam
+    return tuple(round(min(255.0, c * k)) for c in colour)
+
+
+class Renderer:
+    """Renders ``scene`` through ``camera`` (and, for stereo, through a rig's two cameras)."""
+
+    def __init__(
+        self, scene: Scene, camera: PinholeCamera | None = None, antialias: bool = True
+    ) -> None:
+        if not isinstance(scene, Scene):
+            raise CameraError(f"scene: must be a Scene, got {type(scene).__name__}")
+        self.scene = scene
+        self.camera = camera if camera is not None else PinholeCamera()
+        if not isinstance(self.camera, PinholeCamera):
+            raise CameraError(f"camera: must be a PinholeCamera, got {type(self.camera).__name__}")
+        self._line = cv2.LINE_AA if antialias else cv2.LINE_8
+        self._rasters: dict[int, _Raster] = {}
+        self._sky: dict[tuple[int, int], np.ndarray] = {}
+        self._noise_count = 0
+        self._build()
+
+    # ------------------------------------------------------------ precomputation
+
+    def _build(self) -> None:
+        sc = self.scene
+        geo = solids_of(sc)
+        self._geo = geo
+        light = np.asarray(sc.light_dir_ned)
+        colours, stripe_colours = [], []
+        for f in range(geo.n_faces):
+            obj = sc.objects[geo.face_obj[f]]
+            col = _shade(obj.colour_bgr, geo.face_normal(f), light, sc.ambient)
+            k = 1.0 - (obj.pattern.contrast if obj.pattern else 0.0)
+            colours.append(col)
+            stripe_colours.append(tuple(round(v * k) for v in col))
+        self._face_colour = colours
+        self._face_stripe_colour = stripe_colours
+        label_of_id = np.zeros(FIRST_FACE_ID + geo.n_faces, dtype=np.int16)
+        label_of_id[SKY_ID] = SKY_LABEL
+        label_of_id[FLOOR_ID] = FLOOR_LABEL
+        for f in range(geo.n_faces):
+            label_of_id[FIRST_FACE_ID + f] = sc.objects[geo.face_obj[f]].label
+        self._label_of_id = label_of_id
+        self._label_names = dict(sc.label_names)
+        floor_normal_up = np.array([0.0, 0.0, -1.0])
+        self._floor_colour = _shade(sc.floor.colour_bgr, floor_normal_up, light, sc.ambient)
+        self._floor_line_colour = _shade(
+            sc.floor.line_colour_bgr, floor_normal_up, light, sc.ambient
+        )
+        self._build_stripes()
+
+    def _build_stripes(self) -> None:
+        """Vertical stripes on vertical faces, continuous across an object's boxes."""
+        sc, geo = self.scene, self._geo
+        quads, owner = [], []
+        for f in range(geo.n_faces):
+            obj = sc.objects[geo.face_obj[f]]
+            a = geo.face_axis[f]
+            if obj.pattern is None or a == 2 or geo.face_hidden[f]:
+                continue
+            h_ax = 1 - a  # the face's horizontal axis (east for north/south faces)
+            q = geo.face_quads[f]
+            lo, hi = q.min(axis=0), q.max(axis=0)
+            obj_lo = min(b.lo_ned_m[h_ax] for b in obj.boxes)
+            obj_hi = max(b.hi_ned_m[h_ax] for b in obj.boxes)
+            rng = np.random.default_rng([stripe_seed(obj.name), h_ax])
+            x = obj_lo - rng.uniform(0.0, obj.pattern.max_width_m)
+            on = True
+            while x < obj_hi:
+                wd = rng.uniform(obj.pattern.min_width_m, obj.pattern.max_width_m)
+                x0, x1 = max(x, lo[h_ax]), min(x + wd, hi[h_ax])
+                if on and x1 > x0:
+                    s = np.empty((4, 3))
+                    s[:, a] = q[0, a]
+                    s[:, h_ax] = [x0, x1, x1, x0]
+                    s[:, 2] = [lo[2], lo[2], hi[2], hi[2]]
+                    quads.append(s)
+                    owner.append(f)
+                x += wd
+                on = not on
+        self._stripe_quads = np.array(quads).reshape(len(quads), 4, 3)
+        self._stripe_face = np.array(owner, dtype=int)
+
+    def _raster(self, cam: PinholeCamera) -> _Raster:
+        key = id(cam)
+        r = self._rasters.get(key)
+        if r is None or r.cam is not cam:
+            r = _Raster(cam)
+            self._rasters[key] = r
+        return r
+
+    def _sky_image(self, w: int, h: int) -> np.ndarray:
+        img = self._sky.get((w, h))
+        if img is None:
+            img = np.empty((h, w, 3), dtype=np.uint8)
+            img[:] = self.scene.sky_colour_bgr
+            self._sky[(w, h)] = img
+        return img
+
+    # ------------------------------------------------------------------ drawing
+
+    def render(
+        self,
+        pos_ned_m,
+        euler_rad,
+        effects: SensorEffects | None = None,
+        ground_truth: bool = True,
+        sim_time_s: float | None = None,
+        camera: PinholeCamera | None = None,
+    ) -> Frame:
+        """Render the view of ``camera`` (default: the renderer's) for the vehicle pose."""
+        cam = self.camera if camera is None else camera
+        pos = as_ned(pos_ned_m)
+        eul = as_euler(euler_rad)
+        if effects is not None and not isinstance(effects, SensorEffects):
+            raise CameraError(f"effects: must be SensorEffects or None, got {effects!r}")
+        ras = self._raster(cam)
+        pose = cam.pose(pos, eul)
+        r_cw, t_cw, centre = pose.r_cw, pose.t_cw, pose.centre_ned_m
+        img = self._sky_image(ras.w, ras.h).copy()
+        ids = np.zeros((ras.h, ras.w), dtype=np.uint16) if ground_truth else None
+        n_ids = FIRST_FACE_ID + self._geo.n_faces
+        inv_depth = np.zeros((n_ids, 3)) if ground_truth else None
+        fx, fy, cx, cy = ras.fx, ras.fy, ras.cx, ras.cy
+
+        def plane_coefficients(axis_idx, coord_arr):
+            # world plane x[axis] = coord -> camera n_c . X = d_c; 1/z = a u + b v + c
+            n_c = r_cw[:, axis_idx].T.reshape(-1, 3)
+            d_c = np.asarray(coord_arr, dtype=float) - centre[axis_idx]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                a = n_c[:, 0] / (fx * d_c)
+                b = n_c[:, 1] / (fy * d_c)
+                c = (n_c[:, 2] - n_c[:, 0] * cx / fx - n_c[:, 1] * cy / fy) / d_c
+            return np.stack([a, b, c], axis=1)
+
+        # --- floor: the image region whose rays point down (camera above the floor)
+        if centre[2] < 0.0:
+            g = r_cw[:, 2]  # world down axis in camera coordinates
+            ga, gb = g[0] / fx, g[1] / fy
+            gc = g[2] - g[0] * cx / fx - g[1] * cy / fy
+            m = 2.0
+            rect = np.array([[-m, -m], [ras.w + m, -m], [ras.w + m, ras.h + m], [-m, ras.h + m]])
+            poly = _clip_halfplane_rect(rect, ga, gb, gc)
+            if poly is not None:
+                pts = np.round(poly * _SCALE).astype(np.int32)
+                cv2.fillConvexPoly(img, pts, self._floor_colour, cv2.LINE_8, SHIFT)
+                if ids is not None:
+                    cv2.fillConvexPoly(ids, pts, FLOOR_ID, cv2.LINE_8, SHIFT)
+                    inv_depth[FLOOR_ID] = plane_coefficients(np.array([2]), [0.0])[0]
+                self._draw_floor_grid(img, r_cw, t_cw, centre, cam, ras)
+
+        # --- boxes, back to front
+        geo = self._geo
+        if geo.n_faces:
+            visible = geo.front_faces(centre)
+            polys, counts, ok = face_polygons_camera(geo, r_cw, t_cw, cam.near_m, visible)
+            visible &= ok
+            if visible.any():
+                pix = _project(polys, fx, fy, cx, cy)
+                visible &= _on_canvas(pix, ras.w, ras.h)
+                vis_idx = np.nonzero(visible)[0]
+                inset, ok_in = inset_polygons(pix[vis_idx], counts[vis_idx])
+                pts_all = np.zeros((geo.n_faces, 5, 2), dtype=np.int32)
+                pts_all[vis_idx] = np.round(inset * _SCALE).astype(np.int32)
+                drawn = np.zeros(geo.n_faces, dtype=bool)
+                drawn[vis_idx] = ok_in
+                stripe_pts = self._stripe_points(r_cw, t_cw, cam.near_m, ras, visible)
+                if ids is not None:
+                    inv_depth[FIRST_FACE_ID + vis_idx] = plane_coefficients(
+                        geo.face_axis[vis_idx], geo.face_coord[vis_idx]
+                    )
+                line = self._line
+                for b in geo.order(centre):
+                    for f in geo.box_faces[b]:
+                        if not visible[f]:
+                            continue
+                        if drawn[f]:
+                            pf = pts_all[f]
+                            cv2.fillConvexPoly(img, pf, self._face_colour[f], cv2.LINE_8, SHIFT)
+                            if ids is not None:
+                                cv2.fillConvexPoly(ids, pf, FIRST_FACE_ID + f, cv2.LINE_8, SHIFT)
+                        sp = stripe_pts.get(f)
+                        if sp is not None:
+                            colour = self._face_stripe_colour[f]
+                            for s in sp:
+                                cv2.fillConvexPoly(img, s, colour, line, SHIFT)
+
+        img, ids = ras.finish(img, ids)
+        if effects is not None:
+            img = self._apply_effects(img, effects)
+        img.flags.writeable = False
+        if ids is not None:
+            ids.flags.writeable = False
+        return Frame(
+            image_bgr=img,
+            pos_ned_m=pos,
+            euler_rad=eul,
+            camera=cam,
+            label_names=self._label_names,
+            sim_time_s=sim_time_s,
+            _ids=ids,
+            _inv_depth=inv_depth,
+            _uv=ras.uv if ids is not None else None,
+            _label_of_id=self._label_of_id,
+        )
+
+    def render_stereo(
+        self,
+        rig: StereoRig,
+        pos_ned_m,
+        euler_rad,
+        effects: SensorEffects | None = None,
+        ground_truth: bool = True,
+        sim_time_s: float | None = None,
+    ) -> StereoFrame:
+        """Render the rig's rectified pair (left = ``rig.camera``, right = +baseline along x)."""
+        if not isinstance(rig, StereoRig):
+            raise CameraError(f"rig: must be a StereoRig, got {type(rig).__name__}")
+        left = self.render(pos_ned_m, euler_rad, effects, ground_truth, sim_time_s, rig.left)
+        right = self.render(pos_ned_m, euler_rad, effects, ground_truth, sim_time_s, rig.right)
+        return StereoFrame(left=left, right=right, rig=rig)
+
+    def _stripe_points(self, r_cw, t_cw, near, ras, visible) -> dict:
+        """Projected stripe polygons (int32, shifted) of the visible faces, by face."""
+        if len(self._stripe_face) == 0:
+            return {}
+        sel = np.nonzero(visible[self._stripe_face])[0]
+        if len(sel) == 0:
+            return {}
+        q = self._stripe_quads[sel] @ r_cw.T + t_cw
+        polys = np.empty((len(sel), 5, 3))
+        polys[:, :4] = q
+        polys[:, 4] = q[:, 3]
+        counts = np.full(len(sel), 4)
+        zmin = q[..., 2].min(axis=1)
+        crossing = np.nonzero(zmin < near)[0]
+        if len(crossing):
+            clipped, count_c = clip_quads_near(q[crossing], near)
+            polys[crossing] = clipped
+            counts[crossing] = count_c
+        ok = counts >= 3
+        pix = _project(polys, ras.fx, ras.fy, ras.cx, ras.cy)
+        ok &= _on_canvas(pix, ras.w, ras.h)
+        pix, ok_in = inset_polygons(pix, counts)
+        ok &= ok_in
+        pts = np.round(pix * _SCALE).astype(np.int32)
+        out: dict[int, list[np.ndarray]] = {}
+        faces = self._stripe_face[sel]
+        for k in np.nonzero(ok)[0]:
+            out.setdefault(int(faces[k]), []).append(pts[k])
+        return out
+
+    def _draw_floor_grid(self, img, r_cw, t_cw, centre, cam, ras) -> None:
+        fl = self.scene.floor
+        tile, radius = fl.tile_m, fl.grid_radius_m
+        n0, e0 = centre[0], centre[1]
+        ks_n = np.arange(math.ceil((n0 - radius) / tile), math.floor((n0 + radius) / tile) + 1)
+        ks_e = np.arange(math.ceil((e0 - radius) / tile), math.floor((e0 + radius) / tile) + 1)
+        seg = np.zeros((len(ks_n) + len(ks_e), 2, 3))
+        k = len(ks_e)
+        seg[:k, :, 1] = (ks_e * tile)[:, None]  # north-south lines at east = k * tile
+        seg[:k, 0, 0] = n0 - radius
+        seg[:k, 1, 0] = n0 + radius
+        seg[k:, :, 0] = (ks_n * tile)[:, None]  # east-west lines at north = k * tile
+        seg[k:, 0, 1] = e0 - radius
+        seg[k:, 1, 1] = e0 + radius
+        sc = seg @ r_cw.T + t_cw
+        za, zb = sc[:, 0, 2], sc[:, 1, 2]
+        near = cam.near_m
+        keep = np.maximum(za, zb) >= near
+        sc = sc[keep]
+        za, zb = sc[:, 0, 2], sc[:, 1, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.clip((near - za) / (zb - za), 0.0, 1.0)
+            t2 = np.clip((near - zb) / (za - zb), 0.0, 1.0)
+        a = np.where((za < near)[:, None], sc[:, 0] + t[:, None] * (sc[:, 1] - sc[:, 0]), sc[:, 0])
+        b = np.where((zb < near)[:, None], sc[:, 1] + t2[:, None] * (sc[:, 0] - sc[:, 1]), sc[:, 1])
+        pix = _project(np.stack([a, b], axis=1), ras.fx, ras.fy, ras.cx, ras.cy)
+        lim = 4.0 * max(ras.w, ras.h)
+        pix = np.clip(pix, -lim * 64, lim * 64)  # keep fixed point in range
+        pts = np.round(pix * _SCALE).astype(np.int32)
+        cv2.polylines(img, list(pts), False, self._floor_line_colour, 1, self._line, SHIFT)
+
+    def _apply_effects(self, img: np.ndarray, fx: SensorEffects) -> np.ndarray:
+        out = img
+        if fx.exposure_gain != 1.0:
+            out = cv2.convertScaleAbs(out, alpha=fx.exposure_gain)
+        if fx.blur_sigma_px > 0.0:
+            out = cv2.GaussianBlur(out, (0, 0), fx.blur_sigma_px)
+        if fx.noise_sigma > 0.0:
+            rng = np.random.default_rng([fx.seed, self._noise_count])
+            self._noise_count += 1
+            noise = rng.normal(0.0, fx.noise_sigma, size=out.shape).astype(np.float32)
+            out = cv2.add(out.astype(np.float32), noise)
+            out = np.clip(np.rint(out), 0, 255).astype(np.uint8)
+        return out if out is not img else img.copy()
+
+
+def face_polygons_camera(geo, r_cw, t_cw, near_m, wanted) -> tuple[np.ndarray, np.ndarray]:
+    """Camera-frame polygons (F, 5, 3) of all faces, the ``wanted`` ones clipped to z >= near.
+
+    ``counts`` are the polygons' real vertex numbers (the last vertex repeats up to 5);
+    ``ok`` is False for faces not wanted or wholly behind the near plane.
+    """
+    quads_c = geo.face_quads @ r_cw.T + t_cw  # (F, 4, 3)
+    z = quads_c[..., 2]
+    ok = wanted & (z.max(axis=1) >= near_m)
+    polys = np.empty((geo.n_faces, 5, 3))
+    polys[:, :4] = quads_c
+    polys[:, 4] = quads_c[:, 3]
+    counts = np.full(geo.n_faces, 4)
+    crossing = np.nonzero(ok & (z.min(axis=1) < near_m))[0]
+    if len(crossing):
+        clipped, count_c = clip_quads_near(quads_c[crossing], near_m)
+        polys[crossing] = clipped
+        counts[crossing] = count_c
+        ok[crossing] = count_c >= 3
+    return polys, counts, ok
+
+
+def _on_canvas(pix: np.ndarray, w: int, h: int) -> np.ndarray:
+    """Polygons (N, k, 2) not wholly outside the canvas [0, w] x [0, h]."""
+    return (
+        (pix[..., 0].max(axis=1) >= 0)
+        & (pix[..., 0].min(axis=1) <= w)
+        & (pix[..., 1].max(axis=1) >= 0)
+        & (pix[..., 1].min(axis=1) <= h)
+    )
+
+
+def _project(points_c: np.ndarray, fx, fy, cx, cy) -> np.ndarray:
+    """Pinhole projection (no distortion) of camera points (..., 3) to canvas pixels (..., 2)."""
+    z = points_c[..., 2]
+    out = np.empty((*points_c.shape[:-1], 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[..., 0] = fx * points_c[..., 0] / z + cx
+        out[..., 1] = fy * points_c[..., 1] / z + cy
+    return out
+
+
+def _clip_halfplane_rect(rect: np.ndarray, a: float, b: float, c: float) -> np.ndarray | None:
+    from sim_camera.geometry import clip_polygon_halfplane
+
+    poly = clip_polygon_halfplane(rect, a, b, c)
+    return poly if len(poly) >= 3 else None

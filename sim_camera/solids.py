@@ -1,0 +1,162 @@
+"""The solid boxes of a scene as arrays: faces, hidden faces, and an exact back-to-front order.
+
+Shared by the renderer and the geometric ground truth, so both see exactly the
+same faces in the same order. Face f of box b is ``6 * b + 2 * axis + side``
+(side 0: the face at the box's low coordinate on ``axis``, outward normal
+-axis; side 1: the high face, normal +axis).
+"""
+
+import functools
+
+import numpy as np
+
+from sim_camera.scene import Scene
+
+
+class SceneSolids:
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        lo, hi, box_obj = [], [], []
+        for oi, obj in enumerate(scene.objects):
+            for b in obj.boxes:
+                lo.append(b.lo_ned_m)
+                hi.append(b.hi_ned_m)
+                box_obj.append(oi)
+        nb = len(lo)
+        self.n_boxes = nb
+        self.lo = np.array(lo, dtype=float).reshape(nb, 3)
+        self.hi = np.array(hi, dtype=float).reshape(nb, 3)
+        self.box_obj = np.array(box_obj, dtype=int)
+        quads, axis, side, coord, fbox = [], [], [], [], []
+        for bi in range(nb):
+            blo, bhi = self.lo[bi], self.hi[bi]
+            for a in range(3):
+                u_ax, v_ax = (k for k in range(3) if k != a)
+                for s, c in ((0, blo[a]), (1, bhi[a])):
+                    q = np.empty((4, 3))
+                    q[:, a] = c
+                    q[:, u_ax] = [blo[u_ax], bhi[u_ax], bhi[u_ax], blo[u_ax]]
+                    q[:, v_ax] = [blo[v_ax], blo[v_ax], bhi[v_ax], bhi[v_ax]]
+                    quads.append(q)
+                    axis.append(a)
+                    side.append(s)
+                    coord.append(c)
+                    fbox.append(bi)
+        nf = len(quads)
+        self.n_faces = nf
+        self.face_quads = np.array(quads).reshape(nf, 4, 3)
+        self.face_axis = np.array(axis, dtype=int)
+        self.face_sign = np.where(np.array(side, dtype=int) == 1, 1.0, -1.0)
+        self.face_coord = np.array(coord, dtype=float)
+        self.face_box = np.array(fbox, dtype=int)
+        self.face_obj = self.box_obj[self.face_box] if nf else np.zeros(0, dtype=int)
+        self.box_faces = [list(range(6 * bi, 6 * bi + 6)) for bi in range(nb)]
+        self.face_hidden = self._hidden_faces()
+        self._pairs = self._separating_planes()
+        self._pair_axis = np.array([p[2] for p in self._pairs], dtype=int)
+        self._pair_s = np.array([p[3] for p in self._pairs], dtype=float)
+        self._pair_ilow = np.array([p[4] for p in self._pairs], dtype=bool)
+        self._order_cache: dict[bytes, list[int]] = {}
+
+    def face_normal(self, f: int) -> np.ndarray:
+        n = np.zeros(3)
+        n[self.face_axis[f]] = self.face_sign[f]
+        return n
+
+    def _hidden_faces(self) -> np.ndarray:
+        """Faces wholly covered by touching faces of other boxes can never be seen."""
+        nf = self.n_faces
+        hidden = np.zeros(nf, dtype=bool)
+        flo = self.face_quads.min(axis=1) if nf else np.zeros((0, 3))
+        fhi = self.face_quads.max(axis=1) if nf else np.zeros((0, 3))
+        for f in range(nf):
+            a = self.face_axis[f]
+            uv = [k for k in range(3) if k != a]
+            area = float(np.prod(fhi[f, uv] - flo[f, uv]))
+            cand = (
+                (self.face_box != self.face_box[f])
+                & (self.face_axis == a)
+                & (self.face_sign != self.face_sign[f])
+                & (np.abs(self.face_coord - self.face_coord[f]) <= 1e-9)
+            )
+            covered = 0.0
+            for g in np.nonzero(cand)[0]:
+                ov = np.minimum(fhi[f, uv], fhi[g, uv]) - np.maximum(flo[f, uv], flo[g, uv])
+                covered += float(np.prod(np.clip(ov, 0.0, None)))
+            hidden[f] = area > 0.0 and covered >= area * (1.0 - 1e-9)
+        return hidden
+
+    def _separating_planes(self) -> list[tuple[int, int, int, float, bool]]:
+        """For each pair of boxes (i, j): an axis-aligned plane x[axis] = s between them."""
+        pairs = []
+        for i in range(self.n_boxes):
+            for j in range(i + 1, self.n_boxes):
+                best = None
+                for a in range(3):
+                    g1 = self.lo[j, a] - self.hi[i, a]  # i below j on axis a
+                    g2 = self.lo[i, a] - self.hi[j, a]  # j below i
+                    if g1 >= 0.0 and (best is None or g1 > best[0]):
+                        best = (g1, a, self.hi[i, a] + g1 / 2.0, True)
+                    if g2 >= 0.0 and (best is None or g2 > best[0]):
+                        best = (g2, a, self.hi[j, a] + g2 / 2.0, False)
+                if best is not None:  # overlapping boxes are refused by the scene loader
+                    pairs.append((i, j, best[1], best[2], best[3]))
+        return pairs
+
+    def front_faces(self, centre_ned_m: np.ndarray) -> np.ndarray:
+        """Mask of the faces that face a camera at ``centre_ned_m`` and can be seen at all."""
+        if self.n_faces == 0:
+            return np.zeros(0, dtype=bool)
+        cam_coord = centre_ned_m[self.face_axis]
+        return (self.face_sign * (cam_coord - self.face_coord) > 0.0) & ~self.face_hidden
+
+    def order(self, centre_ned_m: np.ndarray) -> list[int]:
+        """Box indices back to front for a camera at ``centre_ned_m`` (painter's order).
+
+        For each pair, the box on the far side of its separating plane cannot hide
+        the other, so it is drawn first; a topological sort of these constraints
+        is the order (cached per pattern of plane sides).
+        """
+        nb = self.n_boxes
+        if not self._pairs:
+            return list(range(nb))
+        high = centre_ned_m[self._pair_axis] > self._pair_s
+        i_first = high == self._pair_ilow
+        key = np.packbits(i_first).tobytes()
+        cached = self._order_cache.get(key)
+        if cached is not None:
+            return cached
+        succ: list[list[int]] = [[] for _ in range(nb)]
+        indeg = [0] * nb
+        for (i, j, *_), first in zip(self._pairs, i_first, strict=True):
+            a, b = (i, j) if first else (j, i)
+            succ[a].append(b)
+            indeg[b] += 1
+        dist = np.linalg.norm((self.lo + self.hi) / 2 - centre_ned_m, axis=1)
+        remaining = set(range(nb))
+        ready = [k for k in range(nb) if indeg[k] == 0]
+        order: list[int] = []
+        while remaining:
+            if not ready:  # a constraint cycle (not possible in the default scenes)
+                k = max(remaining, key=lambda k: dist[k])
+                ready = [k]
+            ready.sort(key=lambda k: -dist[k])
+            k = ready.pop(0)
+            if k not in remaining:
+                continue
+            remaining.discard(k)
+            order.append(k)
+            for b in succ[k]:
+                indeg[b] -= 1
+                if indeg[b] == 0 and b in remaining:
+                    ready.append(b)
+        if len(self._order_cache) > 4096:
+            self._order_cache.clear()
+        self._order_cache[key] = order
+        return order
+
+
+@functools.lru_cache(maxsize=32)
+def solids_of(scene: Scene) -> SceneSolids:
+    """The (cached) solids of a scene."""
+    return SceneSolids(scene)
