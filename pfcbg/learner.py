@@ -70,6 +70,8 @@ class Transition:
     prev_reward: Reward | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.state, Hashable) or not isinstance(self.next_state, Hashable):
+            raise LearnerError(f"states must be hashable, got {self.state!r}, {self.next_state!r}")
         if not isinstance(self.action, Action):
             raise LearnerError(f"a transition's action must be an Action, got {self.action!r}")
         if not isinstance(self.reward, Reward):

@@ -43,7 +43,7 @@ class PfcbgConfig:
     # R_b of hundreds); measured on the toy problem in docs/learners.md.
     alpha: float = 0.0001
     beta: float = 0.1  # step of P (Eq. 8); P starts at 0, so the greedy choice ignores it
-    gamma: float = 0.9  # scale factor of Eqs. 6-7; < 1 bounds V by max|r| / (1 - gamma)
+    gamma: float = 1.0  # scale factor of Eqs. 6-7; 1 cancels (gamma - 1) V(s) in a self-loop
     signal: RewardSignal = RewardSignal.CONTINUOUS
     working_memory: bool = True  # False: delta_p = delta_v (the ablation)
 

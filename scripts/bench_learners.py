@@ -18,10 +18,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from pfcbg.actions import Action
+from pfcbg.learner import Transition
 from pfcbg.pfc_bg import PfcbgConfig
 from pfcbg.registry import available_learners, make_learner
 from pfcbg.states import Task, correct_actions
 from pfcbg.toy import BoxToy, ToyConfig, train
+
+ALL = (Action.LEFT, Action.UP, Action.RIGHT, Action.DOWN)
 
 
 def scored_states(rec, task):
@@ -84,6 +88,29 @@ def long_run(episodes: int, seeds: int) -> None:
             )
 
 
+def cost(n: int = 20000) -> None:
+    """Microseconds per choose + learn of each learner on a fixed transition stream."""
+    toy = BoxToy(ToyConfig(task=Task.WINDOW), seed=0)
+    stream = []
+    obs = toy.reset()
+    while len(stream) < 500:
+        a = Action.LEFT if obs.state.value % 2 else Action.UP
+        nxt, outcome = toy.step(a)
+        stream.append((obs, nxt, outcome == "success"))
+        obs = toy.reset() if outcome else nxt
+    print("\n== cost per choose + learn (window states, 4 actions)")
+    for name in available_learners():
+        lr = make_learner(name, Task.WINDOW, seed=0)
+        lr.reset_episode(stream[0][0].reward)
+        t0 = time.perf_counter()
+        for i in range(n):
+            o, nx, done = stream[i % len(stream)]
+            a = lr.choose(o.state, ALL, measures=o.measures)
+            lr.learn(Transition(o.state, a, nx.reward, nx.state, done=done))
+        us = (time.perf_counter() - t0) / n * 1e6
+        print(f"{name:24s} {us:6.1f} us")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--episodes", type=int, default=300)
@@ -95,6 +122,7 @@ def main() -> None:
     if args.long:
         long_run(args.long, args.seeds)
         return
+    cost()
     print(f"episodes per run: {args.episodes}, seeds: {args.seeds}")
     header = (
         f"{'learner':24s} {'succ first':>10s} {'succ last':>9s} {'dec last':>8s} "

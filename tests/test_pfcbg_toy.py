@@ -110,6 +110,29 @@ def test_window_toy_pfcbg_beats_the_basic_reward_baselines_early():
     assert rates["pfcbg"] > rates["q-learning"] and rates["pfcbg"] > rates["actor-critic"]
 
 
+def test_window_toy_pfcbg_learns_every_state_but_not_always_within_three_visits():
+    # 2-D: in the C3 states the reward also rises for a vertical step while e_y != 0,
+    # which the spec does not score as correct (s1: LEFT only), so some states need more.
+    visits, wrong = [], 0
+    for seed in range(3):
+        _, rec = trained("pfcbg", seed, Task.WINDOW, 300)
+        scored = [s for s in rec.visits if correct_actions(Task.WINDOW, s, None)]
+        assert len(scored) == 12, scored
+        for s in scored:
+            v = rec.visits_to_learn(s)
+            assert v is not None, f"seed {seed}: {s.name} not learned"
+            visits.append(v)
+        wrong += sum(rec.wrong_choices.values())
+        assert rec.outcomes[-100:].count("success") >= 97
+    within3 = sum(v <= 3 for v in visits)
+    print(
+        f"\nwindow toy, PFC-BG, 3 seeds x 300 episodes: visits to learn median "
+        f"{statistics.median(visits)}, max {max(visits)}, within three {within3}/{len(visits)}; "
+        f"wrong actions {wrong} in {3 * 300} episodes"
+    )
+    assert statistics.median(visits) <= 3
+
+
 def test_fast_critic_reinforces_a_wrong_self_loop_step():
     # The (gamma - 1) V(s) term of Eq. 7 in a self-loop: with V(s1) = -3000 (the fixed
     # point r / (1 - gamma) of r = -300, gamma = 0.9), a step that makes the reward drop
