@@ -2,11 +2,18 @@
 
 Model: the pack is n cells in series, each an open-circuit voltage that falls
 with the state of charge (a typical LiPo discharge curve, interpolated from the
-table below) behind one series resistance for the whole pack. The load is a
-power: the motors' electrical power divided by the ESC efficiency, plus the
-avionics. For a power P the current solves P = (V_oc - I R) I, so
-I = (V_oc - sqrt(V_oc^2 - 4 R P)) / (2 R), and the terminal voltage is
-V_oc - I R (the sag).
+table below) behind one series resistance R for the whole pack; the terminal
+voltage is V = V_oc - I R (the sag).
+
+Loads:
+* the ESCs (`draw_escs`): their ideal current is G V - I_src, linear in the
+  terminal voltage (G and I_src come from the motors' duties and back-EMFs,
+  see the "telemetry" channel of m100.xml), divided by the ESC efficiency;
+  plus the avionics' constant power P_av. Then
+  V = V_oc - R ((G V - I_src) / eta + P_av / V), a quadratic in V solved
+  exactly, so that the voltage the motors get and the current they draw agree
+  (an explicit update of this stiff loop oscillates at high load);
+* a constant power P (`draw_power`): P = (V_oc - I R) I.
 
 The figures are estimates: DJI publishes 4500 mAh, 22.2 V, 99.9 Wh for the
 TB47D and nothing about its resistance; 0.12 ohm for the pack (20 milliohm a
@@ -96,19 +103,38 @@ class Battery:
         cutoff_v = self._cfg.cells_series * self._cfg.cutoff_cell_v
         return self.remaining_frac <= 0.0 or self._voltage_v < cutoff_v
 
-    def draw(self, motor_power_w: float, dt_s: float) -> None:
-        """Supply the motors' electrical power (W, negative when braking) for dt_s."""
+    def draw_escs(self, esc_conductance_s: float, esc_source_a: float, dt_s: float) -> None:
+        """Supply the ESCs (ideal current G V - I_src) and the avionics for dt_s."""
         cfg = self._cfg
-        load_w = motor_power_w / cfg.esc_efficiency + cfg.avionics_power_w
         v_oc = self.open_circuit_v
         r = cfg.internal_resistance_ohm
-        disc = v_oc * v_oc - 4.0 * r * load_w
+        # Discharging, the ESC losses add current (/ eta); braking, they take some back (x eta).
+        eta = cfg.esc_efficiency
+        if esc_conductance_s * self._voltage_v < esc_source_a:
+            eta = 1.0 / eta
+        # a V^2 - b V + c = 0, the larger root (the other is the collapsed branch)
+        a = 1.0 + r * esc_conductance_s / eta
+        b = v_oc + r * esc_source_a / eta
+        c = r * cfg.avionics_power_w
+        disc = b * b - 4.0 * a * c
+        volts_v = (b + math.sqrt(disc)) / (2.0 * a) if disc > 0.0 else b / (2.0 * a)
+        self._finish(v_oc, (v_oc - volts_v) / r, dt_s)
+
+    def draw_power(self, power_w: float, dt_s: float) -> None:
+        """Supply a constant power (W, on top of the avionics) for dt_s."""
+        cfg = self._cfg
+        v_oc = self.open_circuit_v
+        r = cfg.internal_resistance_ohm
+        disc = v_oc * v_oc - 4.0 * r * (power_w + cfg.avionics_power_w)
         # Beyond the pack's maximum power (disc < 0) it delivers its short-circuit half.
         current_a = (v_oc - math.sqrt(disc)) / (2.0 * r) if disc > 0.0 else v_oc / (2.0 * r)
+        self._finish(v_oc, current_a, dt_s)
+
+    def _finish(self, v_oc: float, current_a: float, dt_s: float) -> None:
         self._current_a = current_a
-        self._voltage_v = v_oc - current_a * r
+        self._voltage_v = v_oc - current_a * self._cfg.internal_resistance_ohm
         used = self._used_mah + current_a * dt_s / 3.6  # A s -> mAh
-        self._used_mah = min(max(used, 0.0), cfg.capacity_mah)
+        self._used_mah = min(max(used, 0.0), self._cfg.capacity_mah)
 
     def state(self) -> BatteryState:
         return BatteryState(

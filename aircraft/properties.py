@@ -55,8 +55,15 @@ MASS_KG = _p("inertia/mass-slugs", "slug", SLUG_TO_KG)
 SIM_TIME_S = _p("simulation/sim-time-sec", "s")
 
 # --- the model's own telemetry (fcs channel "telemetry" in m100.xml) ---------------
-MOTOR_POWER_W = _p("fcs/m100-motor-power-w", "W")
+# The four ESCs seen from the battery: current = conductance x volts - source.
+ESC_CONDUCTANCE_S = _p("fcs/m100-esc-conductance-s", "A/V")
+ESC_SOURCE_A = _p("fcs/m100-esc-source-a", "A")
 WOW_COUNT = _p("fcs/m100-wow-count", "contacts on the ground")
+
+
+INERTIA_IXX_KGM2 = _p("inertia/ixx-slugs_ft2", "slug ft2", SLUG_TO_KG * FT_TO_M**2)
+INERTIA_IYY_KGM2 = _p("inertia/iyy-slugs_ft2", "slug ft2", SLUG_TO_KG * FT_TO_M**2)
+INERTIA_IZZ_KGM2 = _p("inertia/izz-slugs_ft2", "slug ft2", SLUG_TO_KG * FT_TO_M**2)
 
 
 def motor_rpm(i: int) -> JsbProperty:
@@ -69,6 +76,15 @@ def motor_current_a(i: int) -> JsbProperty:
 
 def motor_thrust_n(i: int) -> JsbProperty:
     return _p(f"propulsion/engine[{i}]/thrust-lbs", "lbf", LBF_TO_N)
+
+
+def motor_location_m(i: int, axis: str) -> JsbProperty:
+    """Engine i's location on a structural axis ("x" aft, "y" right, "z" up), from inches."""
+    return _p(f"propulsion/engine[{i}]/{axis}-position", "in (structural frame)", 0.0254)
+
+
+def propeller_sense(i: int) -> JsbProperty:
+    return _p(f"propulsion/engine[{i}]/propeller-sense", "+1 CCW seen from above, -1 CW")
 
 
 def throttle_pos_norm(i: int) -> JsbProperty:

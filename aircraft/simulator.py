@@ -317,7 +317,8 @@ class Simulator:
         self._get_pitch = io.reader(P.PITCH_RAD)
         self._get_yaw = io.reader(P.YAW_RAD)
         self._get_wow = io.reader(P.WOW_COUNT)
-        self._get_power = io.reader(P.MOTOR_POWER_W)
+        self._get_esc_g = io.reader(P.ESC_CONDUCTANCE_S)
+        self._get_esc_src = io.reader(P.ESC_SOURCE_A)
         self._set_armed = io.writer(P.ARMED_NORM)
         self._set_collective = io.writer(P.COLLECTIVE_NORM)
         self._set_roll = io.writer(P.ROLL_SP_RAD)
@@ -357,7 +358,7 @@ class Simulator:
 
     def _control_tick(self) -> None:
         dt_s = 1.0 / self._cfg.ctrl_hz
-        self._battery.draw(self._get_power(), dt_s)
+        self._battery.draw_escs(self._get_esc_g(), self._get_esc_src(), dt_s)
         ratio = self._battery_ratio()
         cmd = self._loop.update(self._measure(ratio))
         self._apply(cmd, ratio)

@@ -43,14 +43,13 @@ def test_model_is_the_projects_own():
 def test_mass_inertia_and_motor_layout():
     fdm = load_fdm(400.0)
     io = P.PropertyIO(fdm)
-    fdm["ic/h-agl-ft"] = 10.0
+    io.write(P.IC_H_AGL_M, 3.0)
     fdm.run_ic()
     assert io.read(P.MASS_KG) == pytest.approx(EMPTY_MASS_KG, rel=1e-6)
-    slug_ft2_to_kg_m2 = P.SLUG_TO_KG * P.FT_TO_M**2
-    assert fdm["inertia/ixx-slugs_ft2"] * slug_ft2_to_kg_m2 == pytest.approx(0.043, rel=1e-3)
-    assert fdm["inertia/iyy-slugs_ft2"] * slug_ft2_to_kg_m2 == pytest.approx(0.043, rel=1e-3)
-    assert fdm["inertia/izz-slugs_ft2"] * slug_ft2_to_kg_m2 == pytest.approx(0.074, rel=1e-3)
-    # PX4 M100 order: FR, BL, FL, BR; structural x is aft, y right (inches)
+    assert io.read(P.INERTIA_IXX_KGM2) == pytest.approx(0.043, rel=1e-3)
+    assert io.read(P.INERTIA_IYY_KGM2) == pytest.approx(0.043, rel=1e-3)
+    assert io.read(P.INERTIA_IZZ_KGM2) == pytest.approx(0.074, rel=1e-3)
+    # PX4 M100 order: FR, BL, FL, BR; structural x is aft, y right
     expect = (
         (-0.2298, 0.2298, 1),
         (0.2298, -0.2298, 1),
@@ -58,9 +57,9 @@ def test_mass_inertia_and_motor_layout():
         (0.2298, 0.2298, -1),
     )
     for i, (x_m, y_m, sense) in enumerate(expect):
-        assert fdm[f"propulsion/engine[{i}]/x-position"] * 0.0254 == pytest.approx(x_m, abs=1e-4)
-        assert fdm[f"propulsion/engine[{i}]/y-position"] * 0.0254 == pytest.approx(y_m, abs=1e-4)
-        assert fdm[f"propulsion/engine[{i}]/propeller-sense"] == sense
+        assert io.read(P.motor_location_m(i, "x")) == pytest.approx(x_m, abs=1e-4)
+        assert io.read(P.motor_location_m(i, "y")) == pytest.approx(y_m, abs=1e-4)
+        assert io.read(P.propeller_sense(i)) == sense
 
 
 def test_payload_adds_mass():

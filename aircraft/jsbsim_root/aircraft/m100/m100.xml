@@ -337,9 +337,10 @@
 
     <channel name="mixer">
       <!-- Normalized thrust per motor u = collective + roll + pitch + yaw terms,
-           clipped to [0, 1]; thrust grows about as the square of the duty, so
-           the ESC duty is sqrt(u). The motor sees duty x battery volts: the
-           throttle JSBSim's motor model reads is duty x (battery volts / 25.2). -->
+           clipped to [0, 1]. Thrust grows about as the square of the ESC duty,
+           so the duty is sqrt(u) (zero when disarmed). The ESC puts duty x
+           battery volts on the motor; JSBSim's motor model reads that as
+           throttle = duty x (battery volts / its 25.2 V maxvolts). -->
       <summer name="m100-u-fr-norm">
         <input> fcs/m100/collective-norm </input>
         <input> -fcs/m100-p-torque-norm </input>
@@ -347,17 +348,21 @@
         <input> fcs/m100-r-torque-norm </input>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
       </summer>
-      <fcs_function name="m100-esc-fr">
+      <fcs_function name="m100-duty-fr-norm">
         <function>
           <product>
             <pow> <property> fcs/m100-u-fr-norm </property> <value> 0.5 </value> </pow>
             <property> fcs/m100/armed-norm </property>
-            <property> fcs/m100/volts-ratio </property>
           </product>
         </function>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
-        <output> fcs/throttle-pos-norm[0] </output>
       </fcs_function>
+      <pure_gain name="m100-esc-fr">
+        <input> fcs/m100-duty-fr-norm </input>
+        <gain> fcs/m100/volts-ratio </gain>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+        <output> fcs/throttle-pos-norm[0] </output>
+      </pure_gain>
       <summer name="m100-u-bl-norm">
         <input> fcs/m100/collective-norm </input>
         <input> fcs/m100-p-torque-norm </input>
@@ -365,17 +370,21 @@
         <input> fcs/m100-r-torque-norm </input>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
       </summer>
-      <fcs_function name="m100-esc-bl">
+      <fcs_function name="m100-duty-bl-norm">
         <function>
           <product>
             <pow> <property> fcs/m100-u-bl-norm </property> <value> 0.5 </value> </pow>
             <property> fcs/m100/armed-norm </property>
-            <property> fcs/m100/volts-ratio </property>
           </product>
         </function>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
-        <output> fcs/throttle-pos-norm[1] </output>
       </fcs_function>
+      <pure_gain name="m100-esc-bl">
+        <input> fcs/m100-duty-bl-norm </input>
+        <gain> fcs/m100/volts-ratio </gain>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+        <output> fcs/throttle-pos-norm[1] </output>
+      </pure_gain>
       <summer name="m100-u-fl-norm">
         <input> fcs/m100/collective-norm </input>
         <input> fcs/m100-p-torque-norm </input>
@@ -383,17 +392,21 @@
         <input> -fcs/m100-r-torque-norm </input>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
       </summer>
-      <fcs_function name="m100-esc-fl">
+      <fcs_function name="m100-duty-fl-norm">
         <function>
           <product>
             <pow> <property> fcs/m100-u-fl-norm </property> <value> 0.5 </value> </pow>
             <property> fcs/m100/armed-norm </property>
-            <property> fcs/m100/volts-ratio </property>
           </product>
         </function>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
-        <output> fcs/throttle-pos-norm[2] </output>
       </fcs_function>
+      <pure_gain name="m100-esc-fl">
+        <input> fcs/m100-duty-fl-norm </input>
+        <gain> fcs/m100/volts-ratio </gain>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+        <output> fcs/throttle-pos-norm[2] </output>
+      </pure_gain>
       <summer name="m100-u-br-norm">
         <input> fcs/m100/collective-norm </input>
         <input> -fcs/m100-p-torque-norm </input>
@@ -401,33 +414,56 @@
         <input> -fcs/m100-r-torque-norm </input>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
       </summer>
-      <fcs_function name="m100-esc-br">
+      <fcs_function name="m100-duty-br-norm">
         <function>
           <product>
             <pow> <property> fcs/m100-u-br-norm </property> <value> 0.5 </value> </pow>
             <property> fcs/m100/armed-norm </property>
-            <property> fcs/m100/volts-ratio </property>
           </product>
         </function>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
-        <output> fcs/throttle-pos-norm[3] </output>
       </fcs_function>
+      <pure_gain name="m100-esc-br">
+        <input> fcs/m100-duty-br-norm </input>
+        <gain> fcs/m100/volts-ratio </gain>
+        <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
+        <output> fcs/throttle-pos-norm[3] </output>
+      </pure_gain>
     </channel>
 
     <channel name="telemetry">
-      <!-- Electrical power into the four motors, V_motor x I_motor
-           (V_motor = 25.2 V x throttle), for the battery model. -->
-      <fcs_function name="m100-motor-power-w">
+      <!-- The four ESCs as the battery sees them. Motor i draws
+           I_i = (d_i V - E_i) / R from the ESC (d_i its duty, V the battery
+           volts, E_i = rpm_i / KV its back-EMF, R its coil resistance) and the
+           ESC draws d_i I_i from the battery, so the battery current is
+           G V - I_src with G = sum(d_i^2) / R and I_src = sum(d_i E_i) / R.
+           aircraft/battery.py solves that with the pack's own resistance, in
+           one go, for a terminal voltage consistent with the motors' currents.
+           R = 0.12 ohm and KV = 350 rpm/V must match engine/DJI_3510.xml. -->
+      <fcs_function name="m100-esc-conductance-s">
         <function>
-          <product>
-            <value> 25.2 </value>
+          <quotient>
             <sum>
-              <product> <property> fcs/throttle-pos-norm[0] </property> <property> propulsion/engine[0]/current-amperes </property> </product>
-              <product> <property> fcs/throttle-pos-norm[1] </property> <property> propulsion/engine[1]/current-amperes </property> </product>
-              <product> <property> fcs/throttle-pos-norm[2] </property> <property> propulsion/engine[2]/current-amperes </property> </product>
-              <product> <property> fcs/throttle-pos-norm[3] </property> <property> propulsion/engine[3]/current-amperes </property> </product>
+              <pow> <property> fcs/m100-duty-fr-norm </property> <value> 2.0 </value> </pow>
+              <pow> <property> fcs/m100-duty-bl-norm </property> <value> 2.0 </value> </pow>
+              <pow> <property> fcs/m100-duty-fl-norm </property> <value> 2.0 </value> </pow>
+              <pow> <property> fcs/m100-duty-br-norm </property> <value> 2.0 </value> </pow>
             </sum>
-          </product>
+            <value> 0.12 </value>
+          </quotient>
+        </function>
+      </fcs_function>
+      <fcs_function name="m100-esc-source-a">
+        <function>
+          <quotient>
+            <sum>
+              <product> <property> fcs/m100-duty-fr-norm </property> <property> propulsion/engine[0]/engine-rpm </property> </product>
+              <product> <property> fcs/m100-duty-bl-norm </property> <property> propulsion/engine[1]/engine-rpm </property> </product>
+              <product> <property> fcs/m100-duty-fl-norm </property> <property> propulsion/engine[2]/engine-rpm </property> </product>
+              <product> <property> fcs/m100-duty-br-norm </property> <property> propulsion/engine[3]/engine-rpm </property> </product>
+            </sum>
+            <value> 42.0 </value> <!-- KV x R = 350 x 0.12 -->
+          </quotient>
         </function>
       </fcs_function>
       <summer name="m100-wow-count">
