@@ -58,7 +58,11 @@ class FrameTargetConfig:
     ``refine_band_px`` of each Hough segment -> the target is the largest
     frame-like candidate (colour fraction of its convex hull at most
     ``frame_fill_max``: a frame is hollow, a solid object of the same colour is
-    not); when no candidate is frame-like, the largest one with a straight edge.
+    not). A solid candidate can only be the remnant of a frame cut by the image
+    border, so one wholly inside the image is discarded; among solid border
+    candidates the largest with a straight edge wins. With ``merge_bars`` a solid
+    winner is united with the other solid candidates beside it (rows overlapping by
+    ``bar_overlap_min`` of the shorter): the two jambs of a door cut at the top.
     """
 
     colour: HsvRange
@@ -75,6 +79,8 @@ class FrameTargetConfig:
     refine_band_px: float = 2.0
     border_band_px: float = 1.5
     max_candidates: int = 4
+    merge_bars: bool = False  # the door: join its two jambs when the lintel is out of view
+    bar_overlap_min: float = 0.7
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -91,7 +97,12 @@ class FrameTargetConfig:
             border_band_px=self.border_band_px,
             max_candidates=self.max_candidates,
         )
-        _fraction(owner, block_fill_min=self.block_fill_min, frame_fill_max=self.frame_fill_max)
+        _fraction(
+            owner,
+            block_fill_min=self.block_fill_min,
+            frame_fill_max=self.frame_fill_max,
+            bar_overlap_min=self.bar_overlap_min,
+        )
         if self.hough_gap_max_px < 0:
             raise VisionError(f"{owner}.hough_gap_max_px must be >= 0, got {self.hough_gap_max_px}")
 
@@ -108,12 +119,96 @@ class WindowConfig:
     cut_margin_px: float = 2.0  # a side is cut within this of the border (spec)
 
 
-# The door's frame colour (a distinct orange-red).
-DOOR_COLOUR = HsvRange(hue_min=170, hue_max=15, sat_min=120, val_min=50)
+# The door's frame colour: magenta (BGR 200, 40, 200 in the default scene), hue ~150.
+DOOR_COLOUR = HsvRange(hue_min=135, hue_max=165, sat_min=90, val_min=40)
 
 
 @dataclass(frozen=True, slots=True)
 class DoorConfig:
-    target: FrameTargetConfig = field(default_factory=lambda: FrameTargetConfig(DOOR_COLOUR))
+    target: FrameTargetConfig = field(
+        default_factory=lambda: FrameTargetConfig(DOOR_COLOUR, merge_bars=True)
+    )
     tau: float = 0.06
     cut_margin_px: float = 2.0
+
+
+@dataclass(frozen=True, slots=True)
+class StereoCalibration:
+    """A rectified stereo pair's geometry: the left camera's focal length and the baseline.
+
+    Rectified means both images share fx, the principal point and the rows, and
+    the right camera sits ``baseline_m`` to the right (+x) of the left one; depth
+    along the left camera's z is fx * B / disparity.
+    """
+
+    fx_px: float
+    baseline_m: float
+
+    def __post_init__(self) -> None:
+        _positive(type(self).__name__, fx_px=self.fx_px, baseline_m=self.baseline_m)
+
+
+@dataclass(frozen=True, slots=True)
+class ObstacleConfig:
+    """Binocular obstacle detection: StereoSGBM on a downscaled pair, near mask, largest blob.
+
+    Disparities are computed at 1 / ``downscale`` resolution (the search spans
+    ``num_disparities`` px there, so full-resolution disparities up to
+    ``downscale * num_disparities`` px: nearer than fx * B / that is out of range).
+    Pixels nearer than ``depth_max_m`` form the near mask. The floor is nearer too,
+    so it is removed first: a plane d = a x + b y + c fitted by RANSAC to the
+    disparities of the image's lower ``floor_rows_fraction`` (a flat floor is a
+    plane in (x, y, disparity)); pixels within ``floor_band_px`` of its disparity
+    are floor. Disparities where the downscaled left image has no texture (mean
+    |Sobel x| over ``texture_window_px`` under ``texture_min`` grey levels) are
+    dropped: semi-global matching fills uniform sky with the disparity of the
+    nearest edge, which would make the whole sky "near". The fit counts as a floor only when the disparity grows downwards
+    (b > 0) and its tilt |a / b| is under tan(``floor_roll_max_deg``).
+    """
+
+    depth_max_m: float = 6.0
+    downscale: int = 2
+    num_disparities: int = 16
+    block_px: int = 5
+    uniqueness_ratio: int = 10
+    texture_min: float = 10.0
+    texture_window_px: int = 5
+    speckle_window_px: int = 40
+    speckle_range_px: int = 2
+    floor_rejection: bool = True
+    floor_rows_fraction: float = 0.5
+    floor_band_px: float = 1.0
+    floor_iterations: int = 48
+    floor_inliers_min: float = 0.25
+    floor_roll_max_deg: float = 25.0
+    floor_seed: int = 0
+    blob_min_px: int = 300
+    edge_refine_px: int = 10
+    vehicle_half_width_m: float = 0.5  # the spec's 1.0 m collision box
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        _positive(
+            owner,
+            depth_max_m=self.depth_max_m,
+            downscale=self.downscale,
+            num_disparities=self.num_disparities,
+            block_px=self.block_px,
+            texture_window_px=self.texture_window_px,
+            floor_band_px=self.floor_band_px,
+            floor_iterations=self.floor_iterations,
+            floor_roll_max_deg=self.floor_roll_max_deg,
+            blob_min_px=self.blob_min_px,
+            vehicle_half_width_m=self.vehicle_half_width_m,
+        )
+        if self.num_disparities % 16:
+            raise VisionError(f"{owner}.num_disparities must be a multiple of 16")
+        if self.block_px % 2 == 0:
+            raise VisionError(f"{owner}.block_px must be odd, got {self.block_px}")
+        _fraction(
+            owner,
+            floor_rows_fraction=self.floor_rows_fraction,
+            floor_inliers_min=self.floor_inliers_min,
+        )
+        if self.edge_refine_px < 0:
+            raise VisionError(f"{owner}.edge_refine_px must be >= 0")

@@ -170,9 +170,41 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
         hull_fill = colour_px / hull_area
         outline_xy = outline.reshape(-1, 2) + np.array([x0, y0])
         edges = _hough_edges(outline_xy, roi, (w_px, h_px), cfg)
+        frame_like = hull_fill <= cfg.frame_fill_max
+        on_border = key[0] <= 0.0 or key[1] <= 0.0 or key[2] >= w_px or key[3] >= h_px
+        if not (frame_like or on_border):
+            continue  # a solid object wholly in view cannot be a frame seen whole
         target = FrameTarget(BoundingBox(*key), edges, colour_px, hull_fill)
-        rank = (hull_fill <= cfg.frame_fill_max, bool(edges), colour_px)
-        candidates.append((rank, target))
+        candidates.append(((frame_like, bool(edges), colour_px), target))
     if not candidates:
         return None
-    return max(candidates, key=lambda c: c[0])[1]
+    best = max(candidates, key=lambda c: c[0])[1]
+    if cfg.merge_bars:
+        bars = [t for _, t in candidates if t.hull_fill > cfg.frame_fill_max]
+        best = _merge_bars(best, bars, cfg.bar_overlap_min)
+    return best
+
+
+def _merge_bars(best: FrameTarget, others: list[FrameTarget], overlap_min: float) -> FrameTarget:
+    """Join the separate bars of one frame whose joining bar is out of view.
+
+    A door cut at the top shows its two jambs as two bars side by side (one may
+    keep a corner of the lintel); any solid bar in ``others`` whose rows overlap
+    ``best``'s by at least ``overlap_min`` of the shorter one is taken as the other
+    jamb and the boxes are united.
+    """
+    b = best.bbox
+    x0, y0, x1, y1 = b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px
+    edges, colour_px = list(best.edges), best.colour_px
+    for t in others:
+        o = t.bbox
+        if t is best:
+            continue
+        overlap = min(y1, o.y_max_px) - max(y0, o.y_min_px)
+        shorter = min(y1 - y0, o.y_max_px - o.y_min_px)
+        if shorter > 0 and overlap >= overlap_min * shorter:
+            x0, y0 = min(x0, o.x_min_px), min(y0, o.y_min_px)
+            x1, y1 = max(x1, o.x_max_px), max(y1, o.y_max_px)
+            edges.extend(t.edges)
+            colour_px += t.colour_px
+    return FrameTarget(BoundingBox(x0, y0, x1, y1), tuple(edges), colour_px, best.hull_fill)

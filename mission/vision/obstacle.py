@@ -1,0 +1,261 @@
+"""The obstacle task's recognition by binocular vision: stereo depth -> near blob -> state.
+
+Stages: grey, downscale by ``downscale`` (area average), StereoSGBM disparity,
+depth = fx * B / disparity, the near mask (depth under ``depth_max_m``) minus
+the floor (a RANSAC plane in disparity space, see mission.vision.floor), its
+largest blob after an opening; the blob's box is scaled back to full
+resolution and its left and right edges are snapped to the strongest intensity
+edge of the left image within ``edge_refine_px`` (the disparity map blurs
+object borders by about half a block). The blob's bottom is extended to the
+row where it meets the floor plane (the floor band removes a few rows of the
+object's foot). The flight corridor is the spec's band at the blob's median
+depth; left / right / clear follows pfcbg.states.classify_obstacle.
+"""
+
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from mission.errors import VisionError
+from mission.vision.config import ObstacleConfig, StereoCalibration
+from mission.vision.floor import FloorPlane, fit_floor
+from mission.vision.image import check_bgr
+from mission.vision.result import VisionResult
+from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures, corridor_band_px
+from pfcbg.states import Task, classify_obstacle
+
+DEFAULT_OBSTACLE_CONFIG = ObstacleConfig()
+_OPEN_KERNEL = np.ones((3, 3), np.uint8)
+_EDGE_CONTRAST_MIN = 6.0  # mean grey step (8-bit) an edge must have to be snapped to
+
+
+@lru_cache(maxsize=4)
+def _matcher(config: ObstacleConfig) -> cv2.StereoSGBM:
+    channels = 1
+    area = config.block_px * config.block_px * channels
+    return cv2.StereoSGBM_create(
+        minDisparity=0,
+        numDisparities=config.num_disparities,
+        blockSize=config.block_px,
+        P1=8 * area,
+        P2=32 * area,
+        disp12MaxDiff=1,
+        uniquenessRatio=config.uniqueness_ratio,
+        speckleWindowSize=config.speckle_window_px,
+        speckleRange=config.speckle_range_px,
+        mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY,
+    )
+
+
+def disparity_px(
+    left_grey: np.ndarray, right_grey: np.ndarray, config: ObstacleConfig
+) -> np.ndarray:
+    """Disparity in full-resolution pixels on the downscaled grid (float32).
+
+    NaN where the matcher found none or the left image has no texture to match.
+    """
+    s = config.downscale
+    if s > 1:
+        size = (left_grey.shape[1] // s, left_grey.shape[0] // s)
+        left_grey = cv2.resize(left_grey, size, interpolation=cv2.INTER_AREA)
+        right_grey = cv2.resize(right_grey, size, interpolation=cv2.INTER_AREA)
+    raw = _matcher(config).compute(left_grey, right_grey)  # fixed point, 4 fractional bits
+    disp = raw.astype(np.float32) * np.float32(s / 16.0)
+    grad = cv2.convertScaleAbs(cv2.Sobel(left_grey, cv2.CV_16S, 1, 0, ksize=3))
+    k = config.texture_window_px
+    texture = cv2.blur(grad, (k, k))
+    disp[(raw <= 0) | (texture < config.texture_min)] = np.nan
+    return disp
+
+
+def _floor(disp: np.ndarray, config: ObstacleConfig) -> FloorPlane | None:
+    """The floor plane over the lower rows, in full-resolution pixel coordinates."""
+    s = config.downscale
+    hs = disp.shape[0]
+    row0 = int(hs * (1.0 - config.floor_rows_fraction))
+    sub = disp[row0::2, ::2]
+    rows, cols = np.nonzero(np.isfinite(sub))
+    if len(rows) < 50:
+        return None
+    y = (row0 + 2 * rows + 0.5) * s
+    x = (2 * cols + 0.5) * s
+    d = sub[rows, cols].astype(np.float64)
+    rng = np.random.default_rng(config.floor_seed)
+    return fit_floor(
+        x,
+        y,
+        d,
+        band=config.floor_band_px,
+        iterations=config.floor_iterations,
+        inliers_min=config.floor_inliers_min,
+        tilt_max=float(np.tan(np.radians(config.floor_roll_max_deg))),
+        rng=rng,
+    )
+
+
+def _edge_line(
+    grey: np.ndarray, rows_px: np.ndarray, guess_px: np.ndarray, lo_px: int, hi_px: int
+) -> tuple[float, float] | None:
+    """A straight object edge x = a y + b from the strongest grey step near each row's guess.
+
+    Row i is searched over the column boundaries guess_px[i] + [lo_px, hi_px]; rows
+    whose strongest step is under _EDGE_CONTRAST_MIN are dropped; a Huber line fit
+    over the rest ignores the rows that caught an inner stripe or a floor line.
+    """
+    w_px = grey.shape[1]
+    offs = np.arange(lo_px, hi_px + 1)
+    cols = np.clip(guess_px[:, None].astype(np.int64) + offs[None, :], 1, w_px - 1)
+    here = grey[rows_px[:, None], cols].astype(np.int16)
+    left = grey[rows_px[:, None], cols - 1].astype(np.int16)
+    step = np.abs(here - left)  # step at the boundary x = col (between col - 1 and col)
+    best = np.argmax(step, axis=1)
+    strong = step[np.arange(len(rows_px)), best] >= _EDGE_CONTRAST_MIN
+    if np.count_nonzero(strong) < 5:
+        return None
+    ys = rows_px[strong].astype(np.float32) + 0.5
+    xs = cols[np.arange(len(rows_px)), best][strong].astype(np.float32)
+    vx, vy, x0, y0 = cv2.fitLine(np.column_stack([xs, ys]), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
+    if abs(vy) < 1e-6:
+        return None
+    a = float(vx / vy)
+    return a, float(x0 - a * y0)
+
+
+def recognise_obstacle(
+    left_bgr: np.ndarray,
+    right_bgr: np.ndarray,
+    calibration: StereoCalibration,
+    config: ObstacleConfig = DEFAULT_OBSTACLE_CONFIG,
+) -> VisionResult:
+    """The obstacle state seen by a rectified stereo pair (left image is the reference)."""
+    left_bgr = check_bgr(left_bgr, "left_bgr")
+    right_bgr = check_bgr(right_bgr, "right_bgr")
+    if left_bgr.shape != right_bgr.shape:
+        raise VisionError(f"stereo images differ in size: {left_bgr.shape} vs {right_bgr.shape}")
+    h_px, w_px = left_bgr.shape[:2]
+    s = config.downscale
+    if w_px // s < config.num_disparities + config.block_px or h_px // s < config.block_px:
+        raise VisionError(f"image {w_px}x{h_px} px is too small for the stereo search")
+    left_grey = cv2.cvtColor(left_bgr, cv2.COLOR_BGR2GRAY)
+    right_grey = cv2.cvtColor(right_bgr, cv2.COLOR_BGR2GRAY)
+    disp = disparity_px(left_grey, right_grey, config)
+    fb = calibration.fx_px * calibration.baseline_m
+    with np.errstate(invalid="ignore"):
+        near = disp > fb / config.depth_max_m
+    plane = _floor(disp, config) if config.floor_rejection else None
+    if plane is not None:
+        hs, ws = disp.shape
+        yy = ((np.arange(hs, dtype=np.float32) + 0.5) * s)[:, None]
+        xx = ((np.arange(ws, dtype=np.float32) + 0.5) * s)[None, :]
+        with np.errstate(invalid="ignore"):
+            on_floor = np.abs(disp - plane.disparity(xx, yy)) <= config.floor_band_px
+        near &= ~on_floor
+    near_u8 = cv2.morphologyEx(near.astype(np.uint8), cv2.MORPH_OPEN, _OPEN_KERNEL)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(near_u8, connectivity=8)
+    measures = _no_obstacle(w_px, h_px)
+    if n > 1:
+        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        if stats[k, cv2.CC_STAT_AREA] * s * s >= config.blob_min_px:
+            measures = _blob_measures(
+                disp, labels == k, stats[k], left_grey, plane, calibration, config
+            )
+    state = classify_obstacle(measures)
+    return VisionResult(
+        task=Task.OBSTACLE, state=state, category=None, measures=measures, found=measures.found
+    )
+
+
+def _refine_sides(
+    grey: np.ndarray,
+    blob: np.ndarray,
+    box: tuple[float, float, float, float],
+    d_blob: float,
+    config: ObstacleConfig,
+) -> tuple[float, float]:
+    """The blob's left and right extremes, snapped to the left image's edges at full resolution.
+
+    Each downscaled row of the blob gives a guess at its left and right ends; the
+    disparity map widens the object on its left by up to its disparity (background
+    seen by the left camera only, occluded in the right) and on both sides by about
+    half a block, so the left search spans [-r, disparity + r] px, the right [-r, r].
+    A line fitted through the snapped points is evaluated at the blob's top and
+    bottom rows (a rolled vehicle sees a vertical edge tilted).
+    """
+    x0, x1, y0, y1 = box
+    h_px, w_px = grey.shape
+    s = config.downscale
+    r = config.edge_refine_px
+    rows_s = np.nonzero(blob.any(axis=1))[0][::2]
+    if len(rows_s) < 5:
+        return x0, x1
+    sub = blob[rows_s]
+    first = np.argmax(sub, axis=1)
+    last = sub.shape[1] - np.argmax(sub[:, ::-1], axis=1)
+    rows = np.minimum(rows_s * s + s // 2, h_px - 1)
+    ends = (y0 + 0.5, y1 - 0.5)
+    if x0 > 0:
+        line = _edge_line(grey, rows, first * s, -r, round(d_blob) + r)
+        if line is not None:
+            x0 = max(0.0, min(line[0] * y + line[1] for y in ends))
+    if x1 < w_px:
+        line = _edge_line(grey, rows, last * s, -r, r)
+        if line is not None:
+            x1 = min(float(w_px), max(line[0] * y + line[1] for y in ends))
+    return x0, x1
+
+
+def _refine_foot(grey: np.ndarray, box: tuple[float, float, float], reach_px: int) -> float:
+    """The blob's bottom, snapped to the strongest horizontal grey edge within ``reach_px``.
+
+    The same edge search as the sides, on the transposed image, over the middle
+    60 % of the blob's columns; the fitted line is evaluated at both ends.
+    """
+    x0, x1, y1 = box
+    h_px, w_px = grey.shape
+    c0, c1 = int(x0 + 0.2 * (x1 - x0)), int(x1 - 0.2 * (x1 - x0))
+    cols = np.arange(max(c0, 0), min(c1, w_px), 2)
+    if len(cols) < 5:
+        return y1
+    guess = np.full(len(cols), round(y1))
+    line = _edge_line(np.ascontiguousarray(grey.T), cols, guess, -reach_px, reach_px)
+    if line is None:
+        return y1
+    return min(float(h_px), max(line[0] * (x + 0.5) + line[1] for x in (x0, x1)))
+
+
+def _no_obstacle(w_px: int, h_px: int) -> ObstacleMeasures:
+    return ObstacleMeasures(ImageMeasures(w_px, h_px, None), None, None, None)
+
+
+def _blob_measures(
+    disp: np.ndarray,
+    blob: np.ndarray,
+    stat: np.ndarray,
+    left_grey: np.ndarray,
+    plane: FloorPlane | None,
+    calibration: StereoCalibration,
+    config: ObstacleConfig,
+) -> ObstacleMeasures:
+    h_px, w_px = left_grey.shape
+    s = config.downscale
+    bx, by, bw, bh = (int(v) for v in stat[:4])
+    x0, x1 = float(bx * s), float(min(w_px, (bx + bw) * s))
+    y0, y1 = float(by * s), float(min(h_px, (by + bh) * s))
+    d_blob = float(np.median(disp[blob]))
+    depth_m = calibration.fx_px * calibration.baseline_m / d_blob
+    if config.edge_refine_px > 0:
+        x0, x1 = _refine_sides(left_grey, blob, (x0, x1, y0, y1), d_blob, config)
+    if plane is not None and y1 < h_px:
+        # the row where the floor's disparity equals the blob's: its foot, if the
+        # floor band is what cut the blob short of it
+        xc = 0.5 * (x0 + x1)
+        y_foot = (d_blob - plane.a * xc - plane.c) / plane.b
+        if y1 <= y_foot <= y1 + config.floor_band_px / plane.b + 2 * s:
+            y1 = min(float(h_px), y_foot)
+    if config.edge_refine_px > 0 and y1 < h_px - 1:
+        y1 = _refine_foot(left_grey, (x0, x1, y1), config.edge_refine_px)
+    x0, x1 = min(x0, x1), max(x0, x1)
+    lo, hi = corridor_band_px(w_px, calibration.fx_px, depth_m, config.vehicle_half_width_m)
+    bbox = BoundingBox(x0, y0, x1, y1)
+    return ObstacleMeasures(ImageMeasures(w_px, h_px, bbox), depth_m, lo, hi)
