@@ -4,6 +4,7 @@ giving exactly the run that never stopped."""
 
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -136,6 +137,8 @@ def test_a_process_killed_while_saving_leaves_a_loadable_file(tmp_path):
             text=True,
         )
         try:
+            ready, _, _ = select.select([proc.stdout], [], [], 30.0)  # bounded wait
+            assert ready, "the saver did not start within 30 s"
             assert proc.stdout.readline().strip() == "ready"
             # let it run on for a moment: a save is in flight most of the time
             with pytest.raises(subprocess.TimeoutExpired):
