@@ -170,6 +170,7 @@ class SitlVehicle:
         self._stopped: asyncio.Event | None = None
         self._last_reject_notice_s = -math.inf
         self._param_tasks: set[asyncio.Task] = set()
+        self._sim_waiters: list[tuple[float, asyncio.Future]] = []  # (sim time s, future)
         self.statustexts_sent: list[str] = []  # the last few, for diagnostics
         self.handler_errors = 0
 
@@ -284,6 +285,28 @@ class SitlVehicle:
     def set_speed_factor(self, speed_factor: float) -> None:
         self.runner.set_speed_factor(speed_factor)
 
+    async def sleep_sim(self, duration_s: float, timeout_s: float | None = None) -> None:
+        """Wait until ``duration_s`` of simulated time has passed (timeout in wall s)."""
+        snap = self._snapshot
+        if snap is None:
+            raise SitlConfigError("vehicle not started")
+        if timeout_s is None:
+            timeout_s = duration_s / self.runner.speed_factor * 3.0 + 5.0
+        fut = asyncio.get_running_loop().create_future()
+        entry = (snap.state.time_s + duration_s, fut)
+        self._sim_waiters.append(entry)
+        try:
+            async with asyncio.timeout(timeout_s):
+                await fut
+        finally:
+            with contextlib.suppress(ValueError):
+                self._sim_waiters.remove(entry)
+
+    def _wake_sim_waiters(self, sim_s: float) -> None:
+        for until_s, fut in list(self._sim_waiters):
+            if sim_s >= until_s and not fut.done():
+                fut.set_result(None)
+
     async def call_in_physics(self, fn: Callable[[], Any], timeout_s: float = 5.0) -> Any:
         """Run ``fn`` in the physics thread (where the Simulator lives) and return its result."""
         async with asyncio.timeout(timeout_s):
@@ -355,6 +378,12 @@ class SitlVehicle:
             commander.landed_state,
             time.monotonic(),
         )
+        waiters = self._sim_waiters
+        if waiters and self._loop is not None:
+            sim_s = commander.state.time_s
+            if any(sim_s >= until_s for until_s, _ in list(waiters)):
+                with contextlib.suppress(RuntimeError):
+                    self._loop.call_soon_threadsafe(self._wake_sim_waiters, sim_s)
         if self._pending_events and self._loop is not None:
             events, self._pending_events = self._pending_events, []
             with contextlib.suppress(RuntimeError):  # loop closed during shutdown

@@ -1,0 +1,302 @@
+"""Unmodified MAVSDK 4 (mavsdk.asyncio) flies the SITL over loopback UDP, with a plain
+pymavlink ground station listening on the GCS port at the same time.
+
+Every vehicle gets its own ephemeral ports and system id; MAVSDK is destroyed at the
+end of each test (MAVSDK 4 is in-process: no mavsdk_server subprocess exists).
+"""
+
+import asyncio
+import contextlib
+import math
+import time
+from collections.abc import AsyncIterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.offboard import (
+    OffboardAsync,
+    OffboardError,
+    OffboardResult,
+    VelocityBodyYawspeed,
+    VelocityNedYaw,
+)
+from mavsdk.asyncio.plugins.param import ParamAsync
+from mavsdk.asyncio.plugins.telemetry import FlightMode as MavsdkMode
+from mavsdk.asyncio.plugins.telemetry import LandedState, TelemetryAsync
+from pymavlink.dialects.v20 import common as mavlink
+
+from aircraft.sitl.clients import (
+    GcsMonitor,
+    first_match,
+    free_udp_port,
+    mavsdk_system,
+    wait_healthy,
+)
+from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.tlog import read_tlog
+from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+
+SPEED = 5.0
+
+
+@contextlib.asynccontextmanager
+async def sitl(
+    instance: int, speed: float = SPEED, **config: Any
+) -> AsyncIterator[tuple[SitlVehicle, Any, GcsMonitor, int]]:
+    """A vehicle, a pymavlink GCS on its GCS port, and a healthy MAVSDK system on its API port."""
+    api_port, gcs_port = free_udp_port(), free_udp_port()
+    cfg = SitlConfig(
+        instance=instance,
+        ports=SitlPorts(0, api_port, 0, gcs_port),
+        speed_factor=speed,
+        **config,
+    )
+    async with (
+        GcsMonitor(gcs_port) as monitor,
+        SitlVehicle(cfg) as vehicle,
+        mavsdk_system(api_port) as system,
+    ):
+        await wait_healthy(system)
+        yield vehicle, system, monitor, api_port
+
+
+async def sim_sleep(vehicle: SitlVehicle, duration_s: float) -> None:
+    """Wait until ``duration_s`` of simulated time has passed."""
+    await vehicle.sleep_sim(duration_s)
+
+
+async def ned_position(telemetry: TelemetryAsync) -> tuple[float, float, float]:
+    pv = await first_match(telemetry.subscribe_position_velocity_ned(), lambda _: True, 5)
+    return pv.position.north_m, pv.position.east_m, pv.position.down_m
+
+
+async def take_off(system: Any, alt_m: float) -> None:
+    action, telemetry = ActionAsync(system), TelemetryAsync(system)
+    await action.set_takeoff_altitude(alt_m)
+    await action.arm()
+    await action.takeoff()
+    await first_match(
+        telemetry.subscribe_position(), lambda p: p.relative_altitude_m > alt_m - 0.4, 30
+    )
+    await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.HOLD, 15)
+
+
+async def test_takeoff_hold_land_autodisarm_with_gcs_watching(tmp_path: Path) -> None:
+    async with sitl(1, log_dir=tmp_path) as (vehicle, system, monitor, _):
+        action, telemetry = ActionAsync(system), TelemetryAsync(system)
+        await action.set_takeoff_altitude(4.0)
+        assert await action.get_takeoff_altitude() == pytest.approx(4.0)
+        assert vehicle.params.get("MIS_TAKEOFF_ALT") == pytest.approx(4.0)
+        await action.arm()
+        assert await first_match(telemetry.subscribe_armed(), bool, 5)
+        await action.takeoff()
+        assert await first_match(telemetry.subscribe_in_air(), bool, 10)
+        await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.HOLD, 20)
+        await sim_sleep(vehicle, 2.0)
+        position = await first_match(telemetry.subscribe_position(), lambda _: True, 5)
+        assert position.relative_altitude_m == pytest.approx(4.0, abs=0.4)
+        assert position.latitude_deg == pytest.approx(vehicle.config.home.lat_deg, abs=1e-5)
+        attitude = await first_match(telemetry.subscribe_attitude_euler(), lambda _: True, 5)
+        assert math.isfinite(attitude.yaw_deg)
+        await action.land()
+        await first_match(
+            telemetry.subscribe_landed_state(), lambda s: s == LandedState.ON_GROUND, 30
+        )
+        assert not await first_match(telemetry.subscribe_armed(), lambda a: not a, 15)
+
+        # The plain pymavlink GCS saw it all on the other port.
+        modes = {h.mode for h in monitor.heartbeats}
+        assert {FlightMode.HOLD, FlightMode.TAKEOFF, FlightMode.LAND} <= modes
+        assert any(h.armed for h in monitor.heartbeats)
+        assert {h.system_id for h in monitor.heartbeats} == {2}
+        for kind in (
+            "SYS_STATUS",
+            "GLOBAL_POSITION_INT",
+            "ATTITUDE",
+            "EXTENDED_SYS_STATE",
+            "LOCAL_POSITION_NED",
+            "HOME_POSITION",
+            "BATTERY_STATUS",
+            "GPS_RAW_INT",
+        ):
+            assert monitor.counts[kind] > 0, kind
+        assert any("auto disarm on land" in t for t in monitor.statustexts)
+        tlog_path = vehicle.tlog_path
+    # The tlog holds what went both ways.
+    assert tlog_path is not None
+    records = read_tlog(tlog_path)
+    assert len(records) > 100
+    sources = {(packet[5], packet[6]) for _, packet in records if packet[0] == 0xFD}
+    assert (2, 1) in sources  # the vehicle's autopilot
+    assert any(src[0] != 2 for src in sources)  # MAVSDK's messages in
+
+
+async def test_offboard_velocity_ned_and_body_then_hold() -> None:
+    async with sitl(2) as (vehicle, system, monitor, _):
+        telemetry, offboard = TelemetryAsync(system), OffboardAsync(system)
+        await take_off(system, 4.0)
+        await offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
+        await offboard.start()
+        await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.OFFBOARD, 5)
+
+        # 2 m/s north for 5 s of simulated time.
+        n0, e0, d0 = await ned_position(telemetry)
+        await offboard.set_velocity_ned(VelocityNedYaw(2.0, 0.0, 0.0, 0.0))
+        await sim_sleep(vehicle, 5.0)
+        n1, e1, d1 = await ned_position(telemetry)
+        assert 7.0 < n1 - n0 < 10.5  # 10 m, less the acceleration
+        assert abs(e1 - e0) < 0.5 and abs(d1 - d0) < 0.5
+
+        # Face east, then 2 m/s forward in the body frame: the vehicle goes east.
+        await offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 90.0))
+        await sim_sleep(vehicle, 3.0)
+        heading = await first_match(telemetry.subscribe_heading(), lambda _: True, 5)
+        assert heading.heading_deg == pytest.approx(90.0, abs=5.0)
+        n0, e0, d0 = await ned_position(telemetry)
+        await offboard.set_velocity_body(VelocityBodyYawspeed(2.0, 0.0, 0.0, 0.0))
+        await sim_sleep(vehicle, 5.0)
+        n1, e1, d1 = await ned_position(telemetry)
+        assert 7.0 < e1 - e0 < 10.5
+        assert abs(n1 - n0) < 1.0 and abs(d1 - d0) < 0.5
+
+        # Stop: PX4 holds where it is.
+        await offboard.stop()
+        await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.HOLD, 5)
+        await sim_sleep(vehicle, 4.0)
+        held = await ned_position(telemetry)
+        await sim_sleep(vehicle, 2.0)
+        later = await ned_position(telemetry)
+        assert math.dist(held, later) < 0.3
+        assert FlightMode.OFFBOARD in {h.mode for h in monitor.heartbeats}
+
+
+async def test_rtl_returns_lands_at_home_and_disarms() -> None:
+    async with sitl(3) as (vehicle, system, _, _):
+        action, telemetry, offboard = (
+            ActionAsync(system),
+            TelemetryAsync(system),
+            OffboardAsync(system),
+        )
+        await action.set_return_to_launch_altitude(6.0)
+        assert vehicle.params.get("RTL_RETURN_ALT") == pytest.approx(6.0)
+        await take_off(system, 3.0)
+        await offboard.set_velocity_ned(VelocityNedYaw(2.0, 1.0, 0.0, 0.0))
+        await offboard.start()
+        await sim_sleep(vehicle, 5.0)
+        await offboard.stop()
+        away = await ned_position(telemetry)
+        assert math.hypot(away[0], away[1]) > 6.0
+        await action.return_to_launch()
+        await first_match(
+            telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.RETURN_TO_LAUNCH, 5
+        )
+        climbed = await first_match(
+            telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 5.5, 20
+        )
+        assert climbed.relative_altitude_m < 7.0
+        await first_match(telemetry.subscribe_armed(), lambda a: not a, 60)
+        home = await ned_position(telemetry)
+        assert math.hypot(home[0], home[1]) < 1.5
+        assert home[2] == pytest.approx(0.0, abs=0.3)
+
+
+async def test_params_get_set_list() -> None:
+    async with sitl(4) as (vehicle, system, monitor, _):
+        param = ParamAsync(system)
+        assert await param.get_param_float("MPC_XY_VEL_MAX") == pytest.approx(17.0)
+        await param.set_param_float("MPC_XY_VEL_MAX", 12.5)
+        assert await param.get_param_float("MPC_XY_VEL_MAX") == pytest.approx(12.5)
+        cfg = await vehicle.call_in_physics(lambda: vehicle._sim.controller_config)
+        assert cfg.xy_vel_max_mps == pytest.approx(12.5)
+        assert await param.get_param_int("COM_DL_LOSS_T") == 10
+        await param.set_param_int("COM_DL_LOSS_T", 20)
+        assert await param.get_param_int("COM_DL_LOSS_T") == 20
+        assert await param.get_param_int("MAV_SYS_ID") == 5
+        every = await param.get_all_params()
+        ints = {p.name: p.value for p in every.int_params}
+        floats = {p.name: p.value for p in every.float_params}
+        assert len(ints) + len(floats) == len(vehicle.params)
+        assert ints["NAV_DLL_ACT"] == 2 and ints["COM_DL_LOSS_T"] == 20
+        assert floats["MIS_TAKEOFF_ALT"] == pytest.approx(2.5)
+        assert "MPC_Z_VEL_MAX_UP" in floats and "MC_YAWRATE_MAX" in floats
+
+        # A bad value from a plain pymavlink client: refused, echoed unchanged, announced.
+        reply = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "PARAM_VALUE", 3.0)
+        )
+        notice = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "STATUSTEXT" and "rejected" in m.text, 3.0)
+        )
+        await asyncio.sleep(0)
+        monitor.send(mavlink.MAVLink_param_set_message(5, 1, b"MIS_TAKEOFF_ALT", math.nan, 9))
+        echo = await reply
+        assert echo.param_value == pytest.approx(2.5)
+        assert vehicle.params.get("MIS_TAKEOFF_ALT") == pytest.approx(2.5)
+        await notice
+
+
+async def test_two_instances_fly_side_by_side() -> None:
+    async with sitl(11) as (v1, s1, _, _), sitl(12) as (v2, s2, _, _):
+        async with asyncio.TaskGroup() as tg:
+            tg.create_task(take_off(s1, 3.0))
+            tg.create_task(take_off(s2, 5.0))
+        assert await s1.get_system_id() == 12 and await s2.get_system_id() == 13
+        assert v1.snapshot.state.pos_ned_m.down == pytest.approx(-3.0, abs=0.4)
+        assert v2.snapshot.state.pos_ned_m.down == pytest.approx(-5.0, abs=0.4)
+
+
+async def test_offboard_denied_without_setpoint() -> None:
+    async with sitl(6) as (vehicle, system, monitor, _):
+        offboard = OffboardAsync(system)
+        with pytest.raises(OffboardError) as err:
+            await offboard.start()
+        assert err.value.result == OffboardResult.NO_SETPOINT_SET
+        # The vehicle itself refuses offboard without a recent setpoint...
+        assert await monitor.command(176, (1, 6, 0), target_system=7) == mavlink.MAV_RESULT_DENIED
+        # ...and accepts it once one arrives.
+        monitor.send(
+            mavlink.MAVLink_set_position_target_local_ned_message(
+                0, 7, 1, 1, 0x09C7, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+            )
+        )
+        assert await monitor.command(176, (1, 6, 0), target_system=7) == mavlink.MAV_RESULT_ACCEPTED
+        assert vehicle.snapshot is not None
+
+
+async def test_offboard_setpoint_loss_holds_then_lands() -> None:
+    api_port, gcs_port = free_udp_port(), free_udp_port()
+    cfg = SitlConfig(
+        instance=7,
+        ports=SitlPorts(0, api_port, 0, gcs_port),
+        speed_factor=SPEED,
+        param_overrides={"COM_OF_LOSS_T": 0.5, "SIM_OBL_LAND_T": 1.0},
+    )
+    async with GcsMonitor(gcs_port) as monitor, SitlVehicle(cfg) as vehicle:
+        async with mavsdk_system(api_port) as system:
+            await wait_healthy(system)
+            await take_off(system, 3.0)
+            offboard = OffboardAsync(system)
+            await offboard.set_velocity_ned(VelocityNedYaw(0.5, 0.0, 0.0, 0.0))
+            await offboard.start()
+            await monitor.wait_mode(FlightMode.OFFBOARD, 5)
+        # MAVSDK destroyed: the setpoints stop without an offboard stop.
+        lost_s = time.monotonic()
+        await monitor.wait_mode(FlightMode.HOLD, 5)
+        assert time.monotonic() - lost_s < 3.0
+        await monitor.wait_mode(FlightMode.LAND, 5)
+        await monitor.wait_armed(False, 30)
+        assert any("offboard setpoints lost" in t for t in monitor.statustexts)
+        assert any("no offboard control" in t for t in monitor.statustexts)
+        assert vehicle.snapshot.state.on_ground
+
+
+async def test_speed_factor_5_runs_five_times_wall_clock() -> None:
+    async with sitl(8) as (vehicle, system, _, _):
+        sim0_s, wall0_s = vehicle.snapshot.state.time_s, time.monotonic()
+        await take_off(system, 3.0)
+        await ActionAsync(system).land()
+        await first_match(TelemetryAsync(system).subscribe_armed(), lambda a: not a, 30)
+        ratio = (vehicle.snapshot.state.time_s - sim0_s) / (time.monotonic() - wall0_s)
+        assert 3.0 < ratio < 6.0, ratio
