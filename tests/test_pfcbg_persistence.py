@@ -3,6 +3,7 @@ refusal of corrupt or mismatched files (left untouched), and save-load-continue
 giving exactly the run that never stopped."""
 
 import json
+import math
 import os
 import select
 import signal
@@ -11,7 +12,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from pfcbg.actions import Action
 from pfcbg.errors import PersistenceError
 from pfcbg.learner import Transition
 from pfcbg.persistence import (
@@ -21,7 +25,8 @@ from pfcbg.persistence import (
     save_learner,
 )
 from pfcbg.registry import available_learners, make_learner
-from pfcbg.states import Task, allowed_actions
+from pfcbg.rewards import Reward
+from pfcbg.states import Task, WindowState, allowed_actions
 from pfcbg.toy import BoxToy, ToyConfig, train
 
 REPO = Path(__file__).resolve().parent.parent
@@ -249,9 +254,6 @@ def test_unsavable_states_and_missing_folders_are_refused(tmp_path):
 
 
 def test_str_and_int_states_round_trip(tmp_path):
-    from pfcbg.actions import Action
-    from pfcbg.rewards import Reward
-
     lr = make_learner("pfcbg", seed=0)
     lr.reset_episode(Reward(0.0, 1.0))
     lr.learn(Transition("near", Action.LEFT, Reward(0.0, 2.0), 3))
@@ -259,3 +261,30 @@ def test_str_and_int_states_round_trip(tmp_path):
     back = load_learner(tmp_path / "l.json", task=None)
     assert back.tables() == lr.tables()
     assert os.stat(tmp_path / "l.json").st_mode & 0o777 == 0o644
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    values=st.lists(
+        st.tuples(
+            st.sampled_from(list(WindowState)),
+            st.sampled_from(list(Action)),
+            st.floats(allow_nan=False, allow_infinity=False),
+        ),
+        max_size=30,
+    ),
+    memory=st.none() | st.floats(-1e9, 1e9),
+)
+def test_any_finite_tables_round_trip_exactly(tmp_path_factory, values, memory):
+    lr = make_learner("pfcbg", Task.WINDOW, seed=3)
+    for s, a, v in values:
+        lr.V[s] = v
+        lr.P.setdefault(s, {})[a] = v
+    lr.reset_episode(None if memory is None else Reward(memory, -memory))
+    path = tmp_path_factory.mktemp("rt") / "l.json"
+    save_learner(lr, path)
+    back = load_learner(path)
+    assert back.tables() == lr.tables()
+    for s, v in lr.V.items():  # bit-exact, including -0.0
+        assert math.copysign(1.0, back.V[s]) == math.copysign(1.0, v)
+    assert back.working_memory == lr.working_memory

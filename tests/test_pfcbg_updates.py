@@ -346,3 +346,14 @@ def test_nan_and_infinite_rewards_are_refused(bad, which):
     pl = pfcbg()
     with pytest.raises(RewardError):
         pl.reset_episode(float(bad))
+
+
+@settings(max_examples=100, deadline=None)
+@given(r_prev=finite_reward, r_next=finite_reward, v_s=table_value)
+def test_gamma_one_self_loop_delta_p_is_the_reward_change_for_any_v(r_prev, r_next, v_s):
+    # (gamma - 1) V(s) = 0 when gamma = 1: delta_p = r(t+1) - r(t) whatever V(s) is.
+    pl = pfcbg(alpha=0.5, beta=0.1, gamma=1.0)
+    pl.V[S11] = v_s
+    pl.reset_episode(Reward(0.0, r_prev))
+    pl.learn(Transition(S11, L, Reward(0.0, r_next), S11))
+    assert pl.last_delta_p == pytest.approx(r_next - r_prev, abs=1e-9)
