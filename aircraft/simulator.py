@@ -47,8 +47,11 @@ class Wind:
     """Steady wind (the air's velocity, NED) plus optional Dryden turbulence.
 
     turbulence_20ft_mps is MIL-F-8785C's reference wind speed at 20 ft that sets
-    the low-altitude turbulence intensity (about 0.1 of it as the horizontal gust
-    standard deviation); 0 turns turbulence off.
+    the low-altitude turbulence intensity (0.1 of it is the vertical gust standard
+    deviation, the horizontal one is about 1.5 times that below 10 ft); 0 turns
+    turbulence off. JSBSim's Dryden filters follow the frozen-field hypothesis:
+    their time constants are length scales over the airspeed, so turbulence
+    varies slowly in calm hover and at the pace of the wind in a steady wind.
     """
 
     vel_ned_mps: Ned = _CALM
@@ -172,10 +175,11 @@ class Simulator:
         io.write(P.IC_PITCH_RAD, 0.0)
         for prop in (P.IC_U_MPS, P.IC_V_MPS, P.IC_W_MPS):
             io.write(prop, 0.0)
-        io.write(P.TURB_RANDOM_SEED, float(seed))
-        _write_wind(io, wind)
         if not fdm.run_ic():
             raise SimulatorStateError("JSBSim refused the initial conditions")
+        # after run_ic, which sets the wind from the (zero) initial-condition wind
+        io.write(P.TURB_RANDOM_SEED, float(seed))
+        _write_wind(io, wind)
         self._fdm, self._io, self._seed, self._wind = fdm, io, seed, wind
         self._bind_hot_properties()
         self._loop = OuterLoop(self._ctrl_cfg, cfg.ctrl_hz)

@@ -5,23 +5,27 @@ In one run, on one core:
   * the closed loop (JSBSim + the FCS inner loops + the Python outer loop + battery),
     once in long steps and once in 20 ms slices with a VehicleState each slice (as the SITL),
   * their steps per second, real-time factors and ratios,
+  * the controller's step responses (the figures docs/aircraft.md quotes),
   * the hover endurance on a full TB47D, with no payload and with 0.5 and 1 kg.
 
 Usage: .venv/bin/python scripts/bench_sim.py [--quick]
 """
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # also from a bare checkout
 
-from aircraft.frames import Ned
+from aircraft.controller import G_MPS2
+from aircraft.frames import Frd, Ned
 from aircraft.model import load_fdm
 from aircraft.properties import IC_H_AGL_M, PropertyIO
-from aircraft.setpoints import Takeoff, VelocityNed
+from aircraft.setpoints import PositionNed, Takeoff, VelocityBody, VelocityNed
 from aircraft.simulator import GEAR_HEIGHT_M, SimConfig, Simulator
+from aircraft.state import VehicleState
 
 PHYSICS_HZ = 400.0
 DJI_HOVER_MIN = {0.0: 22.0, 0.5: 17.0, 1.0: 13.0}  # DJI, TB47D
@@ -57,6 +61,72 @@ def closed_loop_steps_per_s(sim_s: float, slice_s: float | None) -> float:
         for _ in range(round(sim_s / slice_s)):
             sim.step(slice_s)
     return n_steps / (time.perf_counter() - t0)
+
+
+def hovering(physics_hz: float = PHYSICS_HZ) -> Simulator:
+    sim = Simulator(SimConfig(physics_hz=physics_hz))
+    sim.arm()
+    sim.set_setpoint(Takeoff(alt_m=2.0))
+    sim.step(8.0)
+    return sim
+
+
+def record(sim: Simulator, duration_s: float, dt_s: float = 0.01) -> list[VehicleState]:
+    return [sim.step(dt_s) for _ in range(round(duration_s / dt_s))]
+
+
+def tilt_deg(s: VehicleState) -> float:
+    return math.degrees(math.acos(math.cos(s.euler_rad.roll) * math.cos(s.euler_rad.pitch)))
+
+
+def print_responses() -> None:
+    sim = hovering()
+    held = record(sim, 20.0)
+    err_m = max(math.dist(s.pos_ned_m, (0.0, 0.0, -2.0)) for s in held)
+    thrust_ratio = sum(sim.motor_thrust_n()) / (sim.mass_kg() * G_MPS2)
+    print(
+        f"  hover at 2 m for 20 s: max position error {100 * err_m:.2f} cm,"
+        f" thrust / weight {thrust_ratio:.4f}"
+    )
+    for v_mps, span_s in ((1.0, 5.0), (5.0, 6.0)):
+        sim = hovering()
+        d0 = sim.state.pos_ned_m.down
+        t0 = sim.time_s
+        sim.set_setpoint(VelocityNed(Ned(v_mps, 0.0, 0.0), yaw_rad=0.0))
+        tr = record(sim, span_s)
+        rise_s = next(s.time_s for s in tr if s.vel_ned_mps.north >= 0.9 * v_mps) - t0
+        over = max(s.vel_ned_mps.north for s in tr) / v_mps - 1.0
+        alt_m = max(abs(s.pos_ned_m.down - d0) for s in tr)
+        print(
+            f"  {v_mps:.0f} m/s north step: 90 % rise {rise_s:.2f} s, overshoot"
+            f" {100 * over:+.1f} %, altitude excursion {100 * alt_m:.1f} cm,"
+            f" max tilt {max(tilt_deg(s) for s in tr):.1f} deg,"
+            f" after {span_s:.0f} s {tr[-1].vel_ned_mps.north:.2f} m/s"
+        )
+    sim = hovering()
+    t0 = sim.time_s
+    sim.set_setpoint(PositionNed(Ned(0.0, 0.0, -2.0), yaw_rad=math.radians(90.0)))
+    tr = record(sim, 5.0)
+    yaws = [math.degrees(s.euler_rad.yaw) for s in tr]
+    settle_s = next(
+        tr[i].time_s - t0 for i in range(len(tr)) if all(abs(y - 90.0) < 2.0 for y in yaws[i:])
+    )
+    print(
+        f"  yaw step 0 -> 90 deg: max {max(yaws):.1f} deg, within 2 deg after {settle_s:.2f} s,"
+        f" max yaw rate {max(math.degrees(s.rate_frd_radps.down) for s in tr):.0f} deg/s"
+    )
+    runs = []
+    for hz in (400.0, 1000.0):
+        sim = hovering(hz)
+        sim.set_setpoint(VelocityNed(Ned(2.0, -1.0, -0.5), yaw_rad=0.7))
+        tr = record(sim, 3.0, 0.1)
+        sim.set_setpoint(VelocityBody(Frd(1.0, 1.0, 0.3), yaw_rate_radps=-0.5))
+        runs.append(tr + record(sim, 3.0, 0.1))
+    dev_m = max(math.dist(a.pos_ned_m, b.pos_ned_m) for a, b in zip(*runs, strict=True))
+    print(
+        f"  same 6 s manoeuvre at 400 and 1000 Hz physics: max position difference"
+        f" {1000 * dev_m:.1f} mm"
+    )
 
 
 def hover_endurance_min(payload_kg: float) -> tuple[float, float, float]:
@@ -98,6 +168,8 @@ def main() -> None:
             f"  {name:36s} {sps:10.0f} steps/s  {sps / PHYSICS_HZ:7.1f} x real time"
             f"  ratio to bare {sps / bare:5.2f}"
         )
+    print("controller responses (physics 400 Hz)")
+    print_responses()
     if args.quick:
         return
     print("hover endurance at 2 m, full TB47D (until empty or 3.3 V/cell under load)")

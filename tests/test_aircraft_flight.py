@@ -160,6 +160,19 @@ def test_wind_pushes_and_the_position_loop_holds_against_it():
     assert all(math.degrees(s.euler_rad.roll) < -2.0 for s in late)
 
 
+def test_wind_given_at_reset_blows_from_the_start():
+    sim = Simulator(SimConfig())
+    sim.reset(seed=0, wind=Wind(vel_ned_mps=Ned(-5.0, 0.0, 0.0)))  # air moving south
+    sim.arm()
+    sim.set_setpoint(Takeoff(alt_m=2.0))
+    trace = record(sim, 15.0, dt_s=0.05)
+    assert min(s.pos_ned_m.north for s in trace) < -0.05  # pushed south during the climb
+    late = trace[-40:]
+    # holding against air that moves south takes thrust tilted north: nose down
+    assert all(math.degrees(s.euler_rad.pitch) < -2.0 for s in late)
+    assert all(math.hypot(s.pos_ned_m.north, s.pos_ned_m.east) < 0.15 for s in late)
+
+
 def test_land_touches_down_and_reports_on_ground():
     sim = hovering()
     sim.set_setpoint(VelocityNed(Ned(1.0, 1.0, 0.0), yaw_rad=0.0))
