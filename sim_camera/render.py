@@ -128,13 +128,11 @@ class _Raster:
         # undistorted normalised coordinates of every output pixel
         uu, vv = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
         pts = np.stack([uu.ravel(), vv.ravel()], axis=1).reshape(-1, 1, 2)
-        und = cv2.undistortPointsIter(
+        und = cv2.undistortPoints(
             pts,
             cam.K,
             cam.dist_coeffs,
-            None,
-            None,
-            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-10),
+            criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-10),
         ).reshape(h, w, 2)
         self.fx, self.fy = cam.fx_px, cam.fy_px
         xu = und[..., 0] * self.fx

@@ -78,6 +78,24 @@ class SceneObject:
 
 
 @dataclass(frozen=True)
+class Opening:
+    """The clear aperture of a framed opening (what the vehicle flies through)."""
+
+    frame_name: str
+    kind: ObjectKind  # WINDOW_FRAME or DOOR_FRAME
+    south_face_north_m: float
+    thickness_m: float
+    centre_east_m: float
+    bottom_height_m: float
+    width_m: float
+    height_m: float
+
+    @property
+    def centre_height_m(self) -> float:
+        return self.bottom_height_m + self.height_m / 2.0
+
+
+@dataclass(frozen=True)
 class Floor:
     colour_bgr: tuple[int, int, int]
     line_colour_bgr: tuple[int, int, int]
@@ -116,7 +134,16 @@ class Scene:
     floor: Floor
     light_dir_ned: tuple[float, float, float]  # unit vector pointing TOWARD the light
     ambient: float  # shade = ambient + (1 - ambient) * max(0, n . light)
+    openings: tuple[Opening, ...] = ()
     seed: int | None = None
+
+    def opening(self, frame_name: str | None = None) -> Opening:
+        """The opening framed by ``frame_name`` (default: the target's)."""
+        name = self.target_name if frame_name is None else frame_name
+        for o in self.openings:
+            if o.frame_name == name:
+                return o
+        raise SceneError(f"no opening framed by {name!r} in scene {self.name!r}")
 
     def object(self, name: str) -> SceneObject:
         for obj in self.objects:
@@ -303,7 +330,7 @@ def _pattern(t: _Table, key: str) -> Stripes | None:
     return Stripes(lo, hi, contrast)
 
 
-def _wall(t: _Table, label: int) -> list[SceneObject]:
+def _wall(t: _Table, label: int) -> tuple[list[SceneObject], Opening | None]:
     name = t.string("name")
     north0 = t.number("south_face_north_m")
     thick = t.number("thickness_m", positive=True)
@@ -318,7 +345,7 @@ def _wall(t: _Table, label: int) -> list[SceneObject]:
     if not t.has("opening"):
         t.done()
         box = _box(north, (east_min, east_max), (0.0, height))
-        return [SceneObject(name, ObjectKind.WALL, label, colour, (box,), pattern, t.path)]
+        return [SceneObject(name, ObjectKind.WALL, label, colour, (box,), pattern, t.path)], None
     o = t.table("opening")
     kind_s = o.string("kind")
     if kind_s not in ("window", "door"):
@@ -389,7 +416,8 @@ def _wall(t: _Table, label: int) -> list[SceneObject]:
         frame_pattern,
         o.path,
     )
-    return [wall, frame]
+    opening = Opening(frame_name, frame.kind, north0, thick, c_e, bottom, w, h)
+    return [wall, frame], opening
 
 
 def _obstacle(t: _Table, label: int) -> SceneObject:
@@ -533,10 +561,13 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
     fl.done()
     objects: list[SceneObject] = []
     label = FLOOR_LABEL + 1
+    openings: list[Opening] = []
     for wt in top.tables("walls"):
-        made = _wall(wt, label)
+        made, opening = _wall(wt, label)
         objects.extend(made)
         label += len(made)
+        if opening is not None:
+            openings.append(opening)
     for ot in top.tables("obstacles"):
         objects.append(_obstacle(ot, label))
         label += 1
@@ -561,6 +592,7 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
         floor=floor,
         light_dir_ned=(light[0] / norm, light[1] / norm, light[2] / norm),
         ambient=ambient,
+        openings=tuple(openings),
         seed=seed,
     )
 
