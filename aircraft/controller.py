@@ -21,6 +21,7 @@ from aircraft.errors import ConfigError
 from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityBody, VelocityNed
 
 G_MPS2 = 9.80665
+THRUST_EFF_TAU_S = 0.3  # time constant of the thrust-efficiency estimate
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,6 +116,7 @@ class Measurement:
     pitch_rad: float
     yaw_rad: float
     wow_count: int  # landing-gear contacts touching the ground
+    specific_force_up_mps2: float  # accelerometer (thrust + drag) / mass, world vertical, up
     volts_ratio: float  # battery terminal volts / the motors' 25.2 V full scale
 
 
@@ -146,6 +148,7 @@ class OuterLoop:
         self._landed = False  # touched down under a Land setpoint
         self._touchdown_s = 0.0
         self._hold: tuple[float, float, float, float] | None = None  # n, e, d, yaw targets
+        self._thrust_eff = 1.0  # thrust obtained / thrust the hover model predicts
         self._reset_integrators()
 
     # --- commands ---------------------------------------------------------------------
@@ -154,6 +157,7 @@ class OuterLoop:
 
     def set_armed(self, armed: bool) -> None:
         self._armed = armed
+        self._thrust_eff = 1.0
         self._setpoint = Idle() if not armed else self._setpoint
         self._landed = False
         self._hold = None
@@ -191,6 +195,8 @@ class OuterLoop:
         self._i_acc_n = 0.0
         self._i_acc_e = 0.0
         self._i_acc_d = 0.0
+        self._last_thrust_g = 0.0
+        self._last_unsaturated = False
 
     def update(self, m: Measurement) -> InnerCommand:
         cfg = self.cfg
@@ -240,9 +246,12 @@ class OuterLoop:
         en, ee, ed = vn - m.vel_n_mps, ve - m.vel_e_mps, vd - m.vel_d_mps
         an = cfg.vel_xy_p_per_s * en + self._i_acc_n
         ae = cfg.vel_xy_p_per_s * ee + self._i_acc_e
-        ad = cfg.vel_z_p_per_s * ed + self._i_acc_d
-        saturated_z = not -cfg.z_acc_max_up_mps2 <= ad <= cfg.z_acc_max_dn_mps2
-        ad = min(max(ad, -cfg.z_acc_max_up_mps2), cfg.z_acc_max_dn_mps2)
+        # The vertical acceleration limits bound the commanded change, not the
+        # integrator, which stands for the thrust the hover model misses (payload,
+        # inflow at speed) and may need more than the limits.
+        ad_cmd = cfg.vel_z_p_per_s * ed
+        saturated_z = not -cfg.z_acc_max_up_mps2 <= ad_cmd <= cfg.z_acc_max_dn_mps2
+        ad = min(max(ad_cmd, -cfg.z_acc_max_up_mps2), cfg.z_acc_max_dn_mps2) + self._i_acc_d
 
         # thrust per unit mass the rotors must give: f = a - g (NED), upward at least 10 % g
         fn, fe = an, ae
@@ -263,10 +272,10 @@ class OuterLoop:
                 self._i_acc_e += cfg.vel_xy_i_per_s2 * ee * dt
             if not saturated_z:
                 self._i_acc_d += cfg.vel_z_i_per_s2 * ed * dt
-            lim = 0.5 * G_MPS2
-            self._i_acc_n = min(max(self._i_acc_n, -lim), lim)
-            self._i_acc_e = min(max(self._i_acc_e, -lim), lim)
-            self._i_acc_d = min(max(self._i_acc_d, -lim), lim)
+            lim_xy, lim_z = 0.5 * G_MPS2, 1.0 * G_MPS2
+            self._i_acc_n = min(max(self._i_acc_n, -lim_xy), lim_xy)
+            self._i_acc_e = min(max(self._i_acc_e, -lim_xy), lim_xy)
+            self._i_acc_d = min(max(self._i_acc_d, -lim_z), lim_z)
 
         # attitude from the thrust direction, in the frame turned by the current yaw
         c, s = math.cos(m.yaw_rad), math.sin(m.yaw_rad)
@@ -276,15 +285,34 @@ class OuterLoop:
         pitch_sp = math.atan2(-fx, -fd)
         # collective: match the vertical thrust with the tilt the vehicle has now
         cos_tilt = max(math.cos(m.roll_rad) * math.cos(m.pitch_rad), 0.5)
+        if not on_ground:
+            self._update_thrust_efficiency(m, cos_tilt, dt)
         thrust_g = (-fd / cos_tilt) / G_MPS2  # thrust / weight
-        # full-scale thrust falls with the square of the battery voltage (PX4's battery scaling)
-        collective = cfg.hover_thrust_norm * thrust_g / (m.volts_ratio * m.volts_ratio)
-        collective = min(max(collective, cfg.idle_thrust_norm), 1.0)
+        # Full-scale thrust falls with the square of the battery voltage (PX4's
+        # battery scaling) and with the propellers' inflow at speed (the estimate).
+        scale = m.volts_ratio * m.volts_ratio * self._thrust_eff
+        collective_raw = cfg.hover_thrust_norm * thrust_g / scale
+        collective = min(max(collective_raw, cfg.idle_thrust_norm), 1.0)
+        # what the hover model alone predicts for this command (thrust / weight)
+        self._last_thrust_g = collective * m.volts_ratio * m.volts_ratio / cfg.hover_thrust_norm
+        self._last_unsaturated = collective == collective_raw
 
         if mode is FlightMode.LAND:
             self._detect_touchdown(m, dt)
         run_integrators = not on_ground
         return InnerCommand(True, collective, roll_sp, pitch_sp, yaw_rate, run_integrators)
+
+    def _update_thrust_efficiency(self, m: Measurement, cos_tilt: float, dt: float) -> None:
+        """Thrust obtained over thrust commanded, from the accelerometer (like PX4's
+        hover thrust estimator): the propellers lose thrust with the inflow of fast
+        flight, which the hover model does not know. The vertical specific force
+        excludes the vehicle's own acceleration, so manoeuvres do not bias it."""
+        if self._last_thrust_g < 0.3 or not self._last_unsaturated:
+            return
+        predicted_up_mps2 = self._last_thrust_g * G_MPS2 * cos_tilt
+        ratio = m.specific_force_up_mps2 / predicted_up_mps2
+        ratio = min(max(ratio, 0.4), 1.6)
+        self._thrust_eff += min(dt / THRUST_EFF_TAU_S, 1.0) * (ratio - self._thrust_eff)
 
     def _targets_from(self, sp: Setpoint, m: Measurement) -> tuple[float, float, float, float]:
         if isinstance(sp, PositionNed):

@@ -110,6 +110,23 @@ def _write_wind(io: P.PropertyIO, wind: Wind) -> None:
         io.write(P.TURB_TYPE, 0.0)
 
 
+def _wrap(angle_rad: float) -> float:
+    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _quat_wxyz(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """Body-to-NED rotation of 3-2-1 Euler angles (rad) as a unit quaternion, scalar first."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
+
+
 def hover_thrust_norm(mass_kg: float) -> float:
     """MPC_THR_HOVER for this model at a take-off mass, at full battery voltage."""
     return mass_kg * G_MPS2 / (4.0 * THRUST_PER_NORM_N)
@@ -194,6 +211,8 @@ class Simulator:
         self._origin_ft = (self._get_n(), self._get_e(), self._get_u())
         self._step_count = 0
         self._steps_to_ctrl = 0  # the outer loop runs first thing at time 0
+        self._frozen: VehicleState | None = None  # set if the physics diverges
+        self._last_good = self._measure(self._battery_ratio())
         self._state: VehicleState | None = None
         return self.state
 
@@ -287,12 +306,17 @@ class Simulator:
         if not math.isfinite(duration_s) or duration_s < 0.0 or duration_s > 3600.0:
             raise ConfigError(f"duration_s must be in [0, 3600], got {duration_s}")
         n = max(1, round(duration_s * self._cfg.physics_hz))
+        if self._frozen is not None:  # diverged: time goes on, the physics does not
+            self._step_count += n
+            self._state = None
+            return self.state
         run = self._fdm.run
         left = self._steps_to_ctrl
         remaining = n
         while remaining > 0:
             if left == 0:
-                self._control_tick()
+                if not self._control_tick():
+                    break  # diverged: the rest of the steps pass without physics
                 left = self._ctrl_div
             k = min(left, remaining)
             for _ in range(k):
@@ -321,6 +345,10 @@ class Simulator:
         self._get_pitch = io.reader(P.PITCH_RAD)
         self._get_yaw = io.reader(P.YAW_RAD)
         self._get_wow = io.reader(P.WOW_COUNT)
+        self._get_fx = io.reader(P.FORCE_X_N)  # raw: lbf
+        self._get_fy = io.reader(P.FORCE_Y_N)
+        self._get_fz = io.reader(P.FORCE_Z_N)
+        self._mass_kg = io.read(P.MASS_KG)
         self._get_esc_g = io.reader(P.ESC_CONDUCTANCE_S)
         self._get_esc_src = io.reader(P.ESC_SOURCE_A)
         self._set_armed = io.writer(P.ARMED_NORM)
@@ -346,6 +374,7 @@ class Simulator:
     def _measure(self, volts_ratio: float) -> Measurement:
         n0, e0, u0 = self._origin_ft
         ft = P.FT_TO_M
+        roll, pitch = self._get_roll(), self._get_pitch()
         return Measurement(
             pos_n_m=(self._get_n() - n0) * ft,
             pos_e_m=(self._get_e() - e0) * ft,
@@ -353,19 +382,59 @@ class Simulator:
             vel_n_mps=self._get_vn() * ft,
             vel_e_mps=self._get_ve() * ft,
             vel_d_mps=self._get_vd() * ft,
-            roll_rad=self._get_roll(),
-            pitch_rad=self._get_pitch(),
+            roll_rad=roll,
+            pitch_rad=pitch,
             yaw_rad=self._get_yaw(),
             wow_count=round(self._get_wow()),
+            specific_force_up_mps2=-self._specific_force_down_mps2(roll, pitch),
             volts_ratio=volts_ratio,
         )
 
-    def _control_tick(self) -> None:
+    def _specific_force_down_mps2(self, roll_rad: float, pitch_rad: float) -> float:
+        # third row of the body-to-NED rotation (3-2-1) applied to the body force
+        fx, fy, fz = self._get_fx(), self._get_fy(), self._get_fz()
+        cp = math.cos(pitch_rad)
+        down_lbf = (
+            -math.sin(pitch_rad) * fx + math.sin(roll_rad) * cp * fy + math.cos(roll_rad) * cp * fz
+        )
+        return down_lbf * P.LBF_TO_N / self._mass_kg
+
+    def _control_tick(self) -> bool:
+        """One outer-loop period; False if the physics has diverged (then frozen, crashed)."""
         dt_s = 1.0 / self._cfg.ctrl_hz
+        m = self._measure(self._battery_ratio())
+        if not all(map(math.isfinite, (m.pos_n_m, m.pos_e_m, m.pos_d_m, m.vel_d_mps))):
+            self._diverge()
+            return False
+        self._last_good = m
         self._battery.draw_escs(self._get_esc_g(), self._get_esc_src(), dt_s)
         ratio = self._battery_ratio()
-        cmd = self._loop.update(self._measure(ratio))
+        m = replace(m, volts_ratio=ratio)
+        cmd = self._loop.update(m)
         self._apply(cmd, ratio)
+        return True
+
+    def _diverge(self) -> None:
+        # JSBSim's state went non-finite (only seen after violent ground impacts with
+        # the motors fighting): keep the last finite state, crashed, and stop the physics.
+        self.crash("simulation diverged (non-finite state)")
+        m = self._last_good
+        calm = Frd(0.0, 0.0, 0.0)
+        self._frozen = VehicleState(
+            time_s=self.time_s,
+            pos_ned_m=Ned(m.pos_n_m, m.pos_e_m, m.pos_d_m),
+            vel_ned_mps=Ned(0.0, 0.0, 0.0),
+            euler_rad=Euler(m.roll_rad, m.pitch_rad, _wrap(m.yaw_rad)),
+            quat_wxyz=_quat_wxyz(m.roll_rad, m.pitch_rad, m.yaw_rad),
+            rate_frd_radps=calm,
+            accel_frd_mps2=calm,
+            motor_rpm=(0.0, 0.0, 0.0, 0.0),
+            motor_current_a=(0.0, 0.0, 0.0, 0.0),
+            battery=self._battery.state(),
+            armed=False,
+            on_ground=False,
+            crashed=True,
+        )
 
     def _apply(self, cmd: InnerCommand, volts_ratio: float) -> None:
         self._set_armed(1.0 if cmd.armed else 0.0)
@@ -385,19 +454,12 @@ class Simulator:
         return self._state
 
     def _build_state(self) -> VehicleState:
+        if self._frozen is not None:
+            return replace(self._frozen, time_s=self.time_s)
         io = self._io
         m = self._measure(self._battery_ratio())
-        roll, pitch, yaw = m.roll_rad, m.pitch_rad, m.yaw_rad
-        yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
-        cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-        cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-        cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-        quat = (
-            cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-        )
+        roll, pitch, yaw = m.roll_rad, m.pitch_rad, _wrap(m.yaw_rad)
+        quat = _quat_wxyz(roll, pitch, yaw)
         mass_kg = io.read(P.MASS_KG)
         accel = Frd(
             io.read(P.FORCE_X_N) / mass_kg,

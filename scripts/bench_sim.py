@@ -15,6 +15,7 @@ import argparse
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # also from a bare checkout
@@ -114,6 +115,14 @@ def print_responses() -> None:
     print(
         f"  yaw step 0 -> 90 deg: max {max(yaws):.1f} deg, within 2 deg after {settle_s:.2f} s,"
         f" max yaw rate {max(math.degrees(s.rate_frd_radps.down) for s in tr):.0f} deg/s"
+    )
+    sim = hovering()
+    sim.set_controller_config(replace(sim.controller_config, xy_vel_max_mps=30.0))
+    sim.set_setpoint(VelocityNed(Ned(30.0, 0.0, 0.0), yaw_rad=0.0))
+    top = sim.step(20.0)
+    print(
+        f"  top speed at the 35 deg tilt limit (MPC_XY_VEL_MAX raised to 30):"
+        f" {top.vel_ned_mps.north:.1f} m/s, tilt {tilt_deg(top):.1f} deg"
     )
     runs = []
     for hz in (400.0, 1000.0):

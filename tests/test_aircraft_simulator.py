@@ -178,3 +178,18 @@ def test_setpoint_type_is_checked(sim):
         sim.set_setpoint(None)  # type: ignore[arg-type]
     with pytest.raises(SetpointError):
         sim.set_setpoint((1.0, 2.0, 3.0))  # type: ignore[arg-type]
+
+
+def test_states_stay_finite_after_flying_into_the_ground_at_speed(sim):
+    sim.arm()
+    sim.set_setpoint(Takeoff(alt_m=4.0))
+    sim.step(8.0)
+    sim.set_setpoint(VelocityNed(Ned(16.0, 0.0, 2.0), yaw_rad=0.0))  # down the slope at 16 m/s
+    trace = [sim.step(0.25) for _ in range(60)]
+    for s in trace:
+        assert all(math.isfinite(v) for v in (*s.pos_ned_m, *s.vel_ned_mps, *s.euler_rad))
+        assert all(math.isfinite(v) for v in (*s.motor_rpm, s.battery.voltage_v))
+    last = trace[-1]
+    if last.crashed:  # JSBSim blew up after the impact: frozen, crashed, reason given
+        assert "diverged" in sim.crash_reason and not last.armed
+        assert sim.step(1.0).time_s == pytest.approx(last.time_s + 1.0)
