@@ -251,7 +251,7 @@ def commander_param_specs(sys_id: int) -> list[ParamSpec]:
             600.0,
             "SITL: after an offboard-loss HOLD, LAND if no one takes over, s (wall)",
         ),
-        _i("COM_DL_LOSS_T", 10, 5, 300, "GCS heartbeat loss timeout (wall clock), s"),
+        _i("COM_DL_LOSS_T", 10, 1, 300, "GCS heartbeat loss timeout (wall clock), s (PX4 min 5)"),
         _i("NAV_DLL_ACT", 2, 0, 3, "GCS link loss action: 0 none, 1 hold, 2 RTL, 3 land"),
         _i("COM_LOW_BAT_ACT", 3, 0, 3, "0 warn only; 3 RTL at low, LAND at critical"),
         _f("BAT_LOW_THR", 0.15, 0.0, 1.0, "low battery: remaining fraction"),

@@ -1,0 +1,324 @@
+"""Failsafes, command handling and the camera component, driven by a plain pymavlink
+ground station (as MAVProxy or QGroundControl would), plus the CLI's clean shutdown."""
+
+import asyncio
+import contextlib
+import math
+import os
+import signal
+import sys
+import time
+from collections.abc import AsyncIterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from aircraft.frames import Ned
+from aircraft.sitl.camera_component import CameraConfig
+from aircraft.sitl.clients import GcsMonitor, free_udp_port
+from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.params import ParamType, encode_param_value
+from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+
+NAN = math.nan
+ACCEPTED, DENIED, UNSUPPORTED = (
+    mavlink.MAV_RESULT_ACCEPTED,
+    mavlink.MAV_RESULT_DENIED,
+    mavlink.MAV_RESULT_UNSUPPORTED,
+)
+
+
+@contextlib.asynccontextmanager
+async def gcs_vehicle(
+    instance: int, *, speed: float = 5.0, **kwargs: Any
+) -> AsyncIterator[tuple[SitlVehicle, GcsMonitor]]:
+    collision_checker = kwargs.pop("collision_checker", None)
+    gcs_port = free_udp_port()
+    cfg = SitlConfig(
+        instance=instance, ports=SitlPorts(0, 0, 0, gcs_port), speed_factor=speed, **kwargs
+    )
+    async with (
+        GcsMonitor(gcs_port) as monitor,
+        SitlVehicle(cfg, collision_checker=collision_checker) as vehicle,
+    ):
+        await monitor.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5.0)
+        yield vehicle, monitor
+
+
+async def fly_up(vehicle: SitlVehicle, monitor: GcsMonitor, alt_m: float) -> None:
+    sys_id = vehicle.sys_id
+    assert await monitor.command(400, (1,), target_system=sys_id) == ACCEPTED
+    takeoff_amsl_m = vehicle.config.home.alt_amsl_m + alt_m  # PX4: param7 is AMSL
+    assert await monitor.command(22, (NAN,) * 6 + (takeoff_amsl_m,), target_system=sys_id) == (
+        ACCEPTED
+    )
+    await monitor.wait_mode(FlightMode.HOLD, 20)
+
+
+def _param_set(sys_id: int, name: str, value: float, ptype: ParamType = ParamType.REAL32):
+    return mavlink.MAVLink_param_set_message(
+        sys_id, 1, name.encode(), encode_param_value(value, ptype), int(ptype)
+    )
+
+
+async def test_low_battery_returns_then_critical_lands() -> None:
+    async with gcs_vehicle(20) as (vehicle, monitor):
+        await fly_up(vehicle, monitor, 3.0)
+        monitor.send(_param_set(vehicle.sys_id, "BAT_LOW_THR", 1.0))
+        await monitor.wait_mode(FlightMode.RTL, 5)
+        monitor.send(_param_set(vehicle.sys_id, "BAT_CRIT_THR", 1.0))
+        await monitor.wait_mode(FlightMode.LAND, 5)
+        await monitor.wait_armed(False, 30)
+        texts = " | ".join(monitor.statustexts)
+        assert "battery low" in texts and "battery critical" in texts
+
+
+async def test_gcs_link_loss_returns_and_regain_is_announced() -> None:
+    async with gcs_vehicle(21, param_overrides={"COM_DL_LOSS_T": 1}) as (vehicle, monitor):
+        gcs_heartbeat = mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+        )
+
+        async def beat() -> None:
+            while True:
+                monitor.send(gcs_heartbeat)
+                await asyncio.sleep(0.3)
+
+        beater = asyncio.create_task(beat())
+        try:
+            await fly_up(vehicle, monitor, 3.0)
+        finally:
+            beater.cancel()
+        lost_s = time.monotonic()
+        await monitor.wait_mode(FlightMode.RTL, 5)
+        assert (
+            time.monotonic() - lost_s > 0.5
+        )  # not before COM_DL_LOSS_T (last beat <= 0.3 s earlier)
+        monitor.send(gcs_heartbeat)
+        await monitor.wait_for(lambda m: m.get_type() == "STATUSTEXT" and "regained" in m.text, 5)
+        assert any("data link lost" in t for t in monitor.statustexts)
+
+
+async def test_collision_crashes_disarms_and_refuses_arming() -> None:
+    def pillar(pos_ned_m: Ned, yaw_rad: float) -> str | None:
+        return "pillar at 2 m" if -pos_ned_m.down > 2.0 else None
+
+    async with gcs_vehicle(22, collision_checker=pillar) as (vehicle, monitor):
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == ACCEPTED
+        takeoff_amsl_m = vehicle.config.home.alt_amsl_m + 5.0
+        assert await monitor.command(22, (NAN,) * 6 + (takeoff_amsl_m,), target_system=23) == 0
+        await monitor.wait_armed(False, 20)
+        assert any("Crash detected: collision: pillar" in t for t in monitor.statustexts)
+        hb = await monitor.wait_for(lambda m: m.get_type() == "HEARTBEAT", 3)
+        assert hb.system_status == mavlink.MAV_STATE_CRITICAL
+        assert vehicle.snapshot.crashed
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == DENIED
+
+
+async def test_tilt_beyond_limit_is_a_crash() -> None:
+    async with gcs_vehicle(23, param_overrides={"FD_FAIL_R": 10.0, "FD_FAIL_P": 10.0}) as (
+        vehicle,
+        monitor,
+    ):
+        await fly_up(vehicle, monitor, 4.0)
+        # A hard sideways velocity step: the controller tilts well past 10 deg.
+        for _ in range(3):
+            monitor.send(
+                mavlink.MAVLink_set_position_target_local_ned_message(
+                    0, vehicle.sys_id, 1, 1, 0x09C7, 0, 0, 0, 0, 10.0, 0, 0, 0, 0, 0, 0
+                )
+            )
+        assert await monitor.command(176, (1, 6, 0), target_system=vehicle.sys_id) == ACCEPTED
+        for _ in range(40):
+            monitor.send(
+                mavlink.MAVLink_set_position_target_local_ned_message(
+                    0, vehicle.sys_id, 1, 1, 0x09C7, 0, 0, 0, 0, 10.0, 0, 0, 0, 0, 0, 0
+                )
+            )
+            if not vehicle.snapshot.armed:
+                break
+            await asyncio.sleep(0.05)
+        await monitor.wait_armed(False, 5)
+        assert any("attitude failure" in t for t in monitor.statustexts)
+
+
+async def test_armed_without_takeoff_disarms_itself() -> None:
+    async with gcs_vehicle(24, param_overrides={"COM_DISARM_PRFLT": 2.0}) as (vehicle, monitor):
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == ACCEPTED
+        assert vehicle.snapshot.armed
+        await monitor.wait_armed(False, 5)
+        assert any("no takeoff within 2 s" in t for t in monitor.statustexts)
+
+
+async def test_commands_acks_requests_and_targets() -> None:
+    async with gcs_vehicle(25) as (vehicle, monitor):
+        sid = vehicle.sys_id
+        # Another system's command gets no answer.
+        with pytest.raises(TimeoutError):
+            await monitor.command(400, (1,), target_system=sid + 1, timeout_s=0.6)
+        assert not vehicle.snapshot.armed
+        assert await monitor.command(31337, (), target_system=sid) == UNSUPPORTED
+        assert await monitor.command(400, (NAN,), target_system=sid) == DENIED
+        assert await monitor.command(22, (), target_system=sid) == DENIED  # disarmed
+        assert await monitor.command(21, (), target_system=sid) == DENIED  # landed
+        assert await monitor.command(176, (1, 4, 99), target_system=sid) == DENIED
+        assert await monitor.command(176, (1, 4, 4), target_system=sid) == DENIED  # no mission
+        # Broadcast target ids (0/0), as pymavlink users often send, are accepted.
+        assert await monitor.command(400, (1,), target_system=0, target_component=0) == ACCEPTED
+        assert await monitor.command(400, (0,), target_system=sid) == ACCEPTED
+
+        version = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "AUTOPILOT_VERSION", 3)
+        )
+        assert await monitor.command(512, (148,), target_system=sid) == ACCEPTED
+        assert (await version).capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        proto = asyncio.ensure_future(monitor.wait_for(lambda m: m.get_type() == "UNKNOWN_300", 3))
+        assert await monitor.command(519, (), target_system=sid) == ACCEPTED
+        await proto
+
+        # SET_MESSAGE_INTERVAL takes effect on this link.
+        assert await monitor.command(511, (33, 20_000), target_system=sid) == ACCEPTED
+        interval = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "MESSAGE_INTERVAL", 3)
+        )
+        assert await monitor.command(510, (33,), target_system=sid) == ACCEPTED
+        assert (await interval).interval_us == 20_000
+        before = monitor.counts["GLOBAL_POSITION_INT"]
+        await asyncio.sleep(1.0)
+        assert monitor.counts["GLOBAL_POSITION_INT"] - before > 35  # ~50 Hz, default 20
+        assert await monitor.command(511, (33, -1), target_system=sid) == ACCEPTED
+        await asyncio.sleep(0.2)
+        before = monitor.counts["GLOBAL_POSITION_INT"]
+        await asyncio.sleep(0.5)
+        assert monitor.counts["GLOBAL_POSITION_INT"] == before
+        assert await monitor.command(511, (60_000, 1000), target_system=sid) == DENIED
+
+        # TIMESYNC, missions, parameters by index.
+        sync = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "TIMESYNC" and m.ts1 == 4242, 3)
+        )
+        monitor.send(mavlink.MAVLink_timesync_message(0, 4242))
+        assert (await sync).tc1 > 0
+        count = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "MISSION_COUNT", 3)
+        )
+        monitor.send(mavlink.MAVLink_mission_request_list_message(sid, 1, 0))
+        assert (await count).count == 0
+        value = asyncio.ensure_future(monitor.wait_for(lambda m: m.get_type() == "PARAM_VALUE", 3))
+        monitor.send(mavlink.MAVLink_param_request_read_message(sid, 1, b"", 0))
+        first = await value
+        assert first.param_index == 0 and first.param_count == len(vehicle.params)
+
+        # COMMAND_INT takeoff in the relative-altitude frame, then a reposition.
+        assert await monitor.command(400, (1,), target_system=sid) == ACCEPTED
+        ack = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "COMMAND_ACK" and m.command == 22, 3)
+        )
+        monitor.send(
+            mavlink.MAVLink_command_int_message(sid, 1, 6, 22, 0, 0, NAN, 0, 0, NAN, 0, 0, 3.0)
+        )
+        assert (await ack).result == ACCEPTED
+        await monitor.wait_mode(FlightMode.HOLD, 20)
+        assert -vehicle.snapshot.state.pos_ned_m.down == pytest.approx(3.0, abs=0.4)
+        assert await monitor.command(400, (0,), target_system=sid) == DENIED  # in the air
+        geo = vehicle.local.to_geodetic(Ned(4.0, 0.0, -3.0))
+        ack = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "COMMAND_ACK" and m.command == 192, 3)
+        )
+        monitor.send(
+            mavlink.MAVLink_command_int_message(
+                sid,
+                1,
+                6,
+                192,
+                0,
+                0,
+                -1,
+                1,
+                0,
+                NAN,
+                round(geo.lat_deg * 1e7),
+                round(geo.lon_deg * 1e7),
+                3.0,
+            )
+        )
+        assert (await ack).result == ACCEPTED
+        await vehicle.sleep_sim(8.0)
+        assert vehicle.snapshot.state.pos_ned_m.north == pytest.approx(4.0, abs=0.5)
+
+
+async def test_camera_component_advertises_the_stream() -> None:
+    uri = "udp://127.0.0.1:5612"
+    async with gcs_vehicle(26, camera=CameraConfig(uri, (640, 480), 30.0, 90.0)) as (
+        vehicle,
+        monitor,
+    ):
+        await monitor.wait_for(
+            lambda m: m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 100, 3
+        )
+        info = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "VIDEO_STREAM_INFORMATION", 3)
+        )
+        sid = vehicle.sys_id
+        assert await monitor.command(512, (269,), target_system=sid, target_component=100) == 0
+        stream = await info
+        assert stream.uri == uri and stream.get_srcComponent() == 100
+        assert (stream.resolution_h, stream.resolution_v) == (640, 480)
+        # Broadcast request: the camera answers, the autopilot stays out of it.
+        cam_info = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "CAMERA_INFORMATION", 3)
+        )
+        acks_before = monitor.counts["COMMAND_ACK"]
+        assert await monitor.command(512, (259,), target_system=sid, target_component=0) == 0
+        assert (await cam_info).resolution_h == 640
+        await asyncio.sleep(0.2)
+        assert monitor.counts["COMMAND_ACK"] == acks_before + 1
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+async def test_cli_runs_and_shuts_down_cleanly_on_sigterm(tmp_path: Path) -> None:
+    instance = 150
+    gcs_port = 14550 + instance
+    async with GcsMonitor(gcs_port) as monitor:
+        proc = await asyncio.create_subprocess_exec(
+            sys.executable,
+            "-X",
+            "faulthandler",
+            "-m",
+            "aircraft.sitl.cli",
+            "-i",
+            str(instance),
+            "--speed-factor",
+            "2",
+            "--log-dir",
+            str(tmp_path),
+            "--seed",
+            "3",
+            cwd=REPO,
+            stdout=asyncio.subprocess.PIPE,
+            stderr=asyncio.subprocess.STDOUT,
+            env={**os.environ, "PYTHONPATH": str(REPO)},
+        )
+        try:
+            hb = await monitor.wait_for(lambda m: m.get_type() == "HEARTBEAT", 20)
+            assert hb.get_srcSystem() == 1 + instance
+            assert hb.autopilot == mavlink.MAV_AUTOPILOT_PX4 and hb.type == 2
+            proc.send_signal(signal.SIGTERM)
+            async with asyncio.timeout(20):
+                out_bytes, _ = await proc.communicate()
+        finally:
+            if proc.returncode is None:
+                proc.kill()
+                async with asyncio.timeout(10):
+                    await proc.wait()
+    out = out_bytes.decode(errors="replace")
+    assert proc.returncode == 0, out
+    assert "m100-sitl: stopped" in out
+    tlogs = await asyncio.to_thread(
+        lambda: [(p, p.stat().st_size) for p in tmp_path.glob("*.tlog")]
+    )
+    assert len(tlogs) == 1 and tlogs[0][1] > 0
