@@ -164,6 +164,9 @@ class OuterLoop:
         self._reset_integrators()
 
     def set_setpoint(self, sp: Setpoint) -> None:
+        """A new setpoint; the same one again (streamed, as offboard does) changes nothing."""
+        if sp == self._setpoint:
+            return
         self._setpoint = sp
         self._landed = False
         self._touchdown_s = 0.0

@@ -190,6 +190,18 @@ def test_land_touches_down_and_reports_on_ground():
     assert sim.step(4.0).pos_ned_m.down < -0.8
 
 
+def test_streamed_setpoints_act_like_one():
+    # a MAVLink offboard stream repeats its setpoint at 20 Hz or more
+    sim = hovering()
+    sim.set_setpoint(VelocityNed(Ned(1.0, 0.0, 0.0), yaw_rad=0.0))
+    sim.step(2.0)
+    for _ in range(200):
+        sim.set_setpoint(Land())
+        s = sim.step(0.05)
+    assert s.on_ground and max(s.motor_rpm) < 1500.0  # it landed and idles
+    assert abs(s.vel_ned_mps.north) < 0.01
+
+
 def test_speed_limits_of_the_m100():
     sim = hovering()
     sim.set_setpoint(VelocityNed(Ned(0.0, 0.0, -9.0), yaw_rad=0.0))  # climb, asked too fast
