@@ -211,7 +211,17 @@ class Harness:
         spread: PoseSpread | None = None,
         margin_px: float = 2.0,
     ) -> AgreementReport:
+        """Score ``n_poses`` poses drawn with ``seed`` from ``spread`` (the task's default)."""
         spread = DEFAULT_SPREADS[self.task] if spread is None else spread
+        poses = sample_poses(self.scenes, n_poses, seed, spread)
+        return self.evaluate_poses(poses, effects, margin_px)
+
+    def evaluate_poses(
+        self,
+        poses: list[Pose],
+        effects: SensorEffects | None = None,
+        margin_px: float = 2.0,
+    ) -> AgreementReport:
         classify: Callable = {
             Task.WINDOW: classify_window,
             Task.DOOR: classify_door,
@@ -222,7 +232,6 @@ class Harness:
         errors: list[float] = []
         wrong: list[tuple[Pose, str, str]] = []
         set_aside = 0
-        poses = sample_poses(self.scenes, n_poses, seed, spread)
         for pose in poses:
             truth = self.truth(pose)
             t_state = classify(truth).name

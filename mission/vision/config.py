@@ -59,8 +59,12 @@ class FrameTargetConfig:
     frame-like candidate (colour fraction of its convex hull at most
     ``frame_fill_max``: a frame is hollow, a solid object of the same colour is
     not). A solid candidate can only be the remnant of a frame cut by the image
-    border, so one wholly inside the image is discarded; among solid border
-    candidates the largest with a straight edge wins. With ``merge_bars`` a solid
+    border: bars (mean thickness 2 area / perimeter at most ``bar_width_max_px``,
+    about 1.6 times the window's 0.15 m bar at the 3.5 m standoff) touching the
+    border, either thin across their box or L-shaped corners (hull fill at most
+    ``corner_fill_max``); any other
+    solid candidate is discarded. Among solid bars the largest with a straight
+    edge wins. With ``merge_bars`` a solid
     winner is united with the other solid candidates beside it (rows overlapping by
     ``bar_overlap_min`` of the shorter): the two jambs of a door cut at the top.
     """
@@ -79,6 +83,8 @@ class FrameTargetConfig:
     refine_band_px: float = 2.0
     border_band_px: float = 1.5
     max_candidates: int = 4
+    bar_width_max_px: float = 40.0
+    corner_fill_max: float = 0.9
     merge_bars: bool = False  # the door: join its two jambs when the lintel is out of view
     bar_overlap_min: float = 0.7
 
@@ -96,12 +102,14 @@ class FrameTargetConfig:
             refine_band_px=self.refine_band_px,
             border_band_px=self.border_band_px,
             max_candidates=self.max_candidates,
+            bar_width_max_px=self.bar_width_max_px,
         )
         _fraction(
             owner,
             block_fill_min=self.block_fill_min,
             frame_fill_max=self.frame_fill_max,
             bar_overlap_min=self.bar_overlap_min,
+            corner_fill_max=self.corner_fill_max,
         )
         if self.hough_gap_max_px < 0:
             raise VisionError(f"{owner}.hough_gap_max_px must be >= 0, got {self.hough_gap_max_px}")
@@ -159,7 +167,9 @@ class ObstacleConfig:
     so it is removed first: a plane d = a x + b y + c fitted by RANSAC to the
     disparities of the image's lower ``floor_rows_fraction`` (a flat floor is a
     plane in (x, y, disparity)); pixels within ``floor_band_px`` of its disparity
-    are floor. Disparities where the downscaled left image has no texture (mean
+    are floor. Its slope b must be at least B / ``depth_max_m`` (a level camera at
+    height h sees b = B / h; from higher than ``depth_max_m`` the floor has no near
+    pixel at all). Disparities where the downscaled left image has no texture (mean
     |Sobel x| over ``texture_window_px`` under ``texture_min`` grey levels) are
     dropped: semi-global matching fills uniform sky with the disparity of the
     nearest edge, which would make the whole sky "near". The fit counts as a floor only when the disparity grows downwards

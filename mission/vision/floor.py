@@ -32,12 +32,15 @@ def fit_floor(
     iterations: int,
     inliers_min: float,
     tilt_max: float,
+    slope_min: float,
     rng: np.random.Generator,
 ) -> FloorPlane | None:
     """RANSAC plane d = a x + b y + c over samples (x, y, d); None when no floor-like plane fits.
 
-    Floor-like: b > 0 (nearer, so larger disparity, lower in the image) and
-    |a| <= tilt_max * b. Returns the least-squares refit on the best inliers.
+    Floor-like: b >= slope_min > 0 (nearer, so larger disparity, lower in the
+    image; a level camera at height h has b = B / h, so slope_min = B / h_max
+    bounds the camera height) and |a| <= tilt_max * b. Returns the
+    least-squares refit on the best inliers.
     """
     n = len(d)
     if n < 3:
@@ -52,7 +55,7 @@ def fit_floor(
         return None
     coef = np.linalg.solve(mats[ok], pd[ok][..., None])[..., 0]  # k x 3
     a, b = coef[:, 0], coef[:, 1]
-    floorlike = (b > 0) & (np.abs(a) <= tilt_max * b)
+    floorlike = (b >= slope_min) & (np.abs(a) <= tilt_max * b)
     if not np.any(floorlike):
         return None
     coef = coef[floorlike]
@@ -64,6 +67,6 @@ def fit_floor(
     inl = resid[best] <= band
     A = np.stack([x[inl], y[inl], np.ones(int(counts[best]))], axis=1)
     (a1, b1, c1), *_ = np.linalg.lstsq(A, d[inl], rcond=None)
-    if not (b1 > 0 and abs(a1) <= tilt_max * b1):
+    if not (b1 >= slope_min and abs(a1) <= tilt_max * b1):
         a1, b1, c1 = coef[best]
     return FloorPlane(float(a1), float(b1), float(c1), float(counts[best]) / n)

@@ -172,33 +172,50 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
         edges = _hough_edges(outline_xy, roi, (w_px, h_px), cfg)
         frame_like = hull_fill <= cfg.frame_fill_max
         on_border = key[0] <= 0.0 or key[1] <= 0.0 or key[2] >= w_px or key[3] >= h_px
-        if not (frame_like or on_border):
-            continue  # a solid object wholly in view cannot be a frame seen whole
+        # mean thickness 2 A / P: a bar's width, also for an L-shaped corner of bars
+        thickness_px = 2.0 * colour_px / max(cv2.arcLength(outline, True), 1.0)
+        # a solid rectangle must be thin itself; an L of two bars may span more
+        thin = min(key[2] - key[0], key[3] - key[1]) <= cfg.bar_width_max_px
+        bar = thickness_px <= cfg.bar_width_max_px and (thin or hull_fill <= cfg.corner_fill_max)
+        if not (frame_like or (on_border and bar)):
+            continue  # a solid object that is no bar cut by the border cannot be the frame
         target = FrameTarget(BoundingBox(*key), edges, colour_px, hull_fill)
         candidates.append(((frame_like, bool(edges), colour_px), target))
     if not candidates:
         return None
     best = max(candidates, key=lambda c: c[0])[1]
     if cfg.merge_bars:
-        bars = [t for _, t in candidates if t.hull_fill > cfg.frame_fill_max]
-        best = _merge_bars(best, bars, cfg.bar_overlap_min)
+        bars = [t for _, t in candidates if t.hull_fill > cfg.frame_fill_max]  # all border bars
+        best = _merge_bars(best, bars, cfg.bar_overlap_min, (w_px, h_px))
     return best
 
 
-def _merge_bars(best: FrameTarget, others: list[FrameTarget], overlap_min: float) -> FrameTarget:
+def _borders(b: BoundingBox, image_wh: tuple[int, int]) -> set[str]:
+    """The image borders a box touches."""
+    w_px, h_px = image_wh
+    touched = (b.x_min_px <= 0.0, b.y_min_px <= 0.0, b.x_max_px >= w_px, b.y_max_px >= h_px)
+    return {side for side, t in zip(("left", "top", "right", "bottom"), touched, strict=True) if t}
+
+
+def _merge_bars(
+    best: FrameTarget, others: list[FrameTarget], overlap_min: float, image_wh: tuple[int, int]
+) -> FrameTarget:
     """Join the separate bars of one frame whose joining bar is out of view.
 
     A door cut at the top shows its two jambs as two bars side by side (one may
-    keep a corner of the lintel); any solid bar in ``others`` whose rows overlap
-    ``best``'s by at least ``overlap_min`` of the shorter one is taken as the other
-    jamb and the boxes are united.
+    keep a corner of the lintel), and one cut by a side border may show a jamb's
+    foot apart; a solid bar in ``others`` that touches the top, left or right
+    image border where ``best`` touches it too and whose rows overlap ``best``'s by at least
+    ``overlap_min`` of the shorter one is taken as the rest of the frame and the
+    boxes are united. A frame seen whole is never merged with anything.
     """
     b = best.bbox
     x0, y0, x1, y1 = b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px
     edges, colour_px = list(best.edges), best.colour_px
+    cut = _borders(b, image_wh) - {"bottom"}  # a frame's bottom never joins its pieces
     for t in others:
         o = t.bbox
-        if t is best:
+        if t is best or not (cut & _borders(o, image_wh)):
             continue
         overlap = min(y1, o.y_max_px) - max(y0, o.y_min_px)
         shorter = min(y1 - y0, o.y_max_px - o.y_min_px)

@@ -69,7 +69,7 @@ def disparity_px(
     return disp
 
 
-def _floor(disp: np.ndarray, config: ObstacleConfig) -> FloorPlane | None:
+def _floor(disp: np.ndarray, baseline_m: float, config: ObstacleConfig) -> FloorPlane | None:
     """The floor plane over the lower rows, in full-resolution pixel coordinates."""
     s = config.downscale
     hs = disp.shape[0]
@@ -90,6 +90,8 @@ def _floor(disp: np.ndarray, config: ObstacleConfig) -> FloorPlane | None:
         iterations=config.floor_iterations,
         inliers_min=config.floor_inliers_min,
         tilt_max=float(np.tan(np.radians(config.floor_roll_max_deg))),
+        # a floor seen from higher than depth_max_m has no pixel nearer than that
+        slope_min=baseline_m / config.depth_max_m,
         rng=rng,
     )
 
@@ -143,7 +145,7 @@ def recognise_obstacle(
     fb = calibration.fx_px * calibration.baseline_m
     with np.errstate(invalid="ignore"):
         near = disp > fb / config.depth_max_m
-    plane = _floor(disp, config) if config.floor_rejection else None
+    plane = _floor(disp, calibration.baseline_m, config) if config.floor_rejection else None
     if plane is not None:
         hs, ws = disp.shape
         yy = ((np.arange(hs, dtype=np.float32) + 0.5) * s)[:, None]

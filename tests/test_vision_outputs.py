@@ -1,0 +1,180 @@
+"""The pipelines' output: frozen results whose measures feed pfcbg's rewards unchanged; bad input.
+
+Frames here are drawn with cv2 (exact pixel boxes) or rendered by sim_camera.
+"""
+
+import dataclasses
+
+import cv2
+import numpy as np
+import pytest
+
+from mission.errors import MissionError, VisionError
+from mission.vision.agreement import Harness, Pose
+from mission.vision.boundary import near_state_boundary
+from mission.vision.config import (
+    FrameTargetConfig,
+    HsvRange,
+    ObstacleConfig,
+    StereoCalibration,
+    WindowConfig,
+)
+from mission.vision.door import recognise_door
+from mission.vision.obstacle import recognise_obstacle
+from mission.vision.window import recognise_window
+from pfcbg.measures import BoundingBox, ImageMeasures
+from pfcbg.rewards import door_reward, obstacle_reward, task_reward, window_reward
+from pfcbg.states import Category, ObstacleState, Task, WindowState
+
+cv2.setNumThreads(1)
+
+WALL_BGR = (175, 185, 195)
+GREEN_BGR = (40, 190, 40)
+MAGENTA_BGR = (200, 40, 200)
+
+
+def drawn_frame(x0: int, y0: int, x1: int, y1: int, bar_px: int, colour=GREEN_BGR) -> np.ndarray:
+    """A wall-coloured 640 x 480 image with a hollow frame covering pixels x0..x1-1, y0..y1-1."""
+    img = np.empty((480, 640, 3), np.uint8)
+    img[:] = WALL_BGR
+    cv2.rectangle(img, (x0, y0), (x1 - 1, y1 - 1), colour, thickness=-1)
+    cv2.rectangle(
+        img, (x0 + bar_px, y0 + bar_px), (x1 - 1 - bar_px, y1 - 1 - bar_px), (120, 90, 60), -1
+    )
+    return img
+
+
+def test_window_box_is_pixel_exact_on_a_drawn_frame() -> None:
+    result = recognise_window(drawn_frame(150, 100, 451, 371, 24))
+    assert result.found and result.task is Task.WINDOW
+    assert result.measures.bbox == BoundingBox(150.0, 100.0, 451.0, 371.0)
+    # centre (300.5, 235.5): e_x = -0.030, e_y = -0.009, inside tau -> the goal
+    assert result.state is WindowState.S0 and result.category is Category.C4
+    # four straight edges, refined to within a pixel of the drawn outline
+    assert len(result.edges) >= 4
+    xs = sorted(min(e.x0_px, e.x1_px) for e in result.edges if abs(e.x1_px - e.x0_px) < 2)
+    assert xs and abs(xs[0] - 150.0) <= 1.0
+
+
+def test_window_cut_left_and_off_centre_states() -> None:
+    # the frame's left bar on the image's left border: cut left only
+    assert recognise_window(drawn_frame(0, 100, 200, 371, 24)).state is WindowState.S2
+    right = recognise_window(drawn_frame(330, 100, 631, 371, 24))
+    assert right.state is WindowState.S10  # e_x > 0 dominates
+    assert right.measures.g_right_px == 9.0
+
+
+def test_no_window_and_solid_green_block_are_s13() -> None:
+    blank = np.empty((480, 640, 3), np.uint8)
+    blank[:] = WALL_BGR
+    assert recognise_window(blank).state is WindowState.S13
+    solid = blank.copy()
+    cv2.rectangle(solid, (200, 150), (320, 260), GREEN_BGR, -1)  # not a frame: no opening
+    assert recognise_window(solid).state is WindowState.S13
+    assert not recognise_window(solid).found
+
+
+def test_result_is_frozen() -> None:
+    result = recognise_window(drawn_frame(150, 100, 451, 371, 24))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.state = WindowState.S1  # type: ignore[misc]
+
+
+def test_window_and_door_measures_feed_the_rewards_unchanged() -> None:
+    h = Harness(Task.WINDOW, scene_seeds=range(3))
+    pose = Pose(0, (0.0, 0.4, -2.0), (0.0, 0.0, 0.0))
+    seen = h.see(pose)
+    truth = h.truth(pose)
+    reward = window_reward(seen.measures)
+    assert reward == task_reward(Task.WINDOW, seen.measures)
+    # the reward of the vision measures is the reward of the geometry to within the
+    # box error: Eva/(I_w + I_h) * alpha moves by at most 100 * 4 * 2 px / 1120 px
+    assert abs(reward.continuous - window_reward(truth).continuous) <= 1.0
+    assert reward.basic == window_reward(truth).basic
+
+    d = Harness(Task.DOOR, scene_seeds=range(3))
+    pose = Pose(1, (0.0, 0.0, -1.2), (0.0, 0.0, 0.0))
+    seen = d.see(pose)
+    assert door_reward(seen.measures).basic == door_reward(d.truth(pose)).basic
+    assert abs(door_reward(seen.measures).continuous - door_reward(d.truth(pose)).continuous) <= 1.0
+
+
+def test_obstacle_measures_feed_the_reward_unchanged() -> None:
+    h = Harness(Task.OBSTACLE, scene_seeds=range(2))
+    pose = Pose(0, (0.0, 0.2, -1.5), (0.0, 0.0, 0.0))
+    seen = h.see(pose)
+    truth = h.truth(pose)
+    assert seen.found and seen.state in (ObstacleState.LEFT, ObstacleState.RIGHT)
+    assert seen.category is None
+    r_seen, r_true = obstacle_reward(seen.measures), obstacle_reward(truth)
+    assert r_seen.basic == r_true.basic
+    assert abs(r_seen.continuous - r_true.continuous) <= 2.0  # max(G_l, G_r) in pixels
+    assert abs(seen.measures.depth_m - truth.depth_m) <= 0.25
+
+
+def test_obstacle_far_to_the_side_is_clear() -> None:
+    h = Harness(Task.OBSTACLE, scene_seeds=range(2))
+    seen = h.see(Pose(0, (0.0, -1.8, -1.5), (0.0, 0.0, 0.0)))
+    assert seen.state is ObstacleState.CLEAR
+
+
+def test_door_is_found_by_its_colour_not_green() -> None:
+    img = drawn_frame(180, 120, 470, 480, 19, colour=MAGENTA_BGR)
+    assert recognise_door(img).found
+    assert not recognise_window(img).found
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        None,
+        "image",
+        np.zeros((480, 640), np.uint8),
+        np.zeros((480, 640, 4), np.uint8),
+        np.zeros((480, 640, 3), np.float32),
+        np.zeros((1, 1, 3), np.uint8),
+    ],
+    ids=["none", "str", "grey", "bgra", "float", "tiny"],
+)
+def test_bad_images_are_refused_clearly(bad) -> None:
+    with pytest.raises(VisionError):
+        recognise_window(bad)
+    with pytest.raises(VisionError):
+        recognise_door(bad)
+    ok = np.zeros((480, 640, 3), np.uint8)
+    with pytest.raises(VisionError):
+        recognise_obstacle(bad, ok, StereoCalibration(554.0, 0.15))
+
+
+def test_stereo_pair_of_different_sizes_is_refused() -> None:
+    with pytest.raises(VisionError, match="differ"):
+        recognise_obstacle(
+            np.zeros((480, 640, 3), np.uint8),
+            np.zeros((240, 320, 3), np.uint8),
+            StereoCalibration(554.0, 0.15),
+        )
+
+
+def test_bad_configs_are_refused_with_the_field_named() -> None:
+    with pytest.raises(VisionError, match="hue_min"):
+        HsvRange(hue_min=200, hue_max=10)
+    with pytest.raises(VisionError, match="block_px"):
+        FrameTargetConfig(HsvRange(40, 85), block_px=0)
+    with pytest.raises(VisionError, match="num_disparities"):
+        ObstacleConfig(num_disparities=20)
+    with pytest.raises(VisionError, match="baseline_m"):
+        StereoCalibration(554.0, -0.1)
+    assert issubclass(VisionError, MissionError)
+    assert WindowConfig().tau == 0.06
+
+
+def test_boundary_set_aside() -> None:
+    def m(x0, y0, x1, y1):
+        return ImageMeasures(640, 480, BoundingBox(x0, y0, x1, y1))
+
+    assert not near_state_boundary(Task.WINDOW, m(170, 105, 470, 375))  # well inside s0
+    assert near_state_boundary(Task.WINDOW, m(1.0, 105, 300, 375))  # 1 px from the border
+    assert not near_state_boundary(Task.WINDOW, m(0.0, 105, 300, 375))  # clipped: cut for sure
+    # |e_x| = tau exactly: 0.06 * 640 = 38.4 px of centre offset
+    assert near_state_boundary(Task.WINDOW, m(208.4, 105, 508.4, 375))
+    assert not near_state_boundary(Task.WINDOW, ImageMeasures(640, 480, None))
