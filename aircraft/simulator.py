@@ -81,8 +81,9 @@ class SimConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
                 raise ConfigError(f"SimConfig.{name} must be a finite number, got {v!r}")
-        if not 50.0 <= self.physics_hz <= 5000.0:
-            raise ConfigError(f"SimConfig.physics_hz must be in [50, 5000], got {self.physics_hz}")
+        # Below about 250 Hz the stiff gear contacts creep and bounce (seen at 100 and 200 Hz).
+        if not 250.0 <= self.physics_hz <= 5000.0:
+            raise ConfigError(f"SimConfig.physics_hz must be in [250, 5000], got {self.physics_hz}")
         if not 10.0 <= self.ctrl_hz <= self.physics_hz:
             raise ConfigError(f"SimConfig.ctrl_hz must be in [10, physics_hz], got {self.ctrl_hz}")
         ratio = self.physics_hz / self.ctrl_hz

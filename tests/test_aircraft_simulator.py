@@ -105,6 +105,7 @@ def test_closed_simulator_refuses_calls(sim):
     "kwargs",
     [
         {"physics_hz": 0.0},
+        {"physics_hz": 200.0},  # the gear contacts need at least 250 Hz
         {"physics_hz": math.nan},
         {"physics_hz": 410.0},  # not a multiple of ctrl_hz = 50
         {"ctrl_hz": 5.0},
