@@ -322,3 +322,46 @@ async def test_cli_runs_and_shuts_down_cleanly_on_sigterm(tmp_path: Path) -> Non
         lambda: [(p, p.stat().st_size) for p in tmp_path.glob("*.tlog")]
     )
     assert len(tlogs) == 1 and tlogs[0][1] > 0
+
+
+async def test_scene_camera_streams_frames_and_walls_crash() -> None:
+    import cv2
+    import numpy as np
+
+    scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
+    async with gcs_vehicle(27, scene_path=scene_path) as (vehicle, monitor):
+        sid = vehicle.sys_id
+        info = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "VIDEO_STREAM_INFORMATION", 3)
+        )
+        assert await monitor.command(512, (269,), target_system=sid, target_component=100) == 0
+        uri = (await info).uri
+        assert uri.startswith("http://127.0.0.1:") and uri.endswith("/stream.mjpg")
+
+        # One frame over HTTP, taken at or after 1 s of simulated time.
+        host, port = uri.removeprefix("http://").split("/")[0].split(":")
+        reader, writer = await asyncio.open_connection(host, int(port))
+        writer.write(b"GET /frame.jpg?at_or_after_s=1.0 HTTP/1.0\r\nHost: x\r\n\r\n")
+        await writer.drain()
+        async with asyncio.timeout(10):
+            response = await reader.read()
+        writer.close()
+        head, _, body = response.partition(b"\r\n\r\n")
+        assert b" 200 " in head.split(b"\r\n")[0]
+        image = cv2.imdecode(np.frombuffer(body, np.uint8), cv2.IMREAD_COLOR)
+        assert image.shape == (480, 640, 3)
+        assert vehicle.scene_camera.frames_published > 0
+
+        # Fly into the wall 3.5 m north: the scene's collision check crashes the vehicle.
+        await fly_up(vehicle, monitor, 2.0)
+        setpoint = mavlink.MAVLink_set_position_target_local_ned_message(
+            0, sid, 1, 1, 0x09C7, 0, 0, 0, 1.5, 1.5, 0, 0, 0, 0, 0, 0
+        )
+        monitor.send(setpoint)
+        assert await monitor.command(176, (1, 6, 0), target_system=sid) == ACCEPTED
+        async with asyncio.timeout(20):
+            while vehicle.snapshot.armed:
+                monitor.send(setpoint)
+                await asyncio.sleep(0.05)
+        assert any("Crash detected: collision:" in t for t in monitor.statustexts)
+        assert 2.5 < vehicle.snapshot.state.pos_ned_m.north < 3.5

@@ -70,6 +70,14 @@ class CameraConfig:
             raise SitlConfigError(f"camera hfov out of range: {self.hfov_deg}")
 
     @property
+    def encoding(self) -> int:
+        """H.264 for RTSP/RTP streams; unknown otherwise (sim_camera serves MJPEG over HTTP)."""
+        scheme = self.stream_uri.split(":", 1)[0].lower()
+        if scheme in ("rtsp", "udp"):
+            return mavlink.VIDEO_STREAM_ENCODING_H264
+        return mavlink.VIDEO_STREAM_ENCODING_UNKNOWN
+
+    @property
     def stream_type(self) -> int:
         scheme = self.stream_uri.split(":", 1)[0].lower()
         return _STREAM_TYPES.get(scheme, mavlink.VIDEO_STREAM_TYPE_RTPUDP)
@@ -173,7 +181,7 @@ class CameraComponent:
             round(c.hfov_deg),
             c.name.encode("ascii", errors="replace")[:32],
             c.stream_uri.encode("ascii"),
-            mavlink.VIDEO_STREAM_ENCODING_H264,
+            c.encoding,
             0,
         )
 

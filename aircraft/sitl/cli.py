@@ -69,10 +69,9 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         if not sep:
             raise AircraftError(f"--param needs NAME=VALUE, got {item!r}")
         overrides[name.strip().upper()] = float(value)
-    camera = None
-    if args.camera_uri is not None or args.scene is not None:
-        uri = args.camera_uri or f"udp://127.0.0.1:{5600 + args.instance}"
-        camera = CameraConfig(stream_uri=uri)
+    # With --scene the camera component advertises the rendered MJPEG stream's URL;
+    # --camera-uri advertises another stream (e.g. one served elsewhere) instead.
+    camera = CameraConfig(stream_uri=args.camera_uri) if args.camera_uri else None
     return SitlConfig(
         instance=args.instance,
         ports=SitlPorts.for_instance(args.instance),
@@ -97,6 +96,10 @@ async def run(config: SitlConfig) -> None:
     await vehicle.start()
     try:
         ports = config.resolved_ports
+        if vehicle.scene_camera is not None:
+            print(
+                f"m100-sitl {config.sys_id}: camera stream {vehicle.scene_camera.url}", flush=True
+            )
         print(
             f"m100-sitl {config.sys_id}: API udp {vehicle.api_address[1]} -> "
             f"{config.remote_host}:{ports.api_remote}, GCS udp {vehicle.gcs_address[1]} -> "

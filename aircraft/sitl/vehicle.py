@@ -48,6 +48,7 @@ from aircraft.sitl.params import (
     param_id_to_str,
 )
 from aircraft.sitl.runner import PhysicsRunner, check_speed_factor
+from aircraft.sitl.scene_camera import SceneCamera, SceneCameraConfig
 from aircraft.sitl.streams import (
     AUTOPILOT_VERSION,
     PROTOCOL_VERSION,
@@ -106,8 +107,9 @@ class SitlConfig:
     seed: int = 0
     speed_factor: float = 1.0  # simulated seconds per wall second
     log_dir: Path | None = None  # a .tlog of every packet in and out goes here
-    scene_path: Path | None = None  # for the camera (sim_camera scene file)
-    camera: CameraConfig | None = None  # None: no camera component
+    scene_path: Path | None = None  # a sim_camera scene: rendered camera stream + collisions
+    scene_camera: SceneCameraConfig | None = None  # how to render it (None: defaults)
+    camera: CameraConfig | None = None  # camera component; None: only with a scene
     wind: Any = None  # aircraft.simulator.Wind or None
     sim_config: Any = None  # aircraft.simulator.SimConfig or None (defaults)
     chunk_s: float = 0.02  # simulated time per physics chunk (a multiple of 1/physics_hz)
@@ -154,6 +156,7 @@ class SitlVehicle:
         self._autopilot = Encoder(self.sys_id, AUTOPILOT_COMPONENT_ID)
         self._camera_encoder = Encoder(self.sys_id, CAMERA_COMPONENT_ID)
         self.camera = CameraComponent(self.config.camera) if self.config.camera else None
+        self.scene_camera: SceneCamera | None = None
         self.params = ParamStore(commander_param_specs(self.sys_id))
         self._snapshot: Snapshot | None = None
         self._commander: Commander | None = None
@@ -200,7 +203,14 @@ class SitlVehicle:
             speed_factor=cfg.speed_factor,
             teardown=self._physics_teardown,
         )
-        await asyncio.to_thread(self._runner.start)
+        if cfg.scene_path is not None or cfg.scene_camera is not None:
+            await self._start_scene_camera()
+        try:
+            await asyncio.to_thread(self._runner.start)
+        except SitlConfigError:
+            if self.scene_camera is not None:
+                await self.scene_camera.stop()
+            raise
         ports = cfg.resolved_ports
         link_configs = [
             LinkConfig("api", cfg.bind_host, ports.api_bind, cfg.remote_host, ports.api_remote),
@@ -228,12 +238,32 @@ class SitlVehicle:
             cfg.speed_factor,
         )
 
+    async def _start_scene_camera(self) -> None:
+        cfg = self.config
+        scfg = cfg.scene_camera or SceneCameraConfig(Path(cfg.scene_path), seed=cfg.seed)
+        camera = await asyncio.to_thread(SceneCamera, scfg)
+        await camera.start()
+        self.scene_camera = camera
+        if self._collision_checker is None:
+            self._collision_checker = camera.collision
+        if self.camera is None:
+            self.camera = CameraComponent(
+                CameraConfig(
+                    stream_uri=camera.url,
+                    resolution_px=(scfg.width_px, scfg.height_px),
+                    framerate_hz=scfg.frame_rate_hz,
+                    hfov_deg=scfg.hfov_deg,
+                )
+            )
+
     async def stop(self) -> None:
         if self._main_task is None:
             return
         self._main_task.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await self._main_task
+        if self.scene_camera is not None:
+            await self.scene_camera.stop()
         for task in list(self._param_tasks):
             task.cancel()
         for link in self._links:
@@ -409,6 +439,8 @@ class SitlVehicle:
             tg.create_task(self._ack_loop())
             for link in self._links:
                 tg.create_task(self._stream_loop(link))
+            if self.scene_camera is not None:
+                tg.create_task(self.scene_camera.run(lambda: self._snapshot))
 
     async def _heartbeat_loop(self) -> None:
         assert self._heartbeat_now is not None
