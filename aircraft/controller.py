@@ -22,6 +22,7 @@ from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, Veloc
 
 G_MPS2 = 9.80665
 THRUST_EFF_TAU_S = 0.3  # time constant of the thrust-efficiency estimate
+_YAW_LEAD_MAX_RAD = math.radians(30.0)  # how far an integrated yaw setpoint may lead
 
 
 @dataclass(frozen=True, slots=True)
@@ -226,7 +227,15 @@ class OuterLoop:
             f, r, vd = sp.vel_frd_mps
             c, s = math.cos(m.yaw_rad), math.sin(m.yaw_rad)
             vn, ve = c * f - s * r, s * f + c * r
-            yaw_rate = sp.yaw_rate_radps
+            # PX4 integrates a yaw-rate command into a yaw setpoint and holds that
+            # angle (a rate of 0 keeps the heading); the setpoint stays within
+            # 30 deg of the heading should the vehicle lag the commanded rate.
+            rate_sp = min(max(sp.yaw_rate_radps, -yaw_rate_max), yaw_rate_max)
+            err = wrap_pi(hold_yaw + rate_sp * self._dt_s - m.yaw_rad)
+            err = min(max(err, -_YAW_LEAD_MAX_RAD), _YAW_LEAD_MAX_RAD)
+            hold_yaw = m.yaw_rad + err
+            self._hold = (hold_n, hold_e, hold_d, hold_yaw)
+            yaw_rate = rate_sp + cfg.yaw_p_per_s * err
         else:  # position hold, takeoff, land
             vn = cfg.pos_xy_p_per_s * (hold_n - m.pos_n_m)
             ve = cfg.pos_xy_p_per_s * (hold_e - m.pos_e_m)

@@ -190,6 +190,30 @@ def test_land_touches_down_and_reports_on_ground():
     assert sim.step(4.0).pos_ned_m.down < -0.8
 
 
+def test_position_setpoint_flies_there_and_holds():
+    sim = hovering()
+    target = Ned(6.0, -4.0, -4.0)
+    sim.set_setpoint(PositionNed(target, yaw_rad=math.radians(-45.0)))
+    trace = record(sim, 15.0, dt_s=0.05)
+    assert all(math.dist(s.pos_ned_m, target) < 0.05 for s in trace[-60:])
+    assert all(abs(math.degrees(s.euler_rad.yaw) + 45.0) < 1.0 for s in trace[-60:])
+    assert min(s.pos_ned_m.down for s in trace) > target.down - 0.3  # no big overshoot
+
+
+def test_body_velocity_follows_the_heading():
+    sim = Simulator(SimConfig())
+    sim.reset(seed=0, yaw_rad=math.pi / 2)  # facing east
+    sim.arm()
+    sim.set_setpoint(Takeoff(alt_m=2.0))
+    sim.step(8.0)
+    sim.set_setpoint(VelocityBody(Frd(2.0, -1.0, 0.0), yaw_rate_radps=0.0))
+    s = sim.step(4.0)
+    # forward is east, right is south: -1 right is north
+    assert s.vel_ned_mps.east == pytest.approx(2.0, abs=0.1)
+    assert s.vel_ned_mps.north == pytest.approx(1.0, abs=0.1)
+    assert abs(s.euler_rad.yaw - math.pi / 2) < 0.02
+
+
 def test_streamed_setpoints_act_like_one():
     # a MAVLink offboard stream repeats its setpoint at 20 Hz or more
     sim = hovering()
