@@ -33,18 +33,23 @@ def poses(n: int, alt_m: float, seed: int):
     return [((north[i], east[i], down[i]), tuple(att[i])) for i in range(n)]
 
 
-def rate(fn, items) -> float:
+def rate(fn, items, repeats: int = 3) -> float:
+    """Frames per CPU second of this process (best of ``repeats``): the machine is shared,
+    so wall time would also count other processes' use of the core."""
     for p in items[:20]:  # warm up the caches
         fn(p)
-    t0 = time.perf_counter()
-    for p in items:
-        fn(p)
-    return len(items) / (time.perf_counter() - t0)
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.process_time()
+        for p in items:
+            fn(p)
+        best = max(best, len(items) / (time.process_time() - t0))
+    return best
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--frames", type=int, default=2000)
+    ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     cv2.setNumThreads(1)
@@ -66,6 +71,7 @@ def main() -> None:
         st = rate(lambda p, r=r: r.render_stereo(rig, *p, ground_truth=False), half)
         st_gt = rate(lambda p, r=r: r.render_stereo(rig, *p), half)
         print(f"{task.value:10s} {mono:10.0f} {mono_gt:12.0f} {st:11.0f} {st_gt:14.0f}")
+    print("frames per CPU second of this process, best of 3 runs")
     print("mono/stereo: image only; +gt: also the face-id buffer behind depth_m and labels")
     print("(depth_m and labels themselves are computed on first access, not timed here)")
 

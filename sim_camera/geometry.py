@@ -61,6 +61,10 @@ def clip_quads_near(quads_c: np.ndarray, near_m: float) -> tuple[np.ndarray, np.
     return out, count
 
 
+_NEXT = {c: (np.arange(c) + 1) % c for c in (3, 4, 5)}
+_PREV = {c: (np.arange(c) - 1) % c for c in (3, 4, 5)}
+
+
 def inset_polygons(pix: np.ndarray, counts: np.ndarray, d_px: float = 0.5):
     """Move every edge of convex 2-D polygons (N, 5, 2; ``counts`` real vertices, the last
     repeated) inward by ``d_px``. Returns (polygons (N, 5, 2), ok (N,)); ok is False where
@@ -72,30 +76,32 @@ def inset_polygons(pix: np.ndarray, counts: np.ndarray, d_px: float = 0.5):
     """
     out = pix.copy()
     ok = np.zeros(len(pix), dtype=bool)
-    for c in (3, 4, 5):
-        sel = np.nonzero(counts == c)[0]
-        if len(sel) == 0:
-            continue
+    all_four = bool(np.all(counts == 4))
+    for c in (4,) if all_four else (3, 4, 5):
+        sel = slice(None) if all_four else np.nonzero(counts == c)[0]
         v = pix[sel, :c]
-        e = np.roll(v, -1, axis=1) - v
-        length = np.maximum(np.hypot(e[..., 0], e[..., 1]), 1e-12)
+        if len(v) == 0:
+            continue
+        nxt, prv = _NEXT[c], _PREV[c]
         x, y = v[..., 0], v[..., 1]
-        area2 = np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
-        sgn = np.where(area2 >= 0.0, 1.0, -1.0)[:, None]
-        n = np.stack((-e[..., 1], e[..., 0]), axis=-1) * (sgn / length)[..., None]  # inward
-        n_prev = np.roll(n, 1, axis=1)
-        denom = np.maximum(1.0 + np.sum(n * n_prev, axis=-1), 0.05)
-        w = v + d_px * (n + n_prev) / denom[..., None]
-        xw, yw = w[..., 0], w[..., 1]
-        area2w = np.sum(xw * np.roll(yw, -1, axis=1) - np.roll(xw, -1, axis=1) * yw, axis=1)
-        good = (area2w * sgn[:, 0] > 0.0) & (np.abs(area2) > 0.0)
-        # the inset of a convex polygon keeps every edge's direction; a flipped edge means
+        ex, ey = x[:, nxt] - x, y[:, nxt] - y
+        length = np.maximum(np.sqrt(ex * ex + ey * ey), 1e-12)
+        area2 = np.sum(x * y[:, nxt] - x[:, nxt] * y, axis=1)
+        k = np.where(area2 >= 0.0, 1.0, -1.0)[:, None] / length
+        nx, ny = -ey * k, ex * k  # unit inward normals of the edges
+        px, py = nx[:, prv], ny[:, prv]  # of the edge arriving at each vertex
+        s = d_px / np.maximum(1.0 + nx * px + ny * py, 0.05)
+        wx, wy = x + s * (nx + px), y + s * (ny + py)
+        area2w = np.sum(wx * wy[:, nxt] - wx[:, nxt] * wy, axis=1)
+        good = (area2w * area2 > 0.0) & (area2 != 0.0)
+        # insetting a convex polygon keeps every edge's direction; a reversed edge means
         # the polygon collapsed
-        ew = np.roll(w, -1, axis=1) - w
-        good &= np.all(np.sum(ew * e, axis=-1) >= 0.0, axis=1)
-        out[sel, :c] = w
+        good &= np.all((wx[:, nxt] - wx) * ex + (wy[:, nxt] - wy) * ey >= 0.0, axis=1)
+        out[sel, :c, 0] = wx
+        out[sel, :c, 1] = wy
         if c < 5:
-            out[sel, c:] = w[:, c - 1 : c]
+            out[sel, c:, 0] = wx[:, c - 1 : c]
+            out[sel, c:, 1] = wy[:, c - 1 : c]
         ok[sel] = good
     return out, ok
 

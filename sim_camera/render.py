@@ -16,6 +16,7 @@ and remapped (colour bilinear, ids nearest).
 """
 
 import math
+import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -157,6 +158,32 @@ class _Raster:
         return img, ids
 
 
+class _BufferPool:
+    """Reuses image buffers that nobody references any more.
+
+    A fresh 640 x 480 x 3 array costs about 0.1 ms in page faults when the allocator
+    hands out new memory; a buffer is reused only when the pool holds the sole
+    reference (no Frame, view or copy of it is alive), so a frame the caller keeps is
+    never overwritten.
+    """
+
+    def __init__(self, size: int = 6) -> None:
+        self._size = size
+        self._buffers: dict[tuple, list[np.ndarray]] = {}
+
+    def take(self, shape: tuple[int, ...], dtype) -> np.ndarray:
+        key = (shape, np.dtype(dtype).str)
+        bufs = self._buffers.setdefault(key, [])
+        for b in bufs:
+            if sys.getrefcount(b) <= 3:  # the list, the loop variable, the call's argument
+                b.flags.writeable = True
+                return b
+        b = np.empty(shape, dtype=dtype)
+        if len(bufs) < self._size:
+            bufs.append(b)
+        return b
+
+
 def _shade(colour, normal, light, ambient) -> tuple[int, int, int]:
     lam = max(0.0, float(np.dot(normal, light)))
     k = ambient + (1.0 - ambient) * lam
@@ -179,6 +206,7 @@ class Renderer:
         self._rasters: dict[int, _Raster] = {}
         self._sky: dict[tuple[int, int], np.ndarray] = {}
         self._noise_count = 0
+        self._pool = _BufferPool()
         self._build()
 
     # ------------------------------------------------------------ precomputation
@@ -279,8 +307,12 @@ class Renderer:
         ras = self._raster(cam)
         pose = cam.pose(pos, eul)
         r_cw, t_cw, centre = pose.r_cw, pose.t_cw, pose.centre_ned_m
-        img = self._sky_image(ras.w, ras.h).copy()
-        ids = np.zeros((ras.h, ras.w), dtype=np.uint16) if ground_truth else None
+        img = self._pool.take((ras.h, ras.w, 3), np.uint8)
+        np.copyto(img, self._sky_image(ras.w, ras.h))
+        ids = None
+        if ground_truth:
+            ids = self._pool.take((ras.h, ras.w), np.uint16)
+            ids.fill(SKY_ID)
         n_ids = FIRST_FACE_ID + self._geo.n_faces
         inv_depth = np.zeros((n_ids, 3)) if ground_truth else None
         fx, fy, cx, cy = ras.fx, ras.fy, ras.cx, ras.cy
@@ -321,12 +353,23 @@ class Renderer:
                 pix = _project(polys, fx, fy, cx, cy)
                 visible &= _on_canvas(pix, ras.w, ras.h)
                 vis_idx = np.nonzero(visible)[0]
-                inset, ok_in = inset_polygons(pix[vis_idx], counts[vis_idx])
+                s_pix, s_counts, s_faces = self._stripe_polygons(
+                    r_cw, t_cw, cam.near_m, ras, visible
+                )
+                # one inset for faces and stripes (see inset_polygons: unbiased coverage)
+                n_vis = len(vis_idx)
+                inset, ok_in = inset_polygons(
+                    np.concatenate([pix[vis_idx], s_pix]),
+                    np.concatenate([counts[vis_idx], s_counts]),
+                )
+                pts_in = np.round(inset * _SCALE).astype(np.int32)
                 pts_all = np.zeros((geo.n_faces, 5, 2), dtype=np.int32)
-                pts_all[vis_idx] = np.round(inset * _SCALE).astype(np.int32)
+                pts_all[vis_idx] = pts_in[:n_vis]
                 drawn = np.zeros(geo.n_faces, dtype=bool)
-                drawn[vis_idx] = ok_in
-                stripe_pts = self._stripe_points(r_cw, t_cw, cam.near_m, ras, visible)
+                drawn[vis_idx] = ok_in[:n_vis]
+                stripe_pts: dict[int, list[np.ndarray]] = {}
+                for k in np.nonzero(ok_in[n_vis:])[0]:
+                    stripe_pts.setdefault(int(s_faces[k]), []).append(pts_in[n_vis + k])
                 if ids is not None:
                     inv_depth[FIRST_FACE_ID + vis_idx] = plane_coefficients(
                         geo.face_axis[vis_idx], geo.face_coord[vis_idx]
@@ -382,35 +425,27 @@ class Renderer:
         right = self.render(pos_ned_m, euler_rad, effects, ground_truth, sim_time_s, rig.right)
         return StereoFrame(left=left, right=right, rig=rig)
 
-    def _stripe_points(self, r_cw, t_cw, near, ras, visible) -> dict:
-        """Projected stripe polygons (int32, shifted) of the visible faces, by face."""
+    def _stripe_polygons(self, r_cw, t_cw, near, ras, visible):
+        """Projected stripe polygons of the visible faces: (pix (S, 5, 2), counts, faces)."""
+        empty = (np.zeros((0, 5, 2)), np.zeros(0, dtype=int), np.zeros(0, dtype=int))
         if len(self._stripe_face) == 0:
-            return {}
+            return empty
         sel = np.nonzero(visible[self._stripe_face])[0]
         if len(sel) == 0:
-            return {}
+            return empty
         q = self._stripe_quads[sel] @ r_cw.T + t_cw
         polys = np.empty((len(sel), 5, 3))
         polys[:, :4] = q
         polys[:, 4] = q[:, 3]
         counts = np.full(len(sel), 4)
-        zmin = q[..., 2].min(axis=1)
-        crossing = np.nonzero(zmin < near)[0]
+        crossing = np.nonzero(q[..., 2].min(axis=1) < near)[0]
         if len(crossing):
             clipped, count_c = clip_quads_near(q[crossing], near)
             polys[crossing] = clipped
             counts[crossing] = count_c
-        ok = counts >= 3
         pix = _project(polys, ras.fx, ras.fy, ras.cx, ras.cy)
-        ok &= _on_canvas(pix, ras.w, ras.h)
-        pix, ok_in = inset_polygons(pix, counts)
-        ok &= ok_in
-        pts = np.round(pix * _SCALE).astype(np.int32)
-        out: dict[int, list[np.ndarray]] = {}
-        faces = self._stripe_face[sel]
-        for k in np.nonzero(ok)[0]:
-            out.setdefault(int(faces[k]), []).append(pts[k])
-        return out
+        keep = (counts >= 3) & _on_canvas(pix, ras.w, ras.h)
+        return pix[keep], counts[keep], self._stripe_face[sel][keep]
 
     def _draw_floor_grid(self, img, r_cw, t_cw, centre, cam, ras) -> None:
         fl = self.scene.floor
@@ -438,10 +473,20 @@ class Renderer:
         a = np.where((za < near)[:, None], sc[:, 0] + t[:, None] * (sc[:, 1] - sc[:, 0]), sc[:, 0])
         b = np.where((zb < near)[:, None], sc[:, 1] + t2[:, None] * (sc[:, 0] - sc[:, 1]), sc[:, 1])
         pix = _project(np.stack([a, b], axis=1), ras.fx, ras.fy, ras.cx, ras.cy)
-        lim = 4.0 * max(ras.w, ras.h)
-        pix = np.clip(pix, -lim * 64, lim * 64)  # keep fixed point in range
-        pts = np.round(pix * _SCALE).astype(np.int32)
-        cv2.polylines(img, list(pts), False, self._floor_line_colour, 1, self._line, SHIFT)
+        on = _on_canvas(pix, ras.w, ras.h)
+        lim = 64.0 * max(ras.w, ras.h)
+        pts = np.round(np.clip(pix, -lim, lim) * _SCALE).astype(np.int32)  # fixed point range
+        north_south = keep[:k]
+        n_ns = int(north_south.sum())
+        colour = self._floor_line_colour
+        # north-south lines run roughly along the image columns and carry the floor's
+        # horizontal disparity: antialiased; east-west lines (along rows) are cheap LINE_8
+        ns = list(pts[:n_ns][on[:n_ns]])
+        ew = list(pts[n_ns:][on[n_ns:]])
+        if ns:
+            cv2.polylines(img, ns, False, colour, 1, self._line, SHIFT)
+        if ew:
+            cv2.polylines(img, ew, False, colour, 1, cv2.LINE_8, SHIFT)
 
     def _apply_effects(self, img: np.ndarray, fx: SensorEffects) -> np.ndarray:
         out = img
