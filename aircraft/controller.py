@@ -297,7 +297,7 @@ class OuterLoop:
         pitch_sp = math.atan2(-fx, -fd)
         # collective: match the vertical thrust with the tilt the vehicle has now
         cos_tilt = max(math.cos(m.roll_rad) * math.cos(m.pitch_rad), 0.5)
-        if not on_ground:
+        if m.wow_count == 0:  # ground reactions would corrupt the estimate
             self._update_thrust_efficiency(m, cos_tilt, dt)
         thrust_g = (-fd / cos_tilt) / G_MPS2  # thrust / weight
         # Full-scale thrust falls with the square of the battery voltage (PX4's

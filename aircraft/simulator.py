@@ -170,13 +170,21 @@ class Simulator:
         return self._cfg
 
     def reset(self, seed: int = 0, wind: Wind | None = None, yaw_rad: float = 0.0) -> VehicleState:
-        """A fresh JSBSim instance, the vehicle resting level on its gear at the origin."""
+        """A fresh JSBSim instance, the vehicle resting level on its gear at the origin.
+
+        Disarmed, setpoint Idle, battery as configured; the controller config last
+        given to `set_controller_config` is kept.
+        """
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
             raise ConfigError(f"seed must be an int in [0, 2**31), got {seed!r}")
         wind = Wind() if wind is None else wind
         if not isinstance(wind, Wind):
             raise ConfigError("wind must be a Wind or None")
-        if not isinstance(yaw_rad, int | float) or not math.isfinite(yaw_rad):
+        if (
+            isinstance(yaw_rad, bool)
+            or not isinstance(yaw_rad, int | float)
+            or not math.isfinite(yaw_rad)
+        ):
             raise ConfigError(f"yaw_rad must be finite, got {yaw_rad!r}")
         cfg = self._cfg
         if self._fdm is not None:
