@@ -9,6 +9,7 @@ coordinate). `PropertyIO` caches the property nodes so that a read or a write
 costs a fraction of a microsecond.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from aircraft.errors import ModelLoadError
@@ -156,12 +157,12 @@ class PropertyIO:
             raise ModelLoadError(f"JSBSim property {prop.name!r} is read-only here")
         self._node(prop).set_double_value(value_si / prop.to_si)  # type: ignore[attr-defined]
 
-    def reader(self, prop: JsbProperty):  # -> Callable[[], float] in JSBSim units
-        """The raw getter of a property, for hot loops; multiply by ``prop.to_si``."""
+    def reader(self, prop: JsbProperty) -> Callable[[], float]:
+        """The raw getter of a property (JSBSim units), for hot loops; times ``prop.to_si``."""
         return self._node(prop).get_double_value  # type: ignore[attr-defined]
 
-    def writer(self, prop: JsbProperty):  # -> Callable[[float], None] in JSBSim units
-        """The raw setter of a property, for hot loops; pass ``value_si / prop.to_si``."""
+    def writer(self, prop: JsbProperty) -> Callable[[float], None]:
+        """The raw setter of a property (JSBSim units), for hot loops: ``value_si / prop.to_si``."""
         if not prop.writable:
             raise ModelLoadError(f"JSBSim property {prop.name!r} is read-only here")
         return self._node(prop).set_double_value  # type: ignore[attr-defined]
