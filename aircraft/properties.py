@@ -158,11 +158,19 @@ class PropertyIO:
         self._node(prop).set_double_value(value_si / prop.to_si)  # type: ignore[attr-defined]
 
     def reader(self, prop: JsbProperty) -> Callable[[], float]:
-        """The raw getter of a property (JSBSim units), for hot loops; times ``prop.to_si``."""
-        return self._node(prop).get_double_value  # type: ignore[attr-defined]
+        """A bound getter returning the SI value, for hot loops (no lookup per call)."""
+        get = self._node(prop).get_double_value  # type: ignore[attr-defined]
+        k = prop.to_si
+        if k == 1.0:
+            return get
+        return lambda: get() * k
 
     def writer(self, prop: JsbProperty) -> Callable[[float], None]:
-        """The raw setter of a property (JSBSim units), for hot loops: ``value_si / prop.to_si``."""
+        """A bound setter taking the SI value, for hot loops (no lookup per call)."""
         if not prop.writable:
             raise ModelLoadError(f"JSBSim property {prop.name!r} is read-only here")
-        return self._node(prop).set_double_value  # type: ignore[attr-defined]
+        put = self._node(prop).set_double_value  # type: ignore[attr-defined]
+        k = prop.to_si
+        if k == 1.0:
+            return put
+        return lambda value_si: put(value_si / k)

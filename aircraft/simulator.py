@@ -159,6 +159,7 @@ class Simulator:
             raise ConfigError("Simulator needs a SimConfig")
         self._cfg = cfg
         self._ctrl_div = round(cfg.physics_hz / cfg.ctrl_hz)
+        self._ctrl_dt_s = 1.0 / cfg.ctrl_hz
         mass_kg = EMPTY_MASS_KG + cfg.payload_kg
         self._ctrl_cfg = replace(cfg.controller, hover_thrust_norm=hover_thrust_norm(mass_kg))
         self._fdm = None
@@ -217,7 +218,7 @@ class Simulator:
         self._apply(InnerCommand(False, 0.0, 0.0, 0.0, 0.0, False), self._battery_ratio())
         for _ in range(round(SETTLE_S * cfg.physics_hz)):
             fdm.run()
-        self._origin_ft = (self._get_n(), self._get_e(), self._get_u())
+        self._origin_m = (self._get_n(), self._get_e(), self._get_d())
         self._step_count = 0
         self._steps_to_ctrl = 0  # the outer loop runs first thing at time 0
         self._frozen: VehicleState | None = None  # set if the physics diverges
@@ -346,7 +347,7 @@ class Simulator:
         io = self._io
         self._get_n = io.reader(P.POS_NORTH_M)
         self._get_e = io.reader(P.POS_EAST_M)
-        self._get_u = io.reader(P.POS_DOWN_M)  # raw: ft up
+        self._get_d = io.reader(P.POS_DOWN_M)
         self._get_vn = io.reader(P.VEL_NORTH_MPS)
         self._get_ve = io.reader(P.VEL_EAST_MPS)
         self._get_vd = io.reader(P.VEL_DOWN_MPS)
@@ -354,10 +355,15 @@ class Simulator:
         self._get_pitch = io.reader(P.PITCH_RAD)
         self._get_yaw = io.reader(P.YAW_RAD)
         self._get_wow = io.reader(P.WOW_COUNT)
-        self._get_fx = io.reader(P.FORCE_X_N)  # raw: lbf
+        self._get_fx = io.reader(P.FORCE_X_N)
         self._get_fy = io.reader(P.FORCE_Y_N)
         self._get_fz = io.reader(P.FORCE_Z_N)
         self._mass_kg = io.read(P.MASS_KG)
+        self._get_p = io.reader(P.RATE_P_RADPS)
+        self._get_q = io.reader(P.RATE_Q_RADPS)
+        self._get_r = io.reader(P.RATE_R_RADPS)
+        self._get_rpm = tuple(io.reader(P.motor_rpm(i)) for i in range(4))
+        self._get_amps = tuple(io.reader(P.motor_current_a(i)) for i in range(4))
         self._get_esc_g = io.reader(P.ESC_CONDUCTANCE_S)
         self._get_esc_src = io.reader(P.ESC_SOURCE_A)
         self._set_armed = io.writer(P.ARMED_NORM)
@@ -381,16 +387,15 @@ class Simulator:
         return self._battery.voltage_v / MOTOR_FULL_VOLTS_V
 
     def _measure(self, volts_ratio: float) -> Measurement:
-        n0, e0, u0 = self._origin_ft
-        ft = P.FT_TO_M
+        n0, e0, d0 = self._origin_m
         roll, pitch = self._get_roll(), self._get_pitch()
         return Measurement(
-            pos_n_m=(self._get_n() - n0) * ft,
-            pos_e_m=(self._get_e() - e0) * ft,
-            pos_d_m=-(self._get_u() - u0) * ft,
-            vel_n_mps=self._get_vn() * ft,
-            vel_e_mps=self._get_ve() * ft,
-            vel_d_mps=self._get_vd() * ft,
+            pos_n_m=self._get_n() - n0,
+            pos_e_m=self._get_e() - e0,
+            pos_d_m=self._get_d() - d0,
+            vel_n_mps=self._get_vn(),
+            vel_e_mps=self._get_ve(),
+            vel_d_mps=self._get_vd(),
             roll_rad=roll,
             pitch_rad=pitch,
             yaw_rad=self._get_yaw(),
@@ -403,24 +408,30 @@ class Simulator:
         # third row of the body-to-NED rotation (3-2-1) applied to the body force
         fx, fy, fz = self._get_fx(), self._get_fy(), self._get_fz()
         cp = math.cos(pitch_rad)
-        down_lbf = (
+        down_n = (
             -math.sin(pitch_rad) * fx + math.sin(roll_rad) * cp * fy + math.cos(roll_rad) * cp * fz
         )
-        return down_lbf * P.LBF_TO_N / self._mass_kg
+        return down_n / self._mass_kg
 
     def _control_tick(self) -> bool:
         """One outer-loop period; False if the physics has diverged (then frozen, crashed)."""
-        dt_s = 1.0 / self._cfg.ctrl_hz
-        m = self._measure(self._battery_ratio())
-        if not all(map(math.isfinite, (m.pos_n_m, m.pos_e_m, m.pos_d_m, m.vel_d_mps))):
+        g_s, src_a = self._get_esc_g(), self._get_esc_src()
+        if not (math.isfinite(g_s) and math.isfinite(src_a)):
+            self._diverge()
+            return False
+        self._battery.draw_escs(g_s, src_a, self._ctrl_dt_s)
+        ratio = self._battery_ratio()
+        m = self._measure(ratio)
+        if not (
+            math.isfinite(m.pos_n_m)
+            and math.isfinite(m.pos_e_m)
+            and math.isfinite(m.pos_d_m)
+            and math.isfinite(m.vel_d_mps)
+        ):
             self._diverge()
             return False
         self._last_good = m
-        self._battery.draw_escs(self._get_esc_g(), self._get_esc_src(), dt_s)
-        ratio = self._battery_ratio()
-        m = replace(m, volts_ratio=ratio)
-        cmd = self._loop.update(m)
-        self._apply(cmd, ratio)
+        self._apply(self._loop.update(m), ratio)
         return True
 
     def _diverge(self) -> None:
@@ -465,33 +476,27 @@ class Simulator:
     def _build_state(self) -> VehicleState:
         if self._frozen is not None:
             return replace(self._frozen, time_s=self.time_s)
-        io = self._io
         m = self._measure(self._battery_ratio())
         roll, pitch, yaw = m.roll_rad, m.pitch_rad, _wrap(m.yaw_rad)
-        quat = _quat_wxyz(roll, pitch, yaw)
-        mass_kg = io.read(P.MASS_KG)
-        accel = Frd(
-            io.read(P.FORCE_X_N) / mass_kg,
-            io.read(P.FORCE_Y_N) / mass_kg,
-            io.read(P.FORCE_Z_N) / mass_kg,
-        )
+        per_kg = 1.0 / self._mass_kg
         vel = Ned(m.vel_n_mps, m.vel_e_mps, m.vel_d_mps)
-        on_ground = m.wow_count >= 2 and math.sqrt(sum(v * v for v in vel)) < 0.5
+        speed_mps = math.sqrt(vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2])
+        rpm, amps = self._get_rpm, self._get_amps
         return VehicleState(
             time_s=self.time_s,
             pos_ned_m=Ned(m.pos_n_m, m.pos_e_m, m.pos_d_m),
             vel_ned_mps=vel,
             euler_rad=Euler(roll, pitch, yaw),
-            quat_wxyz=quat,
-            rate_frd_radps=Frd(
-                io.read(P.RATE_P_RADPS), io.read(P.RATE_Q_RADPS), io.read(P.RATE_R_RADPS)
+            quat_wxyz=_quat_wxyz(roll, pitch, yaw),
+            rate_frd_radps=Frd(self._get_p(), self._get_q(), self._get_r()),
+            accel_frd_mps2=Frd(
+                self._get_fx() * per_kg, self._get_fy() * per_kg, self._get_fz() * per_kg
             ),
-            accel_frd_mps2=accel,
-            motor_rpm=tuple(io.read(P.motor_rpm(i)) for i in range(4)),  # type: ignore[arg-type]
-            motor_current_a=tuple(io.read(P.motor_current_a(i)) for i in range(4)),  # type: ignore[arg-type]
+            motor_rpm=(rpm[0](), rpm[1](), rpm[2](), rpm[3]()),
+            motor_current_a=(amps[0](), amps[1](), amps[2](), amps[3]()),
             battery=self._battery.state(),
             armed=self._armed,
-            on_ground=on_ground,
+            on_ground=m.wow_count >= 2 and speed_mps < 0.5,  # resting on the gear
             crashed=self._crashed,
         )
 

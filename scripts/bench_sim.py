@@ -29,6 +29,7 @@ from aircraft.simulator import GEAR_HEIGHT_M, SimConfig, Simulator
 from aircraft.state import VehicleState
 
 PHYSICS_HZ = 400.0
+ROUNDS = 3
 DJI_HOVER_MIN = {0.0: 22.0, 0.5: 17.0, 1.0: 13.0}  # DJI, TB47D
 
 
@@ -159,14 +160,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter runs, no endurance")
     args = ap.parse_args()
-    sim_s = 30.0 if args.quick else 120.0
+    sim_s = 20.0 if args.quick else 60.0
     n_bare = round(sim_s * PHYSICS_HZ)
 
-    bare = bare_steps_per_s(n_bare)
-    closed = closed_loop_steps_per_s(sim_s, None)
-    sliced = closed_loop_steps_per_s(sim_s, 0.02)
+    # Best of three interleaved rounds: the machine is shared, and the best run is
+    # the one least disturbed by other jobs.
+    bare = closed = sliced = 0.0
+    for _ in range(ROUNDS):
+        bare = max(bare, bare_steps_per_s(n_bare))
+        closed = max(closed, closed_loop_steps_per_s(sim_s, None))
+        sliced = max(sliced, closed_loop_steps_per_s(sim_s, 0.02))
     print(
-        f"physics {PHYSICS_HZ:.0f} Hz, outer loop {SimConfig().ctrl_hz:.0f} Hz, {sim_s:.0f} s simulated each"
+        f"physics {PHYSICS_HZ:.0f} Hz, outer loop {SimConfig().ctrl_hz:.0f} Hz,"
+        f" {sim_s:.0f} s simulated each, best of {ROUNDS} rounds"
     )
     for name, sps in (
         ("bare JSBSim (same model)", bare),
