@@ -194,3 +194,16 @@ def test_states_stay_finite_after_flying_into_the_ground_at_speed(sim):
     if last.crashed:  # JSBSim blew up after the impact: frozen, crashed, reason given
         assert "diverged" in sim.crash_reason and not last.armed
         assert sim.step(1.0).time_s == pytest.approx(last.time_s + 1.0)
+
+
+def test_set_wind_is_validated_and_takes_effect(sim):
+    with pytest.raises(ConfigError):
+        sim.set_wind((0.0, 3.0, 0.0))  # type: ignore[arg-type]
+    sim.arm()
+    sim.set_setpoint(Takeoff(alt_m=2.0))
+    sim.step(6.0)
+    gust = Wind(vel_ned_mps=Ned(0.0, -8.0, 0.0))
+    sim.set_wind(gust)
+    assert sim.wind == gust
+    trace = [sim.step(0.05) for _ in range(40)]
+    assert min(s.pos_ned_m.east for s in trace) < -0.1  # blown west

@@ -2,8 +2,9 @@
 <!--
   DJI 1345 propeller: 13 x 4.5 in, two blades. No measured data were found for
   it; the coefficients are a regression fitted to APC propellers at the same
-  pitch/diameter ratio (0.346), as collected in docs/m100.md of this project's
-  spec: static CT 0.0898, CP 0.0295, both versus advance ratio J = V / (n D).
+  pitch/diameter ratio (0.346), as collected in the project's airframe notes
+  (docs/aircraft.md cites them): static CT 0.0898, CP 0.0295, both versus the
+  advance ratio J = V / (n D).
   JSBSim holds the last value outside the table and uses J = 0 when descending
   (no vortex-ring state, no blade flapping: the rotor drag is modelled in the
   aircraft's aerodynamics instead).
