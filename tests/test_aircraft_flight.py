@@ -125,12 +125,23 @@ def test_one_seed_one_trajectory_even_in_turbulence():
         sim.set_setpoint(VelocityBody(Frd(1.0, 0.0, 0.0), yaw_rate_radps=0.3))
         return record(sim, 4.0, dt_s=0.05)
 
-    first, again, other = run(7), run(7), run(8)
+    first, other, again = run(7), run(8), run(7)  # another run in between: no shared state
     assert first == again  # bit-identical, every field
     assert first != other  # the seed drives the turbulence
     assert (
         max(math.dist(s.pos_ned_m, o.pos_ned_m) for s, o in zip(first, other, strict=True)) > 1e-3
     )
+
+
+def test_two_live_simulators_do_not_disturb_each_other():
+    wind = Wind(vel_ned_mps=Ned(3.0, 0.0, 0.0), turbulence_20ft_mps=8.0)
+    solo = record(hovering(seed=3, wind=wind), 3.0, dt_s=0.1)
+    a, b = hovering(seed=3, wind=wind), hovering(seed=4, wind=wind)
+    together = []
+    for _ in range(30):  # interleaved steps, as two worker threads taking turns would
+        together.append(a.step(0.1))
+        b.step(0.1)
+    assert together == solo
 
 
 def test_nan_setpoint_is_refused_and_the_vehicle_keeps_flying():
