@@ -80,7 +80,10 @@ class FrameTargetConfig:
     hough_votes_min: int = 20
     hough_length_min_px: int = 20
     hough_gap_max_px: int = 4
+    hough_downscale: int = 2
     refine_band_px: float = 2.0
+    refine_stride: int = 2
+    max_edges: int = 8
     border_band_px: float = 1.5
     max_candidates: int = 4
     bar_width_max_px: float = 40.0
@@ -99,7 +102,10 @@ class FrameTargetConfig:
             hough_theta_deg=self.hough_theta_deg,
             hough_votes_min=self.hough_votes_min,
             hough_length_min_px=self.hough_length_min_px,
+            hough_downscale=self.hough_downscale,
             refine_band_px=self.refine_band_px,
+            refine_stride=self.refine_stride,
+            max_edges=self.max_edges,
             border_band_px=self.border_band_px,
             max_candidates=self.max_candidates,
             bar_width_max_px=self.bar_width_max_px,

@@ -84,10 +84,14 @@ def _coarse_regions(mask: np.ndarray, cfg: FrameTargetConfig) -> list[tuple[int,
 def _hough_edges(
     outline_xy: np.ndarray, roi: tuple[int, int, int, int], image_wh: tuple[int, int], cfg
 ) -> tuple[EdgeSegment, ...]:
-    """Straight edges of an outline: probabilistic Hough on the outline, least-squares refined.
+    """Straight edges of an outline: probabilistic Hough, coarse, then refined at full resolution.
 
     ``outline_xy`` is N x 2 (x, y) in full-resolution pixels. Outline points on the
     image border are left out: the border is where the view ends, not an edge.
+    The Hough transform runs on the outline drawn at 1 / ``hough_downscale``
+    resolution (its thresholds scaled alike); each segment, longest first, then
+    claims the full-resolution outline points within ``refine_band_px`` of it
+    not claimed yet, and a least-squares line through them is the edge.
     """
     x0, y0, x1, y1 = roi
     w_px, h_px = image_wh
@@ -100,48 +104,52 @@ def _hough_edges(
     ]
     if len(inner) < cfg.hough_length_min_px:
         return ()
-    edge_img = np.zeros((y1 - y0, x1 - x0), np.uint8)
-    edge_img[inner[:, 1] - y0, inner[:, 0] - x0] = 255
+    k = cfg.hough_downscale
+    edge_img = np.zeros(((y1 - y0) // k + 1, (x1 - x0) // k + 1), np.uint8)
+    edge_img[(inner[:, 1] - y0) // k, (inner[:, 0] - x0) // k] = 255
     segs = cv2.HoughLinesP(
         edge_img,
         cfg.hough_rho_px,
         math.radians(cfg.hough_theta_deg),
-        cfg.hough_votes_min,
-        minLineLength=cfg.hough_length_min_px,
-        maxLineGap=cfg.hough_gap_max_px,
+        max(2, cfg.hough_votes_min // k),
+        minLineLength=max(2, cfg.hough_length_min_px // k),
+        maxLineGap=max(1, cfg.hough_gap_max_px // k),
     )
     if segs is None:
         return ()
-    segs = segs.reshape(-1, 4).astype(np.float64) + np.array([x0, y0, x0, y0])
-    lengths = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
-    pts = inner.astype(np.float64)
+    # back to full-resolution pixel coordinates (centre of each coarse pixel)
+    segs = (segs.reshape(-1, 4).astype(np.float32) + 0.5) * k - 0.5
+    segs += np.array([x0, y0, x0, y0], np.float32)
+    dxy = segs[:, 2:] - segs[:, :2]
+    lengths = np.hypot(dxy[:, 0], dxy[:, 1])
+    keep = lengths > 0
+    segs, dxy, lengths = segs[keep], dxy[keep], lengths[keep]
+    unit = dxy / lengths[:, None]
+    pts = inner[:: cfg.refine_stride].astype(np.float32)
+    rel = pts[None, :, :] - segs[:, None, :2]  # segments x points x 2
+    along = rel[..., 0] * unit[:, :1] + rel[..., 1] * unit[:, 1:]
+    across = np.abs(rel[..., 1] * unit[:, :1] - rel[..., 0] * unit[:, 1:])
+    gap = cfg.hough_gap_max_px
+    near_all = (across <= cfg.refine_band_px) & (along >= -gap) & (along <= lengths[:, None] + gap)
+    need = cfg.hough_length_min_px / cfg.refine_stride
     free = np.ones(len(pts), bool)
     edges = []
-    for k in np.argsort(-lengths):
-        sx0, sy0, sx1, sy1 = segs[k]
-        d = np.array([sx1 - sx0, sy1 - sy0]) / lengths[k]
-        rel = pts - (sx0, sy0)
-        along = rel @ d
-        across = np.abs(rel @ (-d[1], d[0]))
-        near = (
-            free
-            & (across <= cfg.refine_band_px)
-            & (along >= -cfg.hough_gap_max_px)
-            & (along <= lengths[k] + cfg.hough_gap_max_px)
-        )
-        if np.count_nonzero(near) < cfg.hough_length_min_px:
+    for i in np.argsort(-lengths):
+        near = near_all[i] & free
+        if np.count_nonzero(near) < need:
             continue
         free &= ~near
         p = pts[near]
-        # refit at full resolution: the principal axis of the edge's outline points
-        vx, vy, cx, cy = cv2.fitLine(p.astype(np.float32), cv2.DIST_L2, 0, 0.01, 0.01).ravel()
-        t = (p - (cx, cy)) @ (vx, vy)
+        vx, vy, cx, cy = cv2.fitLine(p, cv2.DIST_L2, 0, 0.01, 0.01).ravel()
+        t = (p[:, 0] - cx) * vx + (p[:, 1] - cy) * vy
         t0, t1 = float(t.min()), float(t.max())
         edges.append(
             EdgeSegment(
                 float(cx + vx * t0), float(cy + vy * t0), float(cx + vx * t1), float(cy + vy * t1)
             )
         )
+        if len(edges) >= cfg.max_edges:
+            break
     return tuple(edges)
 
 

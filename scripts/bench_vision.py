@@ -1,0 +1,96 @@
+"""Per-frame latency of the three vision pipelines at 640 x 480, on one thread.
+
+Frames are rendered first (sim_camera, seeded hovering poses as in the tests),
+then each pipeline is timed on them alone: median and p99 in milliseconds.
+Targets: window and door at most 2 ms, obstacle (stereo) at most 10 ms.
+
+    .venv/bin/python scripts/bench_vision.py                 # latency
+    .venv/bin/python scripts/bench_vision.py --agreement 2000  # and the agreement tables
+"""
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from mission.vision.agreement import DEFAULT_SPREADS, Harness, sample_poses
+from mission.vision.door import recognise_door
+from mission.vision.obstacle import recognise_obstacle
+from mission.vision.window import recognise_window
+from pfcbg.states import Task
+from sim_camera.render import SensorEffects
+
+TARGET_MS = {Task.WINDOW: 2.0, Task.DOOR: 2.0, Task.OBSTACLE: 10.0}
+
+
+def frames(task: Task, n: int, seed: int) -> tuple[Harness, list]:
+    h = Harness(task)
+    poses = sample_poses(h.scenes, n, seed, DEFAULT_SPREADS[task])
+    out = []
+    for p in poses:
+        r = h._renderers[p.scene_index]  # the harness's renderers, to render without ground truth
+        if task is Task.OBSTACLE:
+            sf = r.render_stereo(h.rig, p.pos_ned_m, p.euler_rad, ground_truth=False)
+            out.append((sf.left.image_bgr, sf.right.image_bgr))
+        else:
+            out.append((r.render(p.pos_ned_m, p.euler_rad, ground_truth=False).image_bgr,))
+    return h, out
+
+
+def time_pipeline(task: Task, h: Harness, images: list, repeats: int) -> list[float]:
+    def run(imgs):
+        if task is Task.WINDOW:
+            return recognise_window(imgs[0])
+        if task is Task.DOOR:
+            return recognise_door(imgs[0])
+        return recognise_obstacle(imgs[0], imgs[1], h.calibration)
+
+    for imgs in images[:10]:
+        run(imgs)  # warm caches (matcher, kernels)
+    samples_ms = []
+    for _ in range(repeats):
+        for imgs in images:
+            t0 = time.perf_counter()
+            run(imgs)
+            samples_ms.append((time.perf_counter() - t0) * 1e3)
+    return samples_ms
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--frames", type=int, default=200, help="distinct frames per task")
+    ap.add_argument("--repeats", type=int, default=3, help="passes over the frames")
+    ap.add_argument("--agreement", type=int, default=0, help="also score this many poses per task")
+    ap.add_argument("--noise", action="store_true", help="score with noise 5 and blur (FWHM 3 px)")
+    args = ap.parse_args()
+    cv2.setNumThreads(1)
+    print(f"vision latency, 640x480, cv2.setNumThreads(1), OpenCV {cv2.__version__}")
+    print(f"{'pipeline':10s} {'median ms':>10s} {'p99 ms':>8s} {'target ms':>10s}  frames")
+    for task in (Task.WINDOW, Task.DOOR, Task.OBSTACLE):
+        h, images = frames(task, args.frames, seed=99)
+        ms = time_pipeline(task, h, images, args.repeats)
+        p99 = float(np.percentile(ms, 99))
+        print(
+            f"{task.value:10s} {statistics.median(ms):10.3f} {p99:8.3f} {TARGET_MS[task]:10.1f}  "
+            f"{len(ms)}"
+        )
+    if args.agreement:
+        effects = (
+            SensorEffects(noise_sigma=5.0, blur_sigma_px=3.0 / 2.3548, seed=11)
+            if args.noise
+            else None
+        )
+        for task in (Task.WINDOW, Task.DOOR, Task.OBSTACLE):
+            report = Harness(task).evaluate(args.agreement, seed=20261215, effects=effects)
+            print()
+            print(report.table())
+
+
+if __name__ == "__main__":
+    main()
