@@ -61,8 +61,9 @@ class FrameTargetConfig:
     not). A solid candidate can only be the remnant of a frame cut by the image
     border: bars (mean thickness 2 area / perimeter at most ``bar_width_max_px``,
     about 1.6 times the window's 0.15 m bar at the 3.5 m standoff) touching the
-    border, either thin across their box or L-shaped corners (hull fill at most
-    ``corner_fill_max``); any other
+    border, either thin across their box (at most ``bar_width_max_px``, or at
+    least ``bar_elongation_min`` times longer than wide) or L-shaped corners
+    (hull fill at most ``corner_fill_max``); any other
     solid candidate is discarded. Among solid bars the largest with a straight
     edge wins. With ``merge_bars`` a solid
     winner is united with the other solid candidates beside it (rows overlapping by
@@ -88,6 +89,7 @@ class FrameTargetConfig:
     max_candidates: int = 4
     bar_width_max_px: float = 40.0
     corner_fill_max: float = 0.9
+    bar_elongation_min: float = 3.0
     merge_bars: bool = False  # the door: join its two jambs when the lintel is out of view
     bar_overlap_min: float = 0.7
 
@@ -109,6 +111,7 @@ class FrameTargetConfig:
             border_band_px=self.border_band_px,
             max_candidates=self.max_candidates,
             bar_width_max_px=self.bar_width_max_px,
+            bar_elongation_min=self.bar_elongation_min,
         )
         _fraction(
             owner,

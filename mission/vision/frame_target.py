@@ -182,8 +182,9 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
         on_border = key[0] <= 0.0 or key[1] <= 0.0 or key[2] >= w_px or key[3] >= h_px
         # mean thickness 2 A / P: a bar's width, also for an L-shaped corner of bars
         thickness_px = 2.0 * colour_px / max(cv2.arcLength(outline, True), 1.0)
-        # a solid rectangle must be thin itself; an L of two bars may span more
-        thin = min(key[2] - key[0], key[3] - key[1]) <= cfg.bar_width_max_px
+        # a solid rectangle must be thin or long itself; an L of two bars may span more
+        short, long_ = sorted((key[2] - key[0], key[3] - key[1]))
+        thin = short <= cfg.bar_width_max_px or long_ >= cfg.bar_elongation_min * short
         bar = thickness_px <= cfg.bar_width_max_px and (thin or hull_fill <= cfg.corner_fill_max)
         if not (frame_like or (on_border and bar)):
             continue  # a solid object that is no bar cut by the border cannot be the frame
