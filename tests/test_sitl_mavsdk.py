@@ -27,6 +27,7 @@ from mavsdk.asyncio.plugins.telemetry import FlightMode as MavsdkMode
 from mavsdk.asyncio.plugins.telemetry import LandedState, TelemetryAsync
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.frames import Ned
 from aircraft.sitl.clients import (
     GcsMonitor,
     first_match,
@@ -173,30 +174,33 @@ async def test_offboard_velocity_ned_and_body_then_hold() -> None:
 
 
 async def test_rtl_returns_lands_at_home_and_disarms() -> None:
-    async with sitl(3) as (vehicle, system, _, _):
-        action, telemetry, offboard = (
-            ActionAsync(system),
-            TelemetryAsync(system),
-            OffboardAsync(system),
-        )
+    async with sitl(3) as (vehicle, system, monitor, _):
+        action, telemetry = ActionAsync(system), TelemetryAsync(system)
         await action.set_return_to_launch_altitude(6.0)
         assert vehicle.params.get("RTL_RETURN_ALT") == pytest.approx(6.0)
         await take_off(system, 3.0)
-        await offboard.set_velocity_ned(VelocityNedYaw(2.0, 1.0, 0.0, 0.0))
-        await offboard.start()
-        await sim_sleep(vehicle, 5.0)
-        await offboard.stop()
+        # Away with goto_location (DO_REPOSITION), 8 m north and 4 m east, 4 m up.
+        target = vehicle.local.to_geodetic(Ned(8.0, 4.0, -4.0))
+        await action.goto_location(target.lat_deg, target.lon_deg, target.alt_amsl_m, 0.0)
+        await sim_sleep(vehicle, 10.0)
         away = await ned_position(telemetry)
-        assert math.hypot(away[0], away[1]) > 6.0
+        assert math.dist(away, (8.0, 4.0, -4.0)) < 0.7
+        # Record the altitude profile from before the command (a new MAVSDK subscription
+        # only yields on the next message, by which time a 5x RTL may have climbed).
+        highest_m = 0.0
+
+        async def watch_altitude() -> None:
+            nonlocal highest_m
+            async for p in telemetry.subscribe_position():
+                highest_m = max(highest_m, p.relative_altitude_m)
+
+        watcher = asyncio.create_task(watch_altitude())
+        await asyncio.sleep(0.2)
         await action.return_to_launch()
-        await first_match(
-            telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.RETURN_TO_LAUNCH, 5
-        )
-        climbed = await first_match(
-            telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 5.5, 20
-        )
-        assert climbed.relative_altitude_m < 7.0
         await first_match(telemetry.subscribe_armed(), lambda a: not a, 60)
+        watcher.cancel()
+        assert 5.5 < highest_m < 7.0  # climbed to RTL_RETURN_ALT first
+        assert FlightMode.RTL in {h.mode for h in monitor.heartbeats}
         home = await ned_position(telemetry)
         assert math.hypot(home[0], home[1]) < 1.5
         assert home[2] == pytest.approx(0.0, abs=0.3)
@@ -292,11 +296,16 @@ async def test_offboard_setpoint_loss_holds_then_lands() -> None:
         assert vehicle.snapshot.state.on_ground
 
 
-async def test_speed_factor_5_runs_five_times_wall_clock() -> None:
-    async with sitl(8) as (vehicle, system, _, _):
+@pytest.mark.parametrize("speed", [5.0, 20.0])
+async def test_flight_at_speed_factor_takes_a_fraction_of_wall_time(speed: float) -> None:
+    async with sitl(8, speed=speed) as (vehicle, system, _, _):
         sim0_s, wall0_s = vehicle.snapshot.state.time_s, time.monotonic()
         await take_off(system, 3.0)
         await ActionAsync(system).land()
         await first_match(TelemetryAsync(system).subscribe_armed(), lambda a: not a, 30)
         ratio = (vehicle.snapshot.state.time_s - sim0_s) / (time.monotonic() - wall0_s)
-        assert 3.0 < ratio < 6.0, ratio
+        # Loose: behaviour, not a speed target (a loaded machine may run 20x slower).
+        if speed == 5.0:
+            assert 3.0 < ratio < 6.0, ratio
+        else:
+            assert 5.0 < ratio < 24.0, ratio

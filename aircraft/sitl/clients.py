@@ -35,8 +35,12 @@ def free_udp_port(host: str = "127.0.0.1") -> int:
 async def first_match(
     stream: AsyncIterator[T], predicate: Callable[[T], bool], timeout_s: float
 ) -> T:
-    """The first item of an async stream that satisfies ``predicate`` (TimeoutError if none)."""
-    async with asyncio.timeout(timeout_s):
+    """The first item of an async stream that satisfies ``predicate`` (TimeoutError if none).
+
+    The stream is closed before returning: a MAVSDK subscription left suspended would be
+    unsubscribed later by the garbage collector, at an unpredictable moment.
+    """
+    async with contextlib.aclosing(stream), asyncio.timeout(timeout_s):  # type: ignore[type-var]
         async for item in stream:
             if predicate(item):
                 return item
