@@ -65,14 +65,19 @@ _NEXT = {c: (np.arange(c) + 1) % c for c in (3, 4, 5)}
 _PREV = {c: (np.arange(c) - 1) % c for c in (3, 4, 5)}
 
 
-def inset_polygons(pix: np.ndarray, counts: np.ndarray, d_px: float = 0.5):
-    """Move every edge of convex 2-D polygons (N, 5, 2; ``counts`` real vertices, the last
-    repeated) inward by ``d_px``. Returns (polygons (N, 5, 2), ok (N,)); ok is False where
-    the polygon vanished (thinner than 2 d_px).
+def inset_polygons(pix: np.ndarray, counts: np.ndarray, keep_edge: np.ndarray | None = None):
+    """Move the edges of convex 2-D polygons inward to undo OpenCV's fill growth.
 
-    Why: OpenCV's polygon fill includes every pixel the outline touches, which grows a
-    polygon by about half a pixel on each side; filling the inset polygon instead gives the
-    pixel-centre coverage of the true one (mean area bias below 0.2%).
+    ``pix`` (N, 5, 2) with ``counts`` real vertices (the last repeated up to 5); edge i
+    runs from vertex i to i + 1. Each edge moves by 0.5 * max(|n_x|, |n_y|) px along its
+    inward unit normal n, except where ``keep_edge`` (N, 5) is True (an edge shared with a
+    surface drawn later, which covers the growth). Returns (polygons (N, 5, 2), ok (N,));
+    ok is False where the polygon vanished.
+
+    Why: ``cv2.fillConvexPoly`` first draws the outline, one pixel per row for steep
+    edges and one per column for shallow ones, so it covers about half a pixel beyond
+    every edge across its major direction; the inset polygon's fill is the true polygon's
+    pixel-centre coverage (mean area bias 0.1%).
     """
     out = pix.copy()
     ok = np.zeros(len(pix), dtype=bool)
@@ -89,9 +94,17 @@ def inset_polygons(pix: np.ndarray, counts: np.ndarray, d_px: float = 0.5):
         area2 = np.sum(x * y[:, nxt] - x[:, nxt] * y, axis=1)
         k = np.where(area2 >= 0.0, 1.0, -1.0)[:, None] / length
         nx, ny = -ey * k, ex * k  # unit inward normals of the edges
-        px, py = nx[:, prv], ny[:, prv]  # of the edge arriving at each vertex
-        s = d_px / np.maximum(1.0 + nx * px + ny * py, 0.05)
-        wx, wy = x + s * (nx + px), y + s * (ny + py)
+        d = 0.5 * np.maximum(np.abs(nx), np.abs(ny))
+        if keep_edge is not None:
+            d = np.where(keep_edge[sel, :c], 0.0, d)
+        # vertex i joins edge i - 1 (p) and edge i (c): solve n_p . w = d_p, n_c . w = d_c
+        px, py, dp = nx[:, prv], ny[:, prv], d[:, prv]
+        det = px * ny - py * nx
+        safe = np.abs(det) > 0.05
+        det_s = np.where(safe, det, 1.0)
+        dx = np.where(safe, (dp * ny - py * d) / det_s, nx * np.maximum(d, dp))
+        dy = np.where(safe, (px * d - nx * dp) / det_s, ny * np.maximum(d, dp))
+        wx, wy = x + dx, y + dy
         area2w = np.sum(wx * wy[:, nxt] - wx[:, nxt] * wy, axis=1)
         good = (area2w * area2 > 0.0) & (area2 != 0.0)
         # insetting a convex polygon keeps every edge's direction; a reversed edge means

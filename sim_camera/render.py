@@ -17,8 +17,10 @@ and remapped (colour bilinear, ids nearest).
 
 import math
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
+from types import MappingProxyType
 
 import cv2
 import numpy as np
@@ -68,7 +70,7 @@ class Frame:
     pos_ned_m: Ned
     euler_rad: Euler
     camera: PinholeCamera
-    label_names: dict[int, str]
+    label_names: Mapping[int, str]
     sim_time_s: float | None = None
     _ids: np.ndarray | None = field(default=None, repr=False)
     _inv_depth: np.ndarray | None = field(default=None, repr=False)  # (n_ids, 3): a, b, c
@@ -203,7 +205,7 @@ class Renderer:
         if not isinstance(self.camera, PinholeCamera):
             raise CameraError(f"camera: must be a PinholeCamera, got {type(self.camera).__name__}")
         self._line = cv2.LINE_AA if antialias else cv2.LINE_8
-        self._rasters: dict[int, _Raster] = {}
+        self._rasters: dict[PinholeCamera, _Raster] = {}
         self._sky: dict[tuple[int, int], np.ndarray] = {}
         self._noise_count = 0
         self._pool = _BufferPool()
@@ -231,7 +233,7 @@ class Renderer:
         for f in range(geo.n_faces):
             label_of_id[FIRST_FACE_ID + f] = sc.objects[geo.face_obj[f]].label
         self._label_of_id = label_of_id
-        self._label_names = dict(sc.label_names)
+        self._label_names = MappingProxyType(dict(sc.label_names))
         floor_normal_up = np.array([0.0, 0.0, -1.0])
         self._floor_colour = _shade(sc.floor.colour_bgr, floor_normal_up, light, sc.ambient)
         self._floor_line_colour = _shade(
@@ -272,11 +274,12 @@ class Renderer:
         self._stripe_face = np.array(owner, dtype=int)
 
     def _raster(self, cam: PinholeCamera) -> _Raster:
-        key = id(cam)
-        r = self._rasters.get(key)
-        if r is None or r.cam is not cam:
+        r = self._rasters.get(cam)
+        if r is None:
+            if len(self._rasters) >= 8:
+                self._rasters.clear()
             r = _Raster(cam)
-            self._rasters[key] = r
+            self._rasters[cam] = r
         return r
 
     def _sky_image(self, w: int, h: int) -> np.ndarray:
@@ -346,13 +349,20 @@ class Renderer:
         # --- boxes, back to front
         geo = self._geo
         if geo.n_faces:
-            visible = geo.front_faces(centre)
+            front = geo.front_faces(centre)
+            visible = front.copy()
             polys, counts, ok = face_polygons_camera(geo, r_cw, t_cw, cam.near_m, visible)
             visible &= ok
             if visible.any():
                 pix = _project(polys, fx, fy, cx, cy)
                 visible &= _on_canvas(pix, ras.w, ras.h)
                 vis_idx = np.nonzero(visible)[0]
+                order = geo.order(centre)
+                sequence = [f for b in order for f in geo.box_faces[b] if visible[f]]
+                position = np.full(geo.n_faces, -1)  # not drawn: cannot cover a spill
+                position[sequence] = np.arange(len(sequence))
+                keep = np.zeros((geo.n_faces, 5), dtype=bool)
+                keep[:, :4] = geo.shared_edges(front, position) & (counts == 4)[:, None]
                 s_pix, s_counts, s_faces = self._stripe_polygons(
                     r_cw, t_cw, cam.near_m, ras, visible
                 )
@@ -361,6 +371,7 @@ class Renderer:
                 inset, ok_in = inset_polygons(
                     np.concatenate([pix[vis_idx], s_pix]),
                     np.concatenate([counts[vis_idx], s_counts]),
+                    np.concatenate([keep[vis_idx], np.zeros((len(s_pix), 5), dtype=bool)]),
                 )
                 pts_in = np.round(inset * _SCALE).astype(np.int32)
                 pts_all = np.zeros((geo.n_faces, 5, 2), dtype=np.int32)
@@ -375,20 +386,17 @@ class Renderer:
                         geo.face_axis[vis_idx], geo.face_coord[vis_idx]
                     )
                 line = self._line
-                for b in geo.order(centre):
-                    for f in geo.box_faces[b]:
-                        if not visible[f]:
-                            continue
-                        if drawn[f]:
-                            pf = pts_all[f]
-                            cv2.fillConvexPoly(img, pf, self._face_colour[f], cv2.LINE_8, SHIFT)
-                            if ids is not None:
-                                cv2.fillConvexPoly(ids, pf, FIRST_FACE_ID + f, cv2.LINE_8, SHIFT)
-                        sp = stripe_pts.get(f)
-                        if sp is not None:
-                            colour = self._face_stripe_colour[f]
-                            for s in sp:
-                                cv2.fillConvexPoly(img, s, colour, line, SHIFT)
+                for f in sequence:
+                    if drawn[f]:
+                        pf = pts_all[f]
+                        cv2.fillConvexPoly(img, pf, self._face_colour[f], cv2.LINE_8, SHIFT)
+                        if ids is not None:
+                            cv2.fillConvexPoly(ids, pf, FIRST_FACE_ID + f, cv2.LINE_8, SHIFT)
+                    sp = stripe_pts.get(f)
+                    if sp is not None:
+                        colour = self._face_stripe_colour[f]
+                        for s in sp:
+                            cv2.fillConvexPoly(img, s, colour, line, SHIFT)
 
         img, ids = ras.finish(img, ids)
         if effects is not None:

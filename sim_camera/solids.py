@@ -52,6 +52,7 @@ class SceneSolids:
         self.face_obj = self.box_obj[self.face_box] if nf else np.zeros(0, dtype=int)
         self.box_faces = [list(range(6 * bi, 6 * bi + 6)) for bi in range(nb)]
         self.face_hidden = self._hidden_faces()
+        self.edge_adjacent, self.edge_coplanar, self.edge_coplanar_full = self._edge_neighbours()
         self._pairs = self._separating_planes()
         self._pair_axis = np.array([p[2] for p in self._pairs], dtype=int)
         self._pair_s = np.array([p[3] for p in self._pairs], dtype=float)
@@ -85,6 +86,70 @@ class SceneSolids:
                 covered += float(np.prod(np.clip(ov, 0.0, None)))
             hidden[f] = area > 0.0 and covered >= area * (1.0 - 1e-9)
         return hidden
+
+    def _edge_neighbours(self):
+        """What continues each face's surface across each of its four edges.
+
+        Edge k of a face runs from quad vertex k to k + 1. ``edge_adjacent`` (F, 4): the
+        face of the same box across the edge (around the box's corner).
+        ``edge_coplanar`` (F, 4, M): faces of other boxes in the same plane, facing the
+        same way, that touch the edge from the other side (-1 pads);
+        ``edge_coplanar_full`` (F, 4): whether they cover the whole edge.
+        """
+        nf = self.n_faces
+        adjacent = np.zeros((nf, 4), dtype=int)
+        lists: list[list[list[int]]] = [[[] for _ in range(4)] for _ in range(nf)]
+        full = np.zeros((nf, 4), dtype=bool)
+        flo = self.face_quads.min(axis=1) if nf else np.zeros((0, 3))
+        fhi = self.face_quads.max(axis=1) if nf else np.zeros((0, 3))
+        for f in range(nf):
+            a = self.face_axis[f]
+            b = self.face_box[f]
+            u_ax, v_ax = (k for k in range(3) if k != a)
+            # (axis the edge sits at, side of the face it sits on, axis it runs along)
+            edges = ((v_ax, 0, u_ax), (u_ax, 1, v_ax), (v_ax, 1, u_ax), (u_ax, 0, v_ax))
+            same_plane = (
+                (self.face_box != b)
+                & (self.face_axis == a)
+                & (self.face_sign == self.face_sign[f])
+                & (np.abs(self.face_coord - self.face_coord[f]) <= 1e-9)
+                & ~self.face_hidden
+            )
+            cands = np.nonzero(same_plane)[0]
+            for k, (e_ax, e_side, t_ax) in enumerate(edges):
+                adjacent[f, k] = 6 * b + 2 * e_ax + e_side
+                at = fhi[f, e_ax] if e_side else flo[f, e_ax]
+                covered = 0.0
+                for g in cands:
+                    touching = abs((flo[g, e_ax] if e_side else fhi[g, e_ax]) - at) <= 1e-9
+                    ov = min(fhi[f, t_ax], fhi[g, t_ax]) - max(flo[f, t_ax], flo[g, t_ax])
+                    if touching and ov > 0.0:
+                        lists[f][k].append(int(g))
+                        covered += ov
+                full[f, k] = covered >= (fhi[f, t_ax] - flo[f, t_ax]) * (1.0 - 1e-9)
+        m = max([1] + [len(x) for row in lists for x in row])
+        coplanar = np.full((nf, 4, m), -1, dtype=int)
+        for f in range(nf):
+            for k in range(4):
+                coplanar[f, k, : len(lists[f][k])] = lists[f][k]
+        return adjacent, coplanar, full
+
+    def shared_edges(self, front: np.ndarray, position: np.ndarray) -> np.ndarray:
+        """(F, 4) True where a face's edge is continued by surfaces all drawn after it.
+
+        ``front``: faces facing the camera (``front_faces``); ``position``: each face's
+        place in the drawing sequence (-1 for faces not drawn). Such an edge need not
+        be inset: whatever the face's fill spills over it is painted over.
+        """
+        if self.n_faces == 0:
+            return np.zeros((0, 4), dtype=bool)
+        own = position[:, None]
+        adj = self.edge_adjacent
+        around_corner = front[adj] & (position[adj] > own)
+        cop = self.edge_coplanar
+        later = np.where(cop >= 0, position[np.maximum(cop, 0)] > own[..., None], True)
+        in_plane = self.edge_coplanar_full & np.all(later, axis=-1)
+        return around_corner | in_plane
 
     def _separating_planes(self) -> list[tuple[int, int, int, float, bool]]:
         """For each pair of boxes (i, j): an axis-aligned plane x[axis] = s between them."""
