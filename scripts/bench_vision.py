@@ -1,7 +1,8 @@
 """Per-frame latency of the three vision pipelines at 640 x 480, on one thread.
 
 Frames are rendered first (sim_camera, seeded hovering poses as in the tests),
-then each pipeline is timed on them alone: median and p99 in milliseconds.
+then each pipeline is timed on them alone: median and p99 in milliseconds, of
+wall-clock time and of the thread's CPU time (the machine may be shared).
 Targets: window and door at most 2 ms, obstacle (stereo) at most 10 ms.
 
     .venv/bin/python scripts/bench_vision.py                 # latency
@@ -43,7 +44,11 @@ def frames(task: Task, n: int, seed: int) -> tuple[Harness, list]:
     return h, out
 
 
-def time_pipeline(task: Task, h: Harness, images: list, repeats: int) -> list[float]:
+def time_pipeline(
+    task: Task, h: Harness, images: list, repeats: int
+) -> tuple[list[float], list[float]]:
+    """Per-frame wall-clock and CPU (this thread) milliseconds."""
+
     def run(imgs):
         if task is Task.WINDOW:
             return recognise_window(imgs[0])
@@ -53,13 +58,18 @@ def time_pipeline(task: Task, h: Harness, images: list, repeats: int) -> list[fl
 
     for imgs in images[:10]:
         run(imgs)  # warm caches (matcher, kernels)
-    samples_ms = []
+    wall_ms, cpu_ms = [], []
     for _ in range(repeats):
         for imgs in images:
-            t0 = time.perf_counter()
+            c0, t0 = time.thread_time(), time.perf_counter()
             run(imgs)
-            samples_ms.append((time.perf_counter() - t0) * 1e3)
-    return samples_ms
+            wall_ms.append((time.perf_counter() - t0) * 1e3)
+            cpu_ms.append((time.thread_time() - c0) * 1e3)
+    return wall_ms, cpu_ms
+
+
+def _p99(values: list[float]) -> float:
+    return float(np.percentile(values, 99))
 
 
 def main() -> None:
@@ -71,14 +81,17 @@ def main() -> None:
     args = ap.parse_args()
     cv2.setNumThreads(1)
     print(f"vision latency, 640x480, cv2.setNumThreads(1), OpenCV {cv2.__version__}")
-    print(f"{'pipeline':10s} {'median ms':>10s} {'p99 ms':>8s} {'target ms':>10s}  frames")
+    print("wall: elapsed time per frame; cpu: this thread's CPU time (not counting preemption)")
+    head = ("pipeline", "wall med", "wall p99", "cpu med", "cpu p99", "target", "frames")
+    print("{:10s} {:>9s} {:>9s} {:>9s} {:>9s} {:>7s} {:>7s}".format(*head))
     for task in (Task.WINDOW, Task.DOOR, Task.OBSTACLE):
         h, images = frames(task, args.frames, seed=99)
-        ms = time_pipeline(task, h, images, args.repeats)
-        p99 = float(np.percentile(ms, 99))
+        wall, cpu = time_pipeline(task, h, images, args.repeats)
+        figures = [f(x) for x in (wall, cpu) for f in (statistics.median, _p99)]
         print(
-            f"{task.value:10s} {statistics.median(ms):10.3f} {p99:8.3f} {TARGET_MS[task]:10.1f}  "
-            f"{len(ms)}"
+            f"{task.value:10s} "
+            + " ".join(f"{v:9.3f}" for v in figures)
+            + f" {TARGET_MS[task]:7.1f} {len(wall):7d}"
         )
     if args.agreement:
         effects = (
