@@ -209,6 +209,7 @@ class Renderer:
         self._sky: dict[tuple[int, int], np.ndarray] = {}
         self._noise_count = 0
         self._pool = _BufferPool()
+        self._grid_cache: dict[tuple[int, int], tuple[np.ndarray, int]] = {}
         self._build()
 
     # ------------------------------------------------------------ precomputation
@@ -455,46 +456,49 @@ class Renderer:
         keep = (counts >= 3) & _on_canvas(pix, ras.w, ras.h)
         return pix[keep], counts[keep], self._stripe_face[sel][keep]
 
-    def _draw_floor_grid(self, img, r_cw, t_cw, centre, cam, ras) -> None:
+    def _grid_segments(self, north_m: float, east_m: float) -> tuple[np.ndarray, int]:
+        """World segments (S, 2, 3) of the floor grid around the camera's tile (cached per
+        tile), north-south lines first, and how many of those there are."""
         fl = self.scene.floor
-        tile, radius = fl.tile_m, fl.grid_radius_m
-        n0, e0 = centre[0], centre[1]
-        ks_n = np.arange(math.ceil((n0 - radius) / tile), math.floor((n0 + radius) / tile) + 1)
-        ks_e = np.arange(math.ceil((e0 - radius) / tile), math.floor((e0 + radius) / tile) + 1)
-        seg = np.zeros((len(ks_n) + len(ks_e), 2, 3))
-        k = len(ks_e)
-        seg[:k, :, 1] = (ks_e * tile)[:, None]  # north-south lines at east = k * tile
-        seg[:k, 0, 0] = n0 - radius
-        seg[:k, 1, 0] = n0 + radius
-        seg[k:, :, 0] = (ks_n * tile)[:, None]  # east-west lines at north = k * tile
-        seg[k:, 0, 1] = e0 - radius
-        seg[k:, 1, 1] = e0 + radius
-        sc = seg @ r_cw.T + t_cw
-        za, zb = sc[:, 0, 2], sc[:, 1, 2]
+        tile = fl.tile_m
+        key = (math.floor(north_m / tile), math.floor(east_m / tile))
+        hit = self._grid_cache.get(key)
+        if hit is not None:
+            return hit
+        k = math.ceil(fl.grid_radius_m / tile)
+        cn, ce = key
+        ks = np.arange(-k, k + 2)
+        n_lo, n_hi = (cn - k) * tile, (cn + k + 1) * tile
+        e_lo, e_hi = (ce - k) * tile, (ce + k + 1) * tile
+        seg = np.zeros((2 * len(ks), 2, 3))
+        seg[: len(ks), :, 1] = ((ce + ks) * tile)[:, None]  # north-south, at east = i * tile
+        seg[: len(ks), 0, 0], seg[: len(ks), 1, 0] = n_lo, n_hi
+        seg[len(ks) :, :, 0] = ((cn + ks) * tile)[:, None]  # east-west, at north = i * tile
+        seg[len(ks) :, 0, 1], seg[len(ks) :, 1, 1] = e_lo, e_hi
+        if len(self._grid_cache) > 64:
+            self._grid_cache.clear()
+        self._grid_cache[key] = (seg, len(ks))
+        return seg, len(ks)
+
+    def _draw_floor_grid(self, img, r_cw, t_cw, centre, cam, ras) -> None:
+        seg, _n_ns = self._grid_segments(centre[0], centre[1])
+        sc = seg @ r_cw.T + t_cw  # (S, 2, 3) camera frame
         near = cam.near_m
-        keep = np.maximum(za, zb) >= near
-        sc = sc[keep]
         za, zb = sc[:, 0, 2], sc[:, 1, 2]
+        d = sc[:, 1] - sc[:, 0]
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.clip((near - za) / (zb - za), 0.0, 1.0)
-            t2 = np.clip((near - zb) / (za - zb), 0.0, 1.0)
-        a = np.where((za < near)[:, None], sc[:, 0] + t[:, None] * (sc[:, 1] - sc[:, 0]), sc[:, 0])
-        b = np.where((zb < near)[:, None], sc[:, 1] + t2[:, None] * (sc[:, 0] - sc[:, 1]), sc[:, 1])
-        pix = _project(np.stack([a, b], axis=1), ras.fx, ras.fy, ras.cx, ras.cy)
-        on = _on_canvas(pix, ras.w, ras.h)
+            ta = np.where(za < near, np.clip((near - za) / (zb - za), 0.0, 1.0), 0.0)
+            tb = np.where(zb < near, np.clip((near - zb) / (za - zb), 0.0, 1.0), 0.0)
+        ends = np.stack((sc[:, 0] + ta[:, None] * d, sc[:, 1] - tb[:, None] * d), axis=1)
+        pix = _project(ends, ras.fx, ras.fy, ras.cx, ras.cy)
+        on = (np.maximum(za, zb) >= near) & _on_canvas(pix, ras.w, ras.h)
         lim = 64.0 * max(ras.w, ras.h)
         pts = np.round(np.clip(pix, -lim, lim) * _SCALE).astype(np.int32)  # fixed point range
-        north_south = keep[:k]
-        n_ns = int(north_south.sum())
-        colour = self._floor_line_colour
-        # north-south lines run roughly along the image columns and carry the floor's
-        # horizontal disparity: antialiased; east-west lines (along rows) are cheap LINE_8
-        ns = list(pts[:n_ns][on[:n_ns]])
-        ew = list(pts[n_ns:][on[n_ns:]])
-        if ns:
-            cv2.polylines(img, ns, False, colour, 1, self._line, SHIFT)
-        if ew:
-            cv2.polylines(img, ew, False, colour, 1, cv2.LINE_8, SHIFT)
+        # one-pixel lines, not antialiased: antialiasing would cost as much as all the
+        # rest of the frame (the floor is texture for motion, not a stereo target)
+        lines = list(pts[on])
+        if lines:
+            cv2.polylines(img, lines, False, self._floor_line_colour, 1, cv2.LINE_8, SHIFT)
 
     def _apply_effects(self, img: np.ndarray, fx: SensorEffects) -> np.ndarray:
         out = img
