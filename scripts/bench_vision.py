@@ -33,14 +33,7 @@ TARGET_MS = {Task.WINDOW: 2.0, Task.DOOR: 2.0, Task.OBSTACLE: 10.0}
 def frames(task: Task, n: int, seed: int) -> tuple[Harness, list]:
     h = Harness(task)
     poses = sample_poses(h.scenes, n, seed, DEFAULT_SPREADS[task])
-    out = []
-    for p in poses:
-        r = h._renderers[p.scene_index]  # the harness's renderers, to render without ground truth
-        if task is Task.OBSTACLE:
-            sf = r.render_stereo(h.rig, p.pos_ned_m, p.euler_rad, ground_truth=False)
-            out.append((sf.left.image_bgr, sf.right.image_bgr))
-        else:
-            out.append((r.render(p.pos_ned_m, p.euler_rad, ground_truth=False).image_bgr,))
+    out = [h.images(p) for p in poses]
     return h, out
 
 

@@ -191,17 +191,24 @@ class Harness:
             return ground_truth.obstacle_measures(scene, self.rig, pose.pos_ned_m, pose.euler_rad)
         return ground_truth.target_measures(scene, self.camera, pose.pos_ned_m, pose.euler_rad)
 
-    def see(self, pose: Pose, effects: SensorEffects | None = None) -> VisionResult:
+    def images(self, pose: Pose, effects: SensorEffects | None = None) -> tuple[np.ndarray, ...]:
+        """The pose's BGR frame, or (left, right) for the obstacle task; pixels only."""
         r = self._renderers[pose.scene_index]
         if self.task is Task.OBSTACLE:
             sf = r.render_stereo(
                 self.rig, pose.pos_ned_m, pose.euler_rad, effects, ground_truth=False
             )
-            return recognise_obstacle(sf.left.image_bgr, sf.right.image_bgr, self.calibration)
-        frame = r.render(pose.pos_ned_m, pose.euler_rad, effects, ground_truth=False)
+            return sf.left.image_bgr, sf.right.image_bgr
+        return (r.render(pose.pos_ned_m, pose.euler_rad, effects, ground_truth=False).image_bgr,)
+
+    def see(self, pose: Pose, effects: SensorEffects | None = None) -> VisionResult:
+        """The task's pipeline on the rendered pose."""
+        images = self.images(pose, effects)
+        if self.task is Task.OBSTACLE:
+            return recognise_obstacle(images[0], images[1], self.calibration)
         if self.task is Task.WINDOW:
-            return recognise_window(frame.image_bgr)
-        return recognise_door(frame.image_bgr)
+            return recognise_window(images[0])
+        return recognise_door(images[0])
 
     def evaluate(
         self,

@@ -19,8 +19,10 @@ _STEPS = (-1.0, 0.0, 1.0)
 
 
 def _perturbed(m: ImageMeasures, margin_px: float):
+    """The measures with each box edge moved by -margin, 0 or +margin (clamped to the image)."""
     b = m.bbox
-    assert b is not None
+    if b is None:
+        return
     for dx0, dy0, dx1, dy1 in itertools.product(_STEPS, repeat=4):
         x0 = min(max(b.x_min_px + dx0 * margin_px, 0.0), m.image_w_px)
         x1 = min(max(b.x_max_px + dx1 * margin_px, 0.0), m.image_w_px)

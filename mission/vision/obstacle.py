@@ -1,15 +1,16 @@
 """The obstacle task's recognition by binocular vision: stereo depth -> near blob -> state.
 
 Stages: grey, downscale by ``downscale`` (area average), StereoSGBM disparity,
-depth = fx * B / disparity, the near mask (depth under ``depth_max_m``) minus
-the floor (a RANSAC plane in disparity space, see mission.vision.floor), its
-largest blob after an opening; the blob's box is scaled back to full
-resolution and its left and right edges are snapped to the strongest intensity
-edge of the left image within ``edge_refine_px`` (the disparity map blurs
-object borders by about half a block). The blob's bottom is extended to the
-row where it meets the floor plane (the floor band removes a few rows of the
-object's foot). The flight corridor is the spec's band at the blob's median
-depth; left / right / clear follows pfcbg.states.classify_obstacle.
+textureless pixels dropped, depth = fx * B / disparity, the near mask (depth
+under ``depth_max_m``) minus the floor (a RANSAC plane in disparity space, see
+mission.vision.floor), its largest blob after an opening. The blob's box is
+scaled back to full resolution; its left and right edges are snapped, row by
+row, to the strongest grey step of the left image (the disparity map widens
+objects, see _refine_sides) and a straight line is fitted through them. Its
+bottom is extended to the row where it meets the floor plane (the floor band
+removes a few rows of the object's foot) and snapped to a horizontal edge the
+same way. The flight corridor is the spec's band at the blob's median depth;
+left / right / clear follows pfcbg.states.classify_obstacle.
 """
 
 from functools import lru_cache
@@ -142,9 +143,9 @@ def recognise_obstacle(
     left_grey = cv2.cvtColor(left_bgr, cv2.COLOR_BGR2GRAY)
     right_grey = cv2.cvtColor(right_bgr, cv2.COLOR_BGR2GRAY)
     disp = disparity_px(left_grey, right_grey, config)
-    fb = calibration.fx_px * calibration.baseline_m
+    fx_baseline_px_m = calibration.fx_px * calibration.baseline_m
     with np.errstate(invalid="ignore"):
-        near = disp > fb / config.depth_max_m
+        near = disp > fx_baseline_px_m / config.depth_max_m
     plane = _floor(disp, calibration.baseline_m, config) if config.floor_rejection else None
     if plane is not None:
         hs, ws = disp.shape
@@ -172,7 +173,7 @@ def _refine_sides(
     grey: np.ndarray,
     blob: np.ndarray,
     box: tuple[float, float, float, float],
-    d_blob: float,
+    blob_disp_px: float,
     config: ObstacleConfig,
 ) -> tuple[float, float]:
     """The blob's left and right extremes, snapped to the left image's edges at full resolution.
@@ -197,7 +198,7 @@ def _refine_sides(
     rows = np.minimum(rows_s * s + s // 2, h_px - 1)
     ends = (y0 + 0.5, y1 - 0.5)
     if x0 > 0:
-        line = _edge_line(grey, rows, first * s, -r, round(d_blob) + r)
+        line = _edge_line(grey, rows, first * s, -r, round(blob_disp_px) + r)
         if line is not None:
             x0 = max(0.0, min(line[0] * y + line[1] for y in ends))
     if x1 < w_px:
@@ -244,15 +245,15 @@ def _blob_measures(
     bx, by, bw, bh = (int(v) for v in stat[:4])
     x0, x1 = float(bx * s), float(min(w_px, (bx + bw) * s))
     y0, y1 = float(by * s), float(min(h_px, (by + bh) * s))
-    d_blob = float(np.median(disp[blob]))
-    depth_m = calibration.fx_px * calibration.baseline_m / d_blob
+    blob_disp_px = float(np.median(disp[blob]))
+    depth_m = calibration.fx_px * calibration.baseline_m / blob_disp_px
     if config.edge_refine_px > 0:
-        x0, x1 = _refine_sides(left_grey, blob, (x0, x1, y0, y1), d_blob, config)
+        x0, x1 = _refine_sides(left_grey, blob, (x0, x1, y0, y1), blob_disp_px, config)
     if plane is not None and y1 < h_px:
         # the row where the floor's disparity equals the blob's: its foot, if the
         # floor band is what cut the blob short of it
         xc = 0.5 * (x0 + x1)
-        y_foot = (d_blob - plane.a * xc - plane.c) / plane.b
+        y_foot = (blob_disp_px - plane.a * xc - plane.c) / plane.b
         if y1 <= y_foot <= y1 + config.floor_band_px / plane.b + 2 * s:
             y1 = min(float(h_px), y_foot)
     if config.edge_refine_px > 0 and y1 < h_px - 1:
