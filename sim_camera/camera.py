@@ -209,7 +209,8 @@ class StereoRig:
     the body origin); the RIGHT camera is the same camera moved ``baseline_m`` along the
     camera x axis (body right). Both share K and orientation, so a point at depth Z has
     disparity x_left - x_right = fx * B / Z, and depth from the left image is depth from
-    the mount point."""
+    the mount point. (With radial distortion both images are distorted alike and are no
+    longer rectified: use an undistorted camera for stereo.)"""
 
     camera: PinholeCamera = PinholeCamera()
     baseline_m: float = 0.15

@@ -304,6 +304,8 @@ class Renderer:
     ) -> Frame:
         """Render the view of ``camera`` (default: the renderer's) for the vehicle pose."""
         cam = self.camera if camera is None else camera
+        if not isinstance(cam, PinholeCamera):
+            raise CameraError(f"camera: must be a PinholeCamera, got {type(cam).__name__}")
         pos = as_ned(pos_ned_m)
         eul = as_euler(euler_rad)
         if effects is not None and not isinstance(effects, SensorEffects):

@@ -17,6 +17,7 @@ the file's nominal values stand.
 """
 
 import math
+import numbers
 import re
 import tomllib
 import zlib
@@ -513,8 +514,11 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{source}: not valid TOML: {exc}") from exc
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+    if seed is not None and (
+        isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0
+    ):
         raise SceneError(f"seed: must be a non-negative integer, got {seed!r}")
+    seed = None if seed is None else int(seed)
     top = _Table(data, "")
     _randomise(top, seed)
     name = top.string("name")
