@@ -20,7 +20,6 @@ import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from types import MappingProxyType
 
 import cv2
 import numpy as np
@@ -234,7 +233,7 @@ class Renderer:
         for f in range(geo.n_faces):
             label_of_id[FIRST_FACE_ID + f] = sc.objects[geo.face_obj[f]].label
         self._label_of_id = label_of_id
-        self._label_names = MappingProxyType(dict(sc.label_names))
+        self._label_names = dict(sc.label_names)
         floor_normal_up = np.array([0.0, 0.0, -1.0])
         self._floor_colour = _shade(sc.floor.colour_bgr, floor_normal_up, light, sc.ambient)
         self._floor_line_colour = _shade(
@@ -412,7 +411,7 @@ class Renderer:
             pos_ned_m=pos,
             euler_rad=eul,
             camera=cam,
-            label_names=self._label_names,
+            label_names=dict(self._label_names),  # a copy each: frames share nothing mutable
             sim_time_s=sim_time_s,
             _ids=ids,
             _inv_depth=inv_depth,

@@ -69,3 +69,18 @@ def test_rectified_pair_has_no_vertical_disparity_and_right_sees_left_shifted() 
     assert om.found and om.depth_m is not None
     shift = rig.disparity_px(om.depth_m)
     assert abs((xl.min() - xr.min()) - shift) <= 2.0  # the near face's left edge
+
+
+def test_sgbm_finds_the_default_pole_at_its_depth() -> None:
+    rig = StereoRig(PinholeCamera())
+    scene = default_scene(Task.OBSTACLE, 6)
+    pole = scene.target.boxes[0]
+    east = (pole.lo_ned_m.east + pole.hi_ned_m.east) / 2
+    pos, eul = Ned(0.0, east + 0.1, -1.5), Euler(0.0, 0.0, 0.0)  # facing the pole's south face
+    pair = Renderer(scene).render_stereo(rig, pos, eul)
+    disp = _sgbm(pair.left.image_bgr, pair.right.image_bgr)
+    mask = pair.left.labels == scene.label_of("pole")
+    inner = cv2.erode(mask.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0  # off its outline
+    d = disp[inner & (disp > 0)]
+    assert len(d) > 0.9 * inner.sum()
+    assert abs(float(np.median(d)) - rig.disparity_px(4.0)) < 0.5
