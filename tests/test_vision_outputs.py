@@ -178,3 +178,5 @@ def test_boundary_set_aside() -> None:
     # |e_x| = tau exactly: 0.06 * 640 = 38.4 px of centre offset
     assert near_state_boundary(Task.WINDOW, m(208.4, 105, 508.4, 375))
     assert not near_state_boundary(Task.WINDOW, ImageMeasures(640, 480, None))
+    with pytest.raises(VisionError):
+        near_state_boundary(Task.OBSTACLE, m(0, 0, 10, 10))

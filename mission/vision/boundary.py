@@ -12,6 +12,7 @@ found has no boundary to be near; a found one whose box is at most
 
 import itertools
 
+from mission.errors import VisionError
 from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures
 from pfcbg.states import Task, classify_door, classify_obstacle, classify_window
 
@@ -41,7 +42,7 @@ def near_state_boundary(
     """True when an edge shift of at most ``margin_px`` could change ``task``'s state."""
     if task is Task.OBSTACLE:
         if not isinstance(measures, ObstacleMeasures):
-            raise TypeError("the obstacle task takes ObstacleMeasures")
+            raise VisionError("the obstacle task takes ObstacleMeasures")
         if not measures.found:
             return False
         state = classify_obstacle(measures)
@@ -55,7 +56,7 @@ def near_state_boundary(
             for p in _perturbed(measures.image, margin_px)
         )
     if not isinstance(measures, ImageMeasures):
-        raise TypeError("the window and door tasks take ImageMeasures")
+        raise VisionError("the window and door tasks take ImageMeasures")
     if not measures.found:
         return False
     if measures.w_px <= margin_px or measures.h_px <= margin_px:

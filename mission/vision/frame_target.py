@@ -176,8 +176,6 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
             continue
         hull_area = max(float(cv2.contourArea(cv2.convexHull(outline))), 1.0)
         hull_fill = colour_px / hull_area
-        outline_xy = outline.reshape(-1, 2) + np.array([x0, y0])
-        edges = _hough_edges(outline_xy, roi, (w_px, h_px), cfg)
         frame_like = hull_fill <= cfg.frame_fill_max
         on_border = key[0] <= 0.0 or key[1] <= 0.0 or key[2] >= w_px or key[3] >= h_px
         # mean thickness 2 A / P: a bar's width, also for an L-shaped corner of bars
@@ -188,6 +186,8 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
         bar = thickness_px <= cfg.bar_width_max_px and (thin or hull_fill <= cfg.corner_fill_max)
         if not (frame_like or (on_border and bar)):
             continue  # a solid object that is no bar cut by the border cannot be the frame
+        outline_xy = outline.reshape(-1, 2) + np.array([x0, y0])
+        edges = _hough_edges(outline_xy, roi, (w_px, h_px), cfg)
         target = FrameTarget(BoundingBox(*key), edges, colour_px, hull_fill)
         candidates.append(((frame_like, bool(edges), colour_px), target))
     if not candidates:
@@ -214,9 +214,9 @@ def _merge_bars(
     A door cut at the top shows its two jambs as two bars side by side (one may
     keep a corner of the lintel), and one cut by a side border may show a jamb's
     foot apart; a solid bar in ``others`` that touches the top, left or right
-    image border where ``best`` touches it too and whose rows overlap ``best``'s by at least
-    ``overlap_min`` of the shorter one is taken as the rest of the frame and the
-    boxes are united. A frame seen whole is never merged with anything.
+    image border where ``best`` touches it too, and whose rows overlap ``best``'s
+    by at least ``overlap_min`` of the shorter one, is taken as the rest of the
+    frame and the boxes are united. A frame seen whole is never merged with anything.
     """
     b = best.bbox
     x0, y0, x1, y1 = b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px
