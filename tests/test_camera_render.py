@@ -243,3 +243,15 @@ def test_distorted_camera_agrees_with_its_projection() -> None:
         edge = cam.project([[pole.lo_ned_m.north, pole.hi_ned_m.east, -height_m]], pos, LEVEL)
         u, v = np.round(edge[0]).astype(int)
         assert mask[v, u - 2] and not mask[v, u + 2]
+
+
+def test_distorted_depth_and_labels_follow_the_remap() -> None:
+    scene = default_scene(Task.WINDOW, 8)
+    cam = PinholeCamera(k1=-0.2, k2=0.03)
+    f = Renderer(scene, cam).render(Ned(-3.0, 8.0, -2.0), LEVEL)  # facing solid wall
+    wall = f.labels == scene.label_of("wall")
+    assert wall.mean() > 0.5
+    assert np.allclose(f.depth_m[wall], 6.5, atol=1e-3)
+    # barrel distortion bends the wall's straight bottom edge: higher at the image sides
+    rows = [np.nonzero(wall[:, u])[0].max() for u in (5, 320, 634)]
+    assert rows[1] > rows[0] + 3 and rows[1] > rows[2] + 3
