@@ -248,7 +248,7 @@ def test_distorted_camera_agrees_with_its_projection() -> None:
 def test_distorted_depth_and_labels_follow_the_remap() -> None:
     scene = default_scene(Task.WINDOW, 8)
     cam = PinholeCamera(k1=-0.2, k2=0.03)
-    f = Renderer(scene, cam).render(Ned(-3.0, 8.0, -2.0), LEVEL)  # facing solid wall
+    f = Renderer(scene, cam).render(Ned(-3.0, 5.0, -2.0), LEVEL)  # facing solid wall
     wall = f.labels == scene.label_of("wall")
     assert wall.mean() > 0.5
     assert np.allclose(f.depth_m[wall], 6.5, atol=1e-3)
