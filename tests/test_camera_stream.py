@@ -165,3 +165,30 @@ async def test_stamps_must_increase_and_old_frames_leave_the_history(renders) ->
         assert float(headers["X-Sim-Time-S"]) == pytest.approx(0.1)
     with pytest.raises(StreamError, match="loopback"):
         CameraStream(host="0.0.0.0")
+
+
+async def test_feed_from_a_queue_and_publish_from_another_thread(renders) -> None:
+    items = list(renders.items())
+    async with CameraStream() as stream:
+        queue: asyncio.Queue = asyncio.Queue()
+        for t, img in items[:5]:
+            queue.put_nowait((t, img))
+        queue.put_nowait(None)  # the producer is done
+        async with asyncio.timeout(10.0):
+            await stream.feed(queue)
+        assert stream.latest is not None and stream.latest.sim_time_s == items[4][0]
+
+        def from_thread() -> float:
+            t, img = items[5]
+            return stream.publish_threadsafe(t, img).sim_time_s
+
+        async with asyncio.timeout(10.0):
+            stamp = await asyncio.to_thread(from_thread)
+        assert stamp == items[5][0]
+        status, _, body = await _http_get(stream.port, f"/frame.jpg?at_or_after_s={stamp}")
+        img = cv2.imdecode(np.frombuffer(body, np.uint8), cv2.IMREAD_COLOR)
+        assert status == 200 and _which(renders, img)[0] == pytest.approx(stamp)
+        status, _, body = await _http_get(stream.port, "/info")
+        assert status == 200 and b'"frames": 6' in body
+        with pytest.raises(StreamError, match="uint8"):
+            await stream.publish(99.0, np.zeros((4, 4, 3), np.float32))
