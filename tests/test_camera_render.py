@@ -7,7 +7,7 @@ import pytest
 from aircraft.frames import Euler, Ned
 from pfcbg.states import Task
 from sim_camera.camera import PinholeCamera
-from sim_camera.ground_truth import target_measures
+from sim_camera.ground_truth import obstacle_measures, target_measures
 from sim_camera.render import Renderer, SensorEffects
 from sim_camera.scene import default_scene, parse_scene
 
@@ -255,3 +255,23 @@ def test_distorted_depth_and_labels_follow_the_remap() -> None:
     # barrel distortion bends the wall's straight bottom edge: higher at the image sides
     rows = [np.nonzero(wall[:, u])[0].max() for u in (5, 320, 634)]
     assert rows[1] > rows[0] + 3 and rows[1] > rows[2] + 3
+
+
+def test_any_finite_pose_renders_without_error() -> None:
+    rng = np.random.default_rng(99)
+    cam = PinholeCamera(width_px=160, height_px=120)
+    for task in Task:
+        scene = default_scene(task, 5)
+        r = Renderer(scene, cam)
+        names = set(scene.label_names.values())
+        for _ in range(150):
+            pos = Ned(*rng.uniform([-10.0, -12.0, -8.0], [12.0, 12.0, 1.0]))  # some underground
+            eul = Euler(*rng.uniform(-np.pi, np.pi, 3))
+            f = r.render(pos, eul)
+            assert f.image_bgr.shape == (120, 160, 3) and f.image_bgr.dtype == np.uint8
+            assert set(np.unique(f.labels)).issubset(f.label_names)
+            assert {f.label_names[int(k)] for k in np.unique(f.labels)} <= names
+            assert not np.isnan(f.depth_m).any() and (f.depth_m > 0).all()
+            target_measures(scene, cam, pos, eul)
+            obstacle_measures(scene, cam, pos, eul)
+            scene.first_collision(pos, eul.yaw)
