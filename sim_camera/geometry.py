@@ -123,17 +123,21 @@ def clip_polygon_halfplane(poly: np.ndarray, a: float, b: float, c: float) -> np
     """Keep the part of a convex 2-D polygon (N, 2) where a*x + b*y + c >= 0."""
     if len(poly) == 0:
         return poly
-    s = poly @ np.array([a, b]) + c
+    pts = poly.tolist()  # plain floats: far faster than numpy for a handful of vertices
+    side = [a * x + b * y + c for x, y in pts]
+    if min(side) >= 0.0:
+        return poly
     out = []
-    n = len(poly)
+    n = len(pts)
     for i in range(n):
-        p, q = poly[i], poly[(i + 1) % n]
-        sp, sq = s[i], s[(i + 1) % n]
+        j = (i + 1) % n
+        sp, sq = side[i], side[j]
         if sp >= 0.0:
-            out.append(p)
+            out.append(pts[i])
         if (sp >= 0.0) != (sq >= 0.0):
             t = sp / (sp - sq)
-            out.append(p + t * (q - p))
+            (px, py), (qx, qy) = pts[i], pts[j]
+            out.append([px + t * (qx - px), py + t * (qy - py)])
     if len(out) < 3:
         return np.empty((0, 2))
     return np.array(out)
@@ -151,14 +155,17 @@ def polygon_area(poly: np.ndarray) -> float:
     """Absolute area of a simple 2-D polygon (shoelace)."""
     if len(poly) < 3:
         return 0.0
-    x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    return abs(_signed_area(poly))
 
 
 def subtract_convex(p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
     """P minus Q for convex 2-D polygons: a list of convex pieces covering P outside Q."""
     if len(p) < 3 or len(q) < 3:
         return [p] if len(p) >= 3 else []
+    p_lo, p_hi = p.min(axis=0), p.max(axis=0)
+    q_lo, q_hi = q.min(axis=0), q.max(axis=0)
+    if (p_hi < q_lo).any() or (q_hi < p_lo).any():  # bounding boxes apart: Q misses P
+        return [p]
     if _signed_area(q) < 0.0:
         q = q[::-1]
     pieces = []
@@ -181,7 +188,7 @@ def subtract_convex(p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
 
 def _signed_area(poly: np.ndarray) -> float:
     x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return 0.5 * float(x[:-1] @ y[1:] - y[:-1] @ x[1:] + x[-1] * y[0] - y[-1] * x[0])
 
 
 def clip_polygon_plane_3d(poly: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:

@@ -43,13 +43,9 @@ def _raster_of(cam: PinholeCamera) -> _Raster:
 
 
 def _unique_face_poly(poly5: np.ndarray) -> np.ndarray:
-    keep = [poly5[0]]
-    for p in poly5[1:]:
-        if np.max(np.abs(p - keep[-1])) > 1e-12:
-            keep.append(p)
-    if len(keep) > 1 and np.max(np.abs(keep[-1] - keep[0])) <= 1e-12:
-        keep.pop()
-    return np.array(keep)
+    """Drop the repeated vertices that pad a clipped polygon to 5."""
+    same_as_next = np.all(np.abs(poly5 - np.roll(poly5, -1, axis=0)) <= 1e-12, axis=1)
+    return poly5[~same_as_next]
 
 
 def visible_pieces(
