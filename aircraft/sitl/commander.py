@@ -265,14 +265,31 @@ class Commander:
         return MavResult.ACCEPTED
 
     def request_takeoff(self, alt_m: float | None = None) -> MavResult:
-        """Take off to ``alt_m`` above home (None: MIS_TAKEOFF_ALT)."""
+        """Take off to ``alt_m`` above home (None: MIS_TAKEOFF_ALT).
+
+        As PX4's navigator: a request below MIS_TAKEOFF_ALT is raised to it ("Using
+        minimum takeoff altitude"), and a vehicle already higher does not descend.
+        """
         if not self.armed:
             self._say(Severity.CRITICAL, "Takeoff denied: disarmed")
             return MavResult.DENIED
-        target_m = self.params.get_float("MIS_TAKEOFF_ALT") if alt_m is None else alt_m
-        if not (math.isfinite(target_m) and 0.5 <= target_m <= 500.0):
-            self._say(Severity.CRITICAL, f"Takeoff denied: altitude {target_m} m")
+        min_alt_m = self.params.get_float("MIS_TAKEOFF_ALT")
+        if alt_m is not None and not (math.isfinite(alt_m) and alt_m <= 500.0):
+            self._say(Severity.CRITICAL, f"Takeoff denied: altitude {alt_m} m")
             return MavResult.DENIED
+        if alt_m is None:
+            target_m = min_alt_m
+            if self.mode != FlightMode.TAKEOFF:
+                self._say(Severity.INFO, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
+        elif alt_m < min_alt_m:
+            target_m = min_alt_m
+            if alt_m < min_alt_m - 0.1 and self.mode != FlightMode.TAKEOFF:
+                self._say(Severity.CRITICAL, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
+        else:
+            target_m = alt_m
+        if not self._on_ground() and self._height_m() > target_m:
+            target_m = self._height_m()
+            self._say(Severity.CRITICAL, "Already higher than takeoff altitude")
         if self.mode == FlightMode.TAKEOFF and abs(target_m - self._takeoff_alt_m) < 1e-6:
             return MavResult.ACCEPTED
         self._takeoff_alt_m = target_m

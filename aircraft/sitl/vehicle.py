@@ -802,8 +802,6 @@ class SitlVehicle:
             return self._physics_call(lambda c: c.request_disarm(force))
         if command == CMD_NAV_TAKEOFF:
             alt_m = self._takeoff_altitude(p[6], frame)
-            if alt_m is not None and not _finite(alt_m):
-                return MavResult.DENIED
             return self._physics_call(lambda c: c.request_takeoff(alt_m))
         if command == CMD_NAV_LAND:
             return self._physics_call(lambda c: c.request_land())
