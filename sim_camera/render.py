@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from aircraft.frames import Euler, Ned
-from sim_camera.camera import PinholeCamera, StereoRig, as_euler, as_ned
+from sim_camera.camera import CameraPose, PinholeCamera, StereoRig, as_euler, as_ned
 from sim_camera.errors import CameraError
 from sim_camera.geometry import clip_quads_near, inset_polygons
 from sim_camera.scene import FLOOR_LABEL, SKY_LABEL, Scene, stripe_seed
@@ -71,6 +71,7 @@ class Frame:
     camera: PinholeCamera
     label_names: Mapping[int, str]
     sim_time_s: float | None = None
+    camera_pose: CameraPose | None = None  # where the camera was: X_cam = r_cw X_ned + t_cw
     _ids: np.ndarray | None = field(default=None, repr=False)
     _inv_depth: np.ndarray | None = field(default=None, repr=False)  # (n_ids, 3): a, b, c
     _uv: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
@@ -413,6 +414,7 @@ class Renderer:
             camera=cam,
             label_names=dict(self._label_names),  # a copy each: frames share nothing mutable
             sim_time_s=sim_time_s,
+            camera_pose=pose,
             _ids=ids,
             _inv_depth=inv_depth,
             _uv=ras.uv if ids is not None else None,
