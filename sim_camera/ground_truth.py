@@ -56,7 +56,7 @@ def visible_pieces(
     Without distortion the canvas is the image; with distortion it is the
     renderer's larger undistorted canvas.
     """
-    obj = scene.object(name)
+    obj_index = scene.objects.index(scene.object(name))  # by value: solids are cached by value
     geo = solids_of(scene)
     ras = _raster_of(camera)
     pose = camera.pose(as_ned(pos_ned_m), as_euler(euler_rad))
@@ -68,7 +68,7 @@ def visible_pieces(
     x0, y0, x1, y1 = -0.5, -0.5, ras.w - 0.5, ras.h - 0.5
     pieces: list[np.ndarray] = []
     for b in geo.order(centre):
-        own = geo.scene.objects[geo.box_obj[b]] is obj
+        own = geo.box_obj[b] == obj_index
         for f in geo.box_faces[b]:
             if not visible[f]:
                 continue

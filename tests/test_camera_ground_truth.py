@@ -116,3 +116,30 @@ def test_obstacle_measures_depth_corridor_and_threshold() -> None:
     assert not far.found and far.depth_m is None
     near = obstacle_measures(scene, rig, Ned(-2.5, pole_e, -1.5), level, depth_threshold_m=7.0)
     assert near.found and near.depth_m == pytest.approx(6.5)
+
+
+@pytest.mark.parametrize("task", [Task.WINDOW, Task.DOOR])
+def test_the_goal_state_lies_inside_the_openings_clearance(task: Task) -> None:
+    """Spec: at the default distance tau keeps the goal state inside the clearance of the
+    opening (0.3 m each side for the 1.0 m wide vehicle in the 1.6 m opening)."""
+    from pfcbg.states import DoorState, classify_door
+
+    cam = PinholeCamera()
+    level = Euler(0.0, 0.0, 0.0)
+    for seed in range(4):
+        scene = default_scene(task, seed)
+        o = scene.opening()
+        alt = o.centre_height_m if task is Task.WINDOW else 1.2
+        goal_offsets = []
+        for offset in np.linspace(-0.6, 0.6, 61):
+            pos = Ned(0.0, o.centre_east_m + offset, -alt)
+            m = target_measures(scene, cam, pos, level)
+            goal = (
+                classify_window(m) is WindowState.S0
+                if task is Task.WINDOW
+                else classify_door(m) is DoorState.S0
+            )
+            if goal:
+                goal_offsets.append(offset)
+                assert scene.first_collision(pos._replace(north=3.6), 0.0) is None
+        assert goal_offsets and min(goal_offsets) > -0.3 and max(goal_offsets) < 0.3
