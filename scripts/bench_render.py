@@ -20,6 +20,7 @@ import numpy as np
 
 from pfcbg.states import Task
 from sim_camera.camera import PinholeCamera, StereoRig
+from sim_camera.ground_truth import obstacle_measures, target_measures
 from sim_camera.render import Renderer
 from sim_camera.scene import default_scene
 
@@ -74,6 +75,15 @@ def main() -> None:
     print("frames per CPU second of this process, best of 3 runs")
     print("mono/stereo: image only; +gt: also the face-id buffer behind depth_m and labels")
     print("(depth_m and labels themselves are computed on first access, not timed here)")
+    print()
+    print(f"{'scene':10s} {'target_measures ms':>19s} {'obstacle_measures ms':>21s}")
+    for task in Task:
+        scene = default_scene(task, args.seed)
+        ps = poses(args.frames // 2, scene.decision_alt_m, args.seed)
+        tm = 1e3 / rate(lambda p, s=scene: target_measures(s, cam, *p), ps, repeats=1)
+        om = 1e3 / rate(lambda p, s=scene: obstacle_measures(s, rig, *p), ps, repeats=1)
+        print(f"{task.value:10s} {tm:19.3f} {om:21.3f}")
+    print("ground truth: CPU milliseconds per call (geometry only, no rendering)")
 
 
 if __name__ == "__main__":
