@@ -16,7 +16,7 @@ from typing import Protocol
 
 from aircraft.errors import AircraftError
 from aircraft.frames import Ned
-from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff
+from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityNed
 from aircraft.sitl.modes import FlightMode
 from aircraft.sitl.params import ParamStore
 from aircraft.state import VehicleState
@@ -28,8 +28,8 @@ TAKEOFF_REACHED_TOL_M = 0.3
 RTL_ALT_REACHED_TOL_M = 0.5
 # Offboard may start if a setpoint came at most this long ago, or COM_OF_LOSS_T if longer (s).
 OFFBOARD_FRESH_MIN_S = 0.5
-# Setpoints are taken "in flight" above this height over home (m).
-IN_AIR_MIN_HEIGHT_M = 0.15
+# Entering HOLD faster than this, brake to a stop first, then hold there (m/s).
+HOLD_BRAKE_DONE_MPS = 0.3
 
 
 class MavResult(IntEnum):
@@ -124,6 +124,7 @@ class Commander:
     _taken_off: bool = False
     _ground_since_sim_s: float | None = None
     _takeoff_alt_m: float = 0.0
+    _hold_braking: bool = False
     _rtl_phase: RtlPhase = RtlPhase.CLIMB
     _rtl_alt_m: float = 0.0
     _offboard_sp: Setpoint | None = None
@@ -155,9 +156,16 @@ class Commander:
         return 0.0 if self.state is None else -self.state.pos_ned_m.down
 
     def _hold_here(self) -> None:
+        """Hold where the vehicle stops: brake first if moving (as PX4's Hold), then hold."""
+        self._hold_braking = False
         if self.armed and not self._on_ground():
             pos, yaw = self._pose()
-            self._apply(PositionNed(pos, yaw))
+            vel = self.state.vel_ned_mps if self.state is not None else Ned(0.0, 0.0, 0.0)
+            if math.hypot(vel.north, vel.east) > HOLD_BRAKE_DONE_MPS:
+                self._hold_braking = True
+                self._apply(VelocityNed(Ned(0.0, 0.0, 0.0), yaw))
+            else:
+                self._apply(PositionNed(pos, yaw))
         else:
             self._apply(Idle())
 
@@ -352,6 +360,7 @@ class Commander:
             return MavResult.DENIED
         _, yaw_now = self._pose()
         self._set_mode(FlightMode.HOLD)
+        self._hold_braking = False
         self._apply(PositionNed(pos_ned_m, yaw_now if yaw_rad is None else yaw_rad))
         return MavResult.ACCEPTED
 
@@ -435,6 +444,12 @@ class Commander:
     def _progress_mode(self, state: VehicleState) -> None:
         pos, yaw = state.pos_ned_m, state.euler_rad.yaw
         height_m = -pos.down
+        if self._hold_braking:
+            if self.mode not in (FlightMode.HOLD, FlightMode.POSCTL):
+                self._hold_braking = False
+            elif math.hypot(state.vel_ned_mps.north, state.vel_ned_mps.east) <= HOLD_BRAKE_DONE_MPS:
+                self._hold_braking = False
+                self._apply(PositionNed(pos, yaw))
         if self.mode == FlightMode.TAKEOFF:
             if height_m >= self._takeoff_alt_m - TAKEOFF_REACHED_TOL_M:
                 self._set_mode(FlightMode.HOLD)

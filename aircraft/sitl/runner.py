@@ -192,6 +192,7 @@ class PhysicsRunner:
                     break
                 if fut.set_running_or_notify_cancel():
                     fut.set_exception(SitlConfigError("physics runner stopped"))
+            step = None  # drop the world's last reference held here before the teardown
             if self._teardown is not None:
                 try:
                     self._teardown()

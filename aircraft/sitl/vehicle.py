@@ -12,6 +12,7 @@ hands work to the physics thread as closures and never calls the simulator itsel
 import asyncio
 import contextlib
 import dataclasses
+import gc
 import logging
 import math
 import time
@@ -24,6 +25,10 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.errors import AircraftError
 from aircraft.frames import Ned
+
+# Imported here, in the importing (main) thread: importing the jsbsim extension first in a
+# worker thread made the process crash at exit (SIGSEGV in about 1 run in 8).
+from aircraft.simulator import SimConfig, Simulator
 from aircraft.sitl.camera_component import CAMERA_COMPONENT_ID, CameraComponent, CameraConfig
 from aircraft.sitl.commander import (
     Commander,
@@ -160,6 +165,7 @@ class SitlVehicle:
         self.params = ParamStore(commander_param_specs(self.sys_id))
         self._snapshot: Snapshot | None = None
         self._commander: Commander | None = None
+        self._sim: Any = None  # the Simulator: touched in the physics thread only
         self._ctrl_cfg: Any = None
         self._runner: PhysicsRunner | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -345,8 +351,6 @@ class SitlVehicle:
     # ----- physics thread ----------------------------------------------------------------
 
     def _physics_setup(self) -> Callable[[float], float]:
-        from aircraft.simulator import SimConfig, Simulator  # JSBSim loads in this thread
-
         cfg = self.config
         sim = Simulator(cfg.sim_config if cfg.sim_config is not None else SimConfig())
         state = sim.reset(seed=cfg.seed, wind=cfg.wind)
@@ -378,9 +382,15 @@ class SitlVehicle:
         return step
 
     def _physics_teardown(self) -> None:
-        sim = getattr(self, "_sim", None)
+        """Physics thread: close the simulator and drop every reference to it here."""
+        sim = self._sim
         if sim is not None:
             sim.close()
+        self._sim = None
+        if self._commander is not None:
+            self._commander.sim = None  # type: ignore[assignment]
+        del sim
+        gc.collect()
 
     def _apply_controller_params(self, sim: Any) -> None:
         updates = {
