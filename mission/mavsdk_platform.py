@@ -1,0 +1,536 @@
+"""The MAVSDK platform: any PX4 vehicle (the project's SITL or a real one) and its camera.
+
+    async with MavsdkPlatform(MavsdkConfig("udpin://0.0.0.0:14540")) as platform:
+        result = await run_episode(platform, learner, EpisodeConfig(Task.WINDOW, 2.0))
+        await platform.return_to_launch()
+
+Flying a real vehicle is the same code with its connection URL (e.g.
+``serial:///dev/ttyUSB0:921600`` or ``udpin://0.0.0.0:14540`` on the companion computer)
+and, if its camera does not announce itself through the MAVLink camera protocol, the
+camera's URL (``rtsp://...``, ``udp://...``; anything ``cv2.VideoCapture`` opens).
+
+- Actions: offboard ``set_velocity_body`` (FRD, yaw rate 0) for the step, then zero
+  velocity; settled is judged on telemetry (``position_velocity_ned`` and
+  ``attitude_euler``, requested at ``telemetry_hz``).
+- The vehicle's clock: ``attitude_euler.timestamp_us`` (ATTITUDE.time_boot_ms: simulated
+  time on the SITL). Step durations, settle times and flight times are in it, so they
+  mean the same at any SITL speed factor.
+- The forward move: offboard ``set_position_ned`` along the line (``forward_carrot``).
+- Crash: the vehicle disarming by itself while flying (PX4 and the SITL disarm on a
+  crash), or a "crash" STATUSTEXT; out of bounds: the optional ``bounds`` box.
+- Frames: ``mission.frame_source`` (the SITL's stream by simulated time, or a reader
+  thread on ``cv2.VideoCapture``). Mono only: the SITL streams one camera, so the
+  obstacle (stereo) task runs in-process only (docs/mission.md).
+"""
+
+import asyncio
+import contextlib
+import json
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from aircraft.frames import Ned
+from mission.errors import MissionConfigError, PlatformError, PlatformTimeout
+from mission.frame_source import FrameSource, open_frame_source
+from mission.platform import (
+    DEFAULT_STEP,
+    ActionReport,
+    FlightStatus,
+    Frames,
+    StepConfig,
+    forward_carrot,
+)
+from mission.vision import StereoCalibration
+from pfcbg.actions import Action
+
+MAV_CMD_REQUEST_MESSAGE = 512
+VIDEO_STREAM_INFORMATION_ID = 269
+CAMERA_COMPONENT_ID = 100
+_ORIGIN = Ned(0.0, 0.0, 0.0)  # the takeoff point
+
+
+@dataclass(frozen=True)
+class MavsdkConfig:
+    """How to reach the vehicle and its camera, and how long to wait for it.
+
+    ``wall_per_vehicle_s`` converts vehicle-time durations into wall-clock timeouts
+    (1 for a real vehicle; a SITL at speed factor F needs 1/F, and anything larger is
+    merely more patient). ``bounds`` is any object with ``contains(pos_ned_m)`` (a
+    ``sim_camera.scene.Bounds``), or None for no bounds.
+    """
+
+    connect_url: str = "udpin://0.0.0.0:14540"
+    camera_url: str | None = None  # None: discover it through the MAVLink camera protocol
+    camera_latency_s: float = 0.0  # of a VideoCapture camera (vehicle seconds)
+    step: StepConfig = DEFAULT_STEP
+    telemetry_hz: float = 50.0
+    connect_timeout_s: float = 20.0
+    command_timeout_s: float = 10.0
+    wall_per_vehicle_s: float = 1.0
+    bounds: Any = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.connect_url, str) or "://" not in self.connect_url:
+            raise MissionConfigError(
+                f"connect_url must look like udpin://0.0.0.0:14540, got {self.connect_url!r}"
+            )
+        if self.camera_url is not None and (
+            not isinstance(self.camera_url, str) or "://" not in self.camera_url
+        ):
+            raise MissionConfigError(f"camera_url must be a URL, got {self.camera_url!r}")
+        for name in (
+            "telemetry_hz",
+            "connect_timeout_s",
+            "command_timeout_s",
+            "wall_per_vehicle_s",
+        ):
+            v = getattr(self, name)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not (math.isfinite(v) and v > 0)
+            ):
+                raise MissionConfigError(f"MavsdkConfig.{name} must be positive, got {v!r}")
+        if self.bounds is not None and not callable(getattr(self.bounds, "contains", None)):
+            raise MissionConfigError("MavsdkConfig.bounds needs a contains(pos_ned_m) method")
+
+
+class MavsdkPlatform:
+    """A ``mission.platform.Platform`` over ``mavsdk.asyncio``; use ``async with``."""
+
+    in_simulated_time = False
+
+    def __init__(self, config: MavsdkConfig | None = None) -> None:
+        self.config = MavsdkConfig() if config is None else config
+        if not isinstance(self.config, MavsdkConfig):
+            raise MissionConfigError("MavsdkPlatform needs a MavsdkConfig")
+        self._mav: Any = None
+        self._system: Any = None
+        self._tasks: list[asyncio.Task] = []
+        self._source: FrameSource | None = None
+        self._sample = asyncio.Event()
+        self._pos: Ned | None = None
+        self._vel: Ned | None = None
+        self._euler_deg: tuple[float, float, float] | None = None
+        self._time_s: float | None = None
+        self._armed = False
+        self._flying = False  # between our takeoff and our land: a disarm then is a crash
+        self._crash_reason = ""
+        self._frame_after_s = -math.inf
+        self.camera_url: str | None = None
+        self.statustexts: list[str] = []
+
+    # ---- lifecycle -------------------------------------------------------------------
+    async def __aenter__(self) -> "MavsdkPlatform":
+        try:
+            await self.connect()
+        except BaseException:
+            await self.close()
+            raise
+        return self
+
+    async def __aexit__(self, *exc_info: object) -> None:
+        await self.close()
+
+    async def connect(self) -> None:
+        from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+        from mavsdk.asyncio.plugins.action import ActionAsync
+        from mavsdk.asyncio.plugins.offboard import OffboardAsync
+        from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+        cfg = self.config
+        self._mav = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        await self._mav.add_any_connection(cfg.connect_url)
+        system = await self._mav.first_autopilot(timeout_s=cfg.connect_timeout_s)
+        if system is None:
+            raise PlatformTimeout(
+                f"no autopilot on {cfg.connect_url} within {cfg.connect_timeout_s} s"
+            )
+        self._system = system
+        self.telemetry = TelemetryAsync(system)
+        self.action = ActionAsync(system)
+        self.offboard = OffboardAsync(system)
+        async with asyncio.timeout(cfg.command_timeout_s):
+            await self.telemetry.set_rate_position_velocity_ned(cfg.telemetry_hz)
+            await self.telemetry.set_rate_attitude_euler(cfg.telemetry_hz)
+        await self._wait_armable(cfg.connect_timeout_s)
+        self._tasks = [
+            asyncio.create_task(self._follow_position(), name="mission-position"),
+            asyncio.create_task(self._follow_attitude(), name="mission-attitude"),
+            asyncio.create_task(self._follow_armed(), name="mission-armed"),
+            asyncio.create_task(self._follow_statustext(), name="mission-statustext"),
+        ]
+        await self._wait_for(
+            lambda: self._pos is not None and self._time_s is not None,
+            cfg.connect_timeout_s,
+            "telemetry",
+        )
+        url = cfg.camera_url or await self.discover_camera_url()
+        self.camera_url = url
+        self._source = await open_frame_source(
+            url, lambda: self._time_s or 0.0, cfg.camera_latency_s
+        )
+
+    async def _wait_armable(self, timeout_s: float) -> None:
+        health = self.telemetry.subscribe_health()
+        try:
+            async with contextlib.aclosing(health), asyncio.timeout(timeout_s):
+                async for h in health:
+                    if h.is_global_position_ok and h.is_home_position_ok and h.is_armable:
+                        return
+        except TimeoutError as exc:
+            raise PlatformTimeout(f"the vehicle did not become armable in {timeout_s} s") from exc
+
+    async def close(self) -> None:
+        for task in self._tasks:
+            task.cancel()
+        for task in self._tasks:
+            with contextlib.suppress(asyncio.CancelledError, Exception):
+                await task
+        self._tasks = []
+        if self._source is not None:
+            await self._source.close()
+            self._source = None
+        if self._mav is not None:
+            self._mav.destroy()
+            self._mav = None
+
+    async def discover_camera_url(self) -> str:
+        """The video stream URI of the vehicle's camera (MAVLink camera protocol)."""
+        from mavsdk.asyncio.plugins.camera import CameraAsync
+
+        timeout_s = self.config.connect_timeout_s
+        with contextlib.suppress(TimeoutError):
+            return await self._request_stream_uri(min(timeout_s, 3.0))
+        # No answer to our request: wait for MAVSDK's camera plugin to learn the stream.
+        camera = CameraAsync(self._system)
+        try:
+            async with asyncio.timeout(timeout_s):
+                while True:
+                    cams = await camera.camera_list()
+                    for cam in cams.cameras:
+                        info = await camera.get_video_stream_info(cam.component_id)
+                        if info.settings.uri:
+                            return info.settings.uri
+                    await asyncio.sleep(0.5)
+        except TimeoutError as exc:
+            raise PlatformTimeout("no camera announced a video stream: pass its URL") from exc
+
+    async def _request_stream_uri(self, timeout_s: float) -> str:
+        """REQUEST_MESSAGE(VIDEO_STREAM_INFORMATION) to the camera component; its URI."""
+        from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync, MavlinkMessage
+
+        direct = MavlinkDirectAsync(self._system)
+        fields = {
+            "target_system": 0,  # broadcast: the vehicle's camera answers
+            "target_component": CAMERA_COMPONENT_ID,
+            "command": MAV_CMD_REQUEST_MESSAGE,
+            "confirmation": 0,
+            "param1": VIDEO_STREAM_INFORMATION_ID,
+            **{f"param{i}": 0 for i in range(2, 8)},
+        }
+        cmd = MavlinkMessage(
+            message_name="COMMAND_LONG",
+            target_system_id=0,
+            target_component_id=CAMERA_COMPONENT_ID,
+            fields_json=json.dumps(fields),
+        )
+        stream = direct.subscribe_message("VIDEO_STREAM_INFORMATION")
+        async with contextlib.aclosing(stream), asyncio.timeout(timeout_s):
+            sender = asyncio.create_task(direct.send_command(cmd))
+            try:
+                async for msg in stream:
+                    uri = json.loads(msg.fields_json).get("uri", "")
+                    if uri:
+                        return str(uri)
+            finally:
+                sender.cancel()
+                with contextlib.suppress(asyncio.CancelledError, Exception):
+                    await sender
+        raise PlatformError("the camera's stream information ended")
+
+    # ---- telemetry -------------------------------------------------------------------
+    def _notify(self) -> None:
+        self._sample.set()
+        self._sample = asyncio.Event()
+
+    async def _follow_position(self) -> None:
+        async for pv in self.telemetry.subscribe_position_velocity_ned():
+            p, v = pv.position, pv.velocity
+            self._pos = Ned(p.north_m, p.east_m, p.down_m)
+            self._vel = Ned(v.north_m_s, v.east_m_s, v.down_m_s)
+            self._notify()
+
+    async def _follow_attitude(self) -> None:
+        async for a in self.telemetry.subscribe_attitude_euler():
+            self._euler_deg = (a.roll_deg, a.pitch_deg, a.yaw_deg)
+            self._time_s = a.timestamp_us * 1e-6
+            self._notify()
+
+    async def _follow_armed(self) -> None:
+        async for armed in self.telemetry.subscribe_armed():
+            if self._armed and not armed and self._flying and not self._crash_reason:
+                self._crash_reason = self._last_crash_text() or "disarmed in flight"
+            self._armed = bool(armed)
+            self._notify()
+
+    async def _follow_statustext(self) -> None:
+        async for st in self.telemetry.subscribe_status_text():
+            self.statustexts.append(st.text)
+            del self.statustexts[:-50]
+            if self._flying and "crash" in st.text.lower() and not self._crash_reason:
+                self._crash_reason = st.text
+            self._notify()
+
+    def _last_crash_text(self) -> str:
+        return next((t for t in reversed(self.statustexts) if "crash" in t.lower()), "")
+
+    async def _next_sample(self, wall_timeout_s: float) -> None:
+        async with asyncio.timeout(wall_timeout_s):
+            await self._sample.wait()
+
+    async def _wait_for(self, predicate, wall_timeout_s: float, what: str) -> None:
+        try:
+            async with asyncio.timeout(wall_timeout_s):
+                while not predicate():
+                    await self._sample.wait()
+        except TimeoutError as exc:
+            raise PlatformTimeout(
+                f"waiting for {what}: no answer in {wall_timeout_s:.1f} s"
+            ) from exc
+
+    def _wall(self, vehicle_s: float) -> float:
+        """A wall-clock timeout for something that takes ``vehicle_s`` of vehicle time."""
+        return vehicle_s * self.config.wall_per_vehicle_s * 2.0 + 5.0
+
+    def _now_s(self) -> float:
+        return self._time_s if self._time_s is not None else 0.0
+
+    def _calm(self) -> bool:
+        step = self.config.step
+        if self._vel is None or self._euler_deg is None:
+            return False
+        speed = math.sqrt(sum(v * v for v in self._vel))
+        roll, pitch, _ = self._euler_deg
+        return (
+            speed < step.settle_speed_mps
+            and abs(roll) < step.settle_tilt_deg
+            and abs(pitch) < step.settle_tilt_deg
+        )
+
+    # ---- the Platform protocol ---------------------------------------------------------
+    @property
+    def stereo_calibration(self) -> StereoCalibration | None:
+        return None
+
+    def _stopped(self) -> bool:
+        cfg = self.config
+        return bool(self._crash_reason) or (
+            cfg.bounds is not None and self._pos is not None and not cfg.bounds.contains(self._pos)
+        )
+
+    async def status(self) -> FlightStatus:
+        pos = self._pos if self._pos is not None else Ned(math.nan, math.nan, math.nan)
+        bounds = self.config.bounds
+        out = bounds is not None and self._pos is not None and not bounds.contains(self._pos)
+        return FlightStatus(self._now_s(), pos, bool(self._crash_reason), self._crash_reason, out)
+
+    async def take_off(self, alt_m: float) -> FlightStatus:
+        from mavsdk.asyncio.plugins.offboard import VelocityBodyYawspeed
+        from mavsdk.asyncio.plugins.telemetry import FlightMode
+
+        if (
+            isinstance(alt_m, bool)
+            or not isinstance(alt_m, int | float)
+            or not (math.isfinite(alt_m) and 0.3 <= alt_m <= 50.0)
+        ):
+            raise MissionConfigError(f"take_off: altitude must be in [0.3, 50] m, got {alt_m!r}")
+        cfg = self.config
+        self._crash_reason = ""
+        async with asyncio.timeout(cfg.command_timeout_s * 3):
+            await self.action.set_takeoff_altitude(float(alt_m))
+            await self.action.arm()
+        self._flying = True
+        self._armed = True
+        async with asyncio.timeout(cfg.command_timeout_s):
+            await self.action.takeoff()
+        await self._wait_for(
+            lambda: self._stopped() or (self._pos is not None and -self._pos.down > alt_m - 0.1),
+            self._wall(alt_m / 0.5 + 10.0),
+            "the takeoff altitude",
+        )
+        if self._stopped():
+            return await self.status()
+        # PX4 switches to HOLD at the takeoff altitude; from there, offboard at zero velocity.
+        modes = self.telemetry.subscribe_flight_mode()
+        with contextlib.suppress(TimeoutError):
+            async with contextlib.aclosing(modes), asyncio.timeout(self._wall(5.0)):
+                async for mode in modes:
+                    if mode == FlightMode.HOLD:
+                        break
+        async with asyncio.timeout(cfg.command_timeout_s):
+            await self.offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
+            await self.offboard.start()
+        await self._hold_until_settled()
+        return await self.status()
+
+    async def act(self, action: Action) -> ActionReport:
+        from mavsdk.asyncio.plugins.offboard import VelocityBodyYawspeed
+
+        if not isinstance(action, Action):
+            raise MissionConfigError(f"act needs a pfcbg Action, got {action!r}")
+        if self._crash_reason:
+            raise PlatformError(f"crashed ({self._crash_reason})")
+        step, cfg = self.config.step, self.config
+        d = action.direction_frd
+        v = step.speed_mps
+        t0 = self._now_s()
+        async with asyncio.timeout(cfg.command_timeout_s):
+            await self.offboard.set_velocity_body(
+                VelocityBodyYawspeed(d.forward * v, d.right * v, d.down * v, 0.0)
+            )
+        await self._wait_for(
+            lambda: self._stopped() or self._now_s() >= t0 + step.duration_s,
+            self._wall(step.duration_s),
+            "the end of the step",
+        )
+        async with asyncio.timeout(cfg.command_timeout_s):
+            await self.offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
+        if self._stopped():
+            return ActionReport(action, False, self._now_s())
+        settled = await self._hold_until_settled()
+        return ActionReport(action, settled, self._now_s())
+
+    async def _hold_until_settled(self) -> bool:
+        step = self.config.step
+        t0 = self._now_s()
+        calm_since: float | None = None
+        while True:
+            await self._next_sample(self._wall(step.settle_timeout_s))
+            now = self._now_s()
+            if self._stopped():
+                return False
+            if now - t0 >= step.settle_timeout_s:
+                self._frame_after_s = now
+                return False
+            if now - t0 >= step.settle_min_s and self._calm():
+                calm_since = now if calm_since is None else calm_since
+                if now - calm_since >= step.settle_dwell_s:
+                    self._frame_after_s = now
+                    return True
+            else:
+                calm_since = None
+
+    async def frame(self, stereo: bool = False) -> Frames:
+        if stereo:
+            raise PlatformError("this camera is mono: the obstacle task needs a stereo pair")
+        if self._source is None:
+            raise PlatformError("not connected")
+        timeout_s = self._wall(2.0)
+        image, stamp = await self._source.frame_at_or_after(self._frame_after_s, timeout_s)
+        return Frames(image, stamp)
+
+    async def fly_forward(self, distance_m: float) -> FlightStatus:
+        from mavsdk.asyncio.plugins.offboard import PositionNedYaw, VelocityBodyYawspeed
+
+        if (
+            isinstance(distance_m, bool)
+            or not isinstance(distance_m, int | float)
+            or not (math.isfinite(distance_m) and 0.0 < distance_m <= 50.0)
+        ):
+            raise MissionConfigError(
+                f"fly_forward: distance must be in (0, 50] m, got {distance_m!r}"
+            )
+        if self._crash_reason:
+            raise PlatformError(f"crashed ({self._crash_reason})")
+        cfg, step = self.config, self.config.step
+        assert self._pos is not None and self._euler_deg is not None  # connected
+        start, yaw_deg = self._pos, self._euler_deg[2]
+        lead_m = step.forward_speed_mps / 0.95  # PX4's MPC_XY_P default
+        budget_s = distance_m / step.forward_speed_mps * 3.0 + 10.0
+        t_end = self._now_s() + budget_s
+        try:
+            async with asyncio.timeout(self._wall(budget_s)):
+                while self._now_s() < t_end:
+                    target, arrived = forward_carrot(
+                        start, math.radians(yaw_deg), distance_m, self._pos, lead_m
+                    )
+                    speed = math.sqrt(sum(v * v for v in self._vel or (0.0, 0.0, 0.0)))
+                    if arrived and speed < 2.0 * step.settle_speed_mps:
+                        break
+                    await self.offboard.set_position_ned(PositionNedYaw(*target, yaw_deg))
+                    await self._next_sample(self._wall(1.0))
+                    if self._stopped():
+                        return await self.status()
+                else:
+                    raise PlatformError(f"fly_forward: {distance_m} m not flown in time")
+        except TimeoutError as exc:
+            raise PlatformTimeout("fly_forward: the vehicle did not answer in time") from exc
+        async with asyncio.timeout(cfg.command_timeout_s):
+            await self.offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
+        return await self.status()
+
+    async def _leave_offboard_and(
+        self, command, what: str, vehicle_budget_s: float
+    ) -> FlightStatus:
+        cfg = self.config
+        self._flying = False  # from here on a disarm is the landing's, not a crash
+        if self._crash_reason or not self._armed:
+            return await self.status()
+        async with asyncio.timeout(cfg.command_timeout_s):
+            await command()
+        await self._wait_for(
+            lambda: not self._armed or bool(self._crash_reason), self._wall(vehicle_budget_s), what
+        )
+        return await self.status()
+
+    async def land(self) -> FlightStatus:
+        """Land here and wait for PX4's auto-disarm."""
+        return await self._leave_offboard_and(self.action.land, "landing and disarm", 60.0)
+
+    async def return_to_launch(self) -> FlightStatus:
+        """PX4's RTL (climb to RTL_RETURN_ALT, fly home, land, disarm): back to the start."""
+        return await self._leave_offboard_and(self.action.return_to_launch, "RTL and disarm", 120.0)
+
+    async def return_to_start(
+        self, over_alt_m: float, start_ned_m: Ned = _ORIGIN, tolerance_m: float = 0.1
+    ) -> FlightStatus:
+        """Back to the start point over the scene, then land there and wait for the disarm.
+
+        Offboard position setpoints: climb to ``over_alt_m`` where the vehicle is, fly
+        over to above ``start_ned_m``, descend to 1 m and land. (PX4's RTL lands anywhere
+        within NAV_ACC_RAD of home, 1 m by default: too coarse for the next episode's
+        standoff.) ``over_alt_m`` must clear every obstacle (the default walls are 5 m).
+        """
+        from mavsdk.asyncio.plugins.offboard import PositionNedYaw
+
+        if not (math.isfinite(over_alt_m) and 1.0 <= over_alt_m <= 100.0):
+            raise MissionConfigError(
+                f"return_to_start: over_alt_m must be in [1, 100], got {over_alt_m}"
+            )
+        if self._crash_reason or not self._armed or self._pos is None:
+            self._flying = False
+            return await self.status()
+        yaw_deg = self._euler_deg[2] if self._euler_deg else 0.0
+        here = self._pos
+        legs = (
+            Ned(here.north, here.east, -over_alt_m),
+            Ned(start_ned_m.north, start_ned_m.east, -over_alt_m),
+            Ned(start_ned_m.north, start_ned_m.east, start_ned_m.down - 1.0),
+        )
+        for target in legs:
+            async with asyncio.timeout(self.config.command_timeout_s):
+                await self.offboard.set_position_ned(PositionNedYaw(*target, yaw_deg))
+            dist_m = math.dist(tuple(self._pos), tuple(target))
+            await self._wait_for(
+                lambda t=target: (
+                    bool(self._crash_reason)
+                    or (math.dist(tuple(self._pos), tuple(t)) < tolerance_m and self._calm())
+                ),
+                self._wall(dist_m / 0.5 + 10.0),
+                f"the return leg to {tuple(round(v, 2) for v in target)}",
+            )
+            if self._crash_reason:
+                return await self.status()
+        return await self.land()
