@@ -198,7 +198,7 @@ class ObstacleConfig:
     floor_rows_fraction: float = 0.5
     floor_band_px: float = 1.0
     floor_iterations: int = 48
-    floor_inliers_min: float = 0.25
+    floor_inliers_min: float = 0.15
     floor_roll_max_deg: float = 25.0
     floor_seed: int = 0
     blob_min_px: int = 300

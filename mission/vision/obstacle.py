@@ -29,6 +29,7 @@ from pfcbg.states import Task, classify_obstacle
 DEFAULT_OBSTACLE_CONFIG = ObstacleConfig()
 _OPEN_KERNEL = np.ones((3, 3), np.uint8)
 _EDGE_CONTRAST_MIN = 6.0  # mean grey step (8-bit) an edge must have to be snapped to
+_FOOT_BAND_PX = 4  # the foot's step compares 4-row means: floor grid lines are thinner
 
 
 @lru_cache(maxsize=4)
@@ -98,20 +99,30 @@ def _floor(disp: np.ndarray, baseline_m: float, config: ObstacleConfig) -> Floor
 
 
 def _edge_line(
-    grey: np.ndarray, rows_px: np.ndarray, guess_px: np.ndarray, lo_px: int, hi_px: int
+    grey: np.ndarray,
+    rows_px: np.ndarray,
+    guess_px: np.ndarray,
+    lo_px: int,
+    hi_px: int,
+    band_px: int = 1,
 ) -> tuple[float, float] | None:
     """A straight object edge x = a y + b from the strongest grey step near each row's guess.
 
-    Row i is searched over the column boundaries guess_px[i] + [lo_px, hi_px]; rows
-    whose strongest step is under _EDGE_CONTRAST_MIN are dropped; a Huber line fit
-    over the rest ignores the rows that caught an inner stripe or a floor line.
+    Row i is searched over the column boundaries guess_px[i] + [lo_px, hi_px]; the
+    step at boundary x is |mean(grey[x - band, x)) - mean(grey[x, x + band))|, so a
+    wider band prefers an edge between two regions to a thin line (a floor grid
+    line) of stronger contrast. Rows whose strongest step is under
+    _EDGE_CONTRAST_MIN are dropped; a Huber line fit over the rest ignores the rows
+    that caught an inner stripe or a floor line.
     """
     w_px = grey.shape[1]
     offs = np.arange(lo_px, hi_px + 1)
-    cols = np.clip(guess_px[:, None].astype(np.int64) + offs[None, :], 1, w_px - 1)
-    here = grey[rows_px[:, None], cols].astype(np.int16)
-    left = grey[rows_px[:, None], cols - 1].astype(np.int16)
-    step = np.abs(here - left)  # step at the boundary x = col (between col - 1 and col)
+    cols = np.clip(guess_px[:, None].astype(np.int64) + offs[None, :], band_px, w_px - band_px)
+    side = np.arange(band_px)
+    r = rows_px[:, None, None]
+    after = grey[r, cols[:, :, None] + side].astype(np.float32).mean(axis=2)
+    before = grey[r, cols[:, :, None] - 1 - side].astype(np.float32).mean(axis=2)
+    step = np.abs(after - before)  # step at the boundary x = col (between col - 1 and col)
     best = np.argmax(step, axis=1)
     strong = step[np.arange(len(rows_px)), best] >= _EDGE_CONTRAST_MIN
     if np.count_nonzero(strong) < 5:
@@ -221,7 +232,7 @@ def _refine_foot(grey: np.ndarray, box: tuple[float, float, float], reach_px: in
     if len(cols) < 5:
         return y1
     guess = np.full(len(cols), round(y1))
-    line = _edge_line(np.ascontiguousarray(grey.T), cols, guess, -reach_px, reach_px)
+    line = _edge_line(np.ascontiguousarray(grey.T), cols, guess, -reach_px, reach_px, _FOOT_BAND_PX)
     if line is None:
         return y1
     return min(float(h_px), max(line[0] * (x + 0.5) + line[1] for x in (x0, x1)))
