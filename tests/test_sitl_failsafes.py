@@ -365,3 +365,19 @@ async def test_scene_camera_streams_frames_and_walls_crash() -> None:
                 await asyncio.sleep(0.05)
         assert any("Crash detected: collision:" in t for t in monitor.statustexts)
         assert 2.5 < vehicle.snapshot.state.pos_ned_m.north < 3.5
+
+
+async def test_slow_motion_keeps_mavlink_on_the_wall_clock() -> None:
+    async with gcs_vehicle(28, speed=0.1) as (vehicle, monitor):
+        start_s = time.monotonic()
+        sim0_s = vehicle.snapshot.state.time_s
+        beats = len(monitor.heartbeats)
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == ACCEPTED
+        attitude = await monitor.wait_for(lambda m: m.get_type() == "ATTITUDE", 2)
+        await asyncio.sleep(2.5)
+        wall_s = time.monotonic() - start_s
+        sim_s = vehicle.snapshot.state.time_s - sim0_s
+        assert 0.05 < sim_s / wall_s < 0.2  # 0.1x
+        assert len(monitor.heartbeats) - beats >= 2  # still about 1 Hz of wall time
+        # time_boot_ms is simulated time.
+        assert attitude.time_boot_ms / 1000 == pytest.approx(vehicle.snapshot.state.time_s, abs=0.5)

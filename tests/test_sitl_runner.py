@@ -1,0 +1,95 @@
+"""The physics runner's pacing and request handling, with small real step functions."""
+
+import threading
+import time
+
+import pytest
+
+from aircraft.sitl.errors import SitlConfigError
+from aircraft.sitl.runner import PhysicsRunner
+
+
+def _world(step_cost_s: float = 0.0):
+    """A world whose state is its simulated time; each chunk costs ``step_cost_s`` of CPU."""
+    clock = {"sim_s": 0.0, "threads": set()}
+
+    def setup():
+        clock["threads"].add(threading.get_ident())
+
+        def step(wall_s: float) -> float:
+            clock["threads"].add(threading.get_ident())
+            if step_cost_s:
+                until_s = time.perf_counter() + step_cost_s
+                while time.perf_counter() < until_s:
+                    pass
+            clock["sim_s"] += 0.02
+            return clock["sim_s"]
+
+        return step
+
+    return clock, setup
+
+
+@pytest.mark.parametrize("speed", [0.5, 4.0])
+def test_simulated_time_follows_the_speed_factor(speed: float) -> None:
+    clock, setup = _world()
+    runner = PhysicsRunner(setup, chunk_s=0.02, speed_factor=speed)
+    runner.start()
+    try:
+        time.sleep(1.0)
+        stats = runner.stats()
+    finally:
+        runner.stop()
+        runner.join()
+    assert stats.sim_s / stats.wall_s == pytest.approx(speed, rel=0.25)
+    assert stats.reanchors == 0
+    assert len(clock["threads"]) == 1  # setup and every step in the one physics thread
+
+
+def test_requests_run_between_chunks_in_the_physics_thread_at_once() -> None:
+    clock, setup = _world()
+    runner = PhysicsRunner(setup, chunk_s=0.02, speed_factor=0.1)  # 0.2 s wall per chunk
+    runner.start()
+    try:
+        t0 = time.perf_counter()
+        result = runner.submit(lambda: (threading.get_ident(), clock["sim_s"])).result(2.0)
+        latency_s = time.perf_counter() - t0
+        failing = runner.submit(lambda: 1 / 0)
+        with pytest.raises(ZeroDivisionError):
+            failing.result(2.0)
+        assert runner.alive  # a failing request does not stop the thread
+    finally:
+        runner.stop()
+        runner.join()
+    assert result[0] in clock["threads"]
+    assert latency_s < 0.15  # not a chunk's 0.2 s of wall time
+    with pytest.raises(SitlConfigError):
+        runner.submit(lambda: None).result(1.0)
+
+
+def test_a_slow_machine_slows_the_sim_instead_of_bursting() -> None:
+    _, setup = _world(step_cost_s=0.01)  # 10 ms per 20 ms chunk: at most 2x
+    runner = PhysicsRunner(setup, chunk_s=0.02, speed_factor=20.0)
+    runner.start()
+    try:
+        time.sleep(1.0)
+        stats = runner.stats()
+    finally:
+        runner.stop()
+        runner.join()
+    assert stats.sim_s / stats.wall_s < 2.5
+    assert stats.reanchors > 0
+
+
+def test_bad_speed_factor_and_setup_failure() -> None:
+    with pytest.raises(SitlConfigError):
+        PhysicsRunner(lambda: lambda w: 0.0, chunk_s=0.02, speed_factor=0.0)
+    with pytest.raises(SitlConfigError):
+        PhysicsRunner(lambda: lambda w: 0.0, chunk_s=0.02, speed_factor=float("nan"))
+
+    def broken_setup():
+        raise RuntimeError("no model")
+
+    runner = PhysicsRunner(broken_setup, chunk_s=0.02, speed_factor=1.0)
+    with pytest.raises(SitlConfigError, match="no model"):
+        runner.start()
