@@ -1,0 +1,86 @@
+"""Runs of many in-process episodes with one learner, and what they add up to.
+
+    learner = make_learner("pfcbg", task=Task.WINDOW, seed=0)
+    results = await run_inprocess(Task.WINDOW, learner, scene_seeds=range(20))
+    print(summarise(results))
+
+Episode k flies the default scene of the task drawn with ``scene_seeds[k]`` (its window,
+door or pole offset and, for the door, its decision altitude) from a fresh simulator
+reset with the same seed. The learner persists across the run: it is what learns.
+"""
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+from mission.episode import DecisionCallback, EpisodeConfig, EpisodeResult, Outcome, run_episode
+from mission.inprocess import InProcessConfig, InProcessPlatform
+from pfcbg.learner import Learner
+from pfcbg.states import Task
+from sim_camera.scene import default_scene
+
+EpisodeCallback = Callable[[int, EpisodeResult], None]
+
+
+async def run_inprocess(
+    task: Task,
+    learner: Learner,
+    scene_seeds: Iterable[int],
+    platform_config: InProcessConfig | None = None,
+    max_decisions: int = 60,
+    on_episode: EpisodeCallback | None = None,
+    on_decision: DecisionCallback | None = None,
+) -> list[EpisodeResult]:
+    """Fly one in-process episode per seed with ``learner``; the results in order."""
+    platform: InProcessPlatform | None = None
+    results: list[EpisodeResult] = []
+    try:
+        for k, seed in enumerate(scene_seeds):
+            scene = default_scene(task, seed=seed)
+            if platform is None:
+                platform = InProcessPlatform(scene, platform_config, seed=seed)
+            else:
+                platform.reset(scene, seed=seed)
+            config = EpisodeConfig(task, scene.decision_alt_m, max_decisions=max_decisions)
+            result = await run_episode(platform, learner, config, on_decision)
+            results.append(result)
+            if on_episode is not None:
+                on_episode(k, result)
+    finally:
+        if platform is not None:
+            platform.close()
+    return results
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    episodes: int
+    success_rate: float
+    outcomes: dict[str, int]
+    mean_decisions: float
+    mean_decisions_success: float  # over the successful episodes (nan if none)
+    mean_flight_time_s: float
+
+    def line(self) -> str:
+        counts = " ".join(f"{k} {v}" for k, v in self.outcomes.items() if v)
+        return (
+            f"{self.episodes} episodes: success {self.success_rate:.2f} ({counts}),"
+            f" decisions {self.mean_decisions:.1f} per episode"
+            f" ({self.mean_decisions_success:.1f} when successful),"
+            f" flight {self.mean_flight_time_s:.1f} s"
+        )
+
+
+def summarise(results: list[EpisodeResult]) -> RunSummary:
+    n = len(results)
+    if n == 0:
+        nan = float("nan")
+        return RunSummary(0, nan, {o.value: 0 for o in Outcome}, nan, nan, nan)
+    wins = [r for r in results if r.success]
+    return RunSummary(
+        n,
+        len(wins) / n,
+        {o.value: sum(r.outcome is o for r in results) for o in Outcome},
+        sum(r.decisions for r in results) / n,
+        sum(r.decisions for r in wins) / len(wins) if wins else float("nan"),
+        sum(r.flight_time_s for r in results) / n,
+    )

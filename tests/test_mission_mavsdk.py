@@ -1,0 +1,70 @@
+"""The same episode code over MAVSDK 4 against an in-test SITL vehicle (loopback UDP),
+with the frames from the SITL's camera stream, discovered through the MAVLink camera
+protocol. Everything started here is stopped here."""
+
+import asyncio
+from pathlib import Path
+
+from aircraft.sitl.clients import free_udp_port
+from aircraft.sitl.scene_camera import SceneCameraConfig
+from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+from mission.episode import EpisodeConfig, Outcome, run_episode
+from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+from pfcbg.registry import make_learner
+from pfcbg.states import Task, is_goal
+from sim_camera.scene import load_scene
+
+REPO = Path(__file__).resolve().parent.parent
+SPEED = 5.0
+
+
+async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
+    scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
+    seed = 2  # the window is off to the left: several decisions before the goal
+    scene = load_scene(scene_path, seed=seed)
+    api_port = free_udp_port()
+    sitl_config = SitlConfig(
+        instance=40,
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=SPEED,
+        seed=seed,
+        # the spec's camera (60 deg), which the vision pipelines are tuned for
+        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
+    )
+    async with asyncio.timeout(120):
+        async with SitlVehicle(sitl_config) as vehicle:
+            config = MavsdkConfig(
+                f"udpin://127.0.0.1:{api_port}",
+                telemetry_hz=100.0,
+                wall_per_vehicle_s=1.0 / SPEED,
+                bounds=scene.bounds,
+            )
+            async with MavsdkPlatform(config) as platform:
+                assert vehicle.scene_camera is not None
+                assert platform.camera_url == vehicle.scene_camera.url  # discovered
+                oracle = make_learner("oracle", task=Task.WINDOW, seed=0)
+                seen = []
+                result = await run_episode(
+                    platform,
+                    oracle,
+                    EpisodeConfig(Task.WINDOW, scene.decision_alt_m),
+                    on_decision=lambda d, obs: seen.append((d, obs, vehicle.snapshot.state)),
+                )
+                assert result.outcome is Outcome.SUCCESS, (result, platform.statustexts)
+                assert result.decisions >= 2 and len(seen) == result.decisions
+                assert is_goal(result.final_state)
+                # the frame of each decision was taken after the action had settled
+                for decision, obs, _ in seen:
+                    assert decision.settled
+                    assert obs.time_s > decision.time_s + 0.5
+                # Ground truth from the simulator: through the window, no crash.
+                truth = vehicle.snapshot
+                assert not truth.crashed
+                opening = scene.opening()
+                assert truth.state.pos_ned_m.north > opening.south_face_north_m + 1.0
+                assert abs(truth.state.pos_ned_m.east - opening.centre_east_m) < 0.3
+                # The flight time is in the vehicle's (simulated) clock.
+                assert 5.0 < result.flight_time_s < 60.0
+                landed = await platform.land()
+                assert not landed.crashed
+                assert not vehicle.snapshot.armed
