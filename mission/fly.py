@@ -1,0 +1,205 @@
+"""The mission scripts' shared body (scripts/fly_window.py, fly_door.py, fly_obstacle.py).
+
+    fly_window.py --connect udpin://0.0.0.0:14540 --episodes 3          # a PX4 vehicle / the SITL
+    fly_window.py --connect udpin://0.0.0.0:14540 --camera rtsp://10.0.0.5:8554/cam
+    fly_window.py --in-process --episodes 50 --learner q-learning        # simulated time
+
+Over MAVSDK the vehicle must start on the ground at the task's start point, facing the
+target; between episodes it flies back over the scene (``--return-alt``) and lands
+there. A crash ends the run. ``--load``/``--save`` keep a learner across runs
+(pfcbg.persistence: atomic, checksummed).
+"""
+
+import argparse
+import math
+from pathlib import Path
+
+from mission.episode import (
+    Decision,
+    EpisodeConfig,
+    EpisodeResult,
+    Observation,
+    Outcome,
+    run_episode,
+)
+from mission.errors import MissionError
+from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+from mission.runs import run_inprocess, summarise
+from pfcbg.learner import Learner
+from pfcbg.persistence import load_learner, save_learner
+from pfcbg.registry import available_learners, make_learner
+from pfcbg.states import Task
+
+# Decision altitudes of the spec's default scenes (the door's is drawn per scene in
+# [0.8, 2.5] m in-process; over MAVSDK give the real one with --altitude).
+DEFAULT_ALT_M = {Task.WINDOW: 2.0, Task.DOOR: 1.5, Task.OBSTACLE: 1.5}
+
+
+def state_name(state: object) -> str:
+    return getattr(state, "name", str(state))
+
+
+def decision_line(episode: int, d: Decision, nxt: Observation) -> str:
+    return (
+        f"ep {episode:3d} dec {d.index + 1:2d}: {state_name(d.state):>5} -> {d.action.value:5}"
+        f" (r {d.reward.continuous:8.1f}) -> {state_name(nxt.state):>5}"
+        f"  t {nxt.time_s:6.1f} s{'' if d.settled else '  (not settled)'}"
+    )
+
+
+def outcome_line(episode: int, r: EpisodeResult) -> str:
+    why = f" ({r.crash_reason})" if r.crash_reason else ""
+    return (
+        f"ep {episode:3d} {r.learner}: {r.outcome.value.upper()}{why} after {r.decisions}"
+        f" decisions, flight {r.flight_time_s:.1f} s"
+    )
+
+
+def parser(task: Task) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        description=f"Fly the {task.value} task with a learner (PFC-BG by default).",
+    )
+    p.add_argument(
+        "--connect",
+        default="udpin://0.0.0.0:14540",
+        help="MAVSDK connection URL of the vehicle (default %(default)s)",
+    )
+    p.add_argument(
+        "--camera",
+        default=None,
+        help="camera stream URL (default: discovered via the MAVLink camera protocol)",
+    )
+    p.add_argument(
+        "--camera-latency-s",
+        type=float,
+        default=0.0,
+        help="a VideoCapture camera's delay, vehicle seconds",
+    )
+    p.add_argument("--learner", default="pfcbg", choices=available_learners())
+    p.add_argument("--episodes", type=int, default=1)
+    p.add_argument(
+        "--in-process",
+        action="store_true",
+        help="fly in-process in simulated time (the default scenes, no MAVSDK)",
+    )
+    p.add_argument(
+        "--seed", type=int, default=0, help="learner seed; in-process also the first scene seed"
+    )
+    p.add_argument(
+        "--altitude",
+        type=float,
+        default=None,
+        help=f"decision altitude over MAVSDK, m (default {DEFAULT_ALT_M[task]})",
+    )
+    p.add_argument("--max-decisions", type=int, default=60)
+    p.add_argument(
+        "--return-alt",
+        type=float,
+        default=6.5,
+        help="altitude to fly back to the start over the scene, m",
+    )
+    p.add_argument(
+        "--speed-factor",
+        type=float,
+        default=1.0,
+        help="the SITL's speed factor (only shortens wall-clock timeouts)",
+    )
+    p.add_argument("--load", type=Path, default=None, help="load the learner from this file")
+    p.add_argument(
+        "--save", type=Path, default=None, help="save the learner here after each episode"
+    )
+    p.add_argument("--quiet", action="store_true", help="outcomes only, no decision lines")
+    return p
+
+
+def _learner(task: Task, args: argparse.Namespace) -> Learner:
+    if args.load is not None:
+        return load_learner(args.load, name=args.learner, task=task)
+    return make_learner(args.learner, task=task, seed=args.seed)
+
+
+async def fly_task(task: Task, argv: list[str] | None = None) -> int:
+    """Parse ``argv``, fly, print; the process exit status (0: no crash and no error)."""
+    args = parser(task).parse_args(argv)
+    if args.episodes < 1:
+        print("--episodes must be at least 1")
+        return 2
+    learner = _learner(task, args)
+    crashed = False
+    try:
+        if args.in_process:
+            crashed = await _fly_in_process(task, learner, args)
+        else:
+            crashed = await _fly_mavsdk(task, learner, args)
+    except MissionError as exc:
+        print(f"mission error: {exc}")
+        return 1
+    return 1 if crashed else 0
+
+
+async def _fly_in_process(task: Task, learner: Learner, args: argparse.Namespace) -> bool:
+    current = {"episode": 1}
+
+    def on_decision(d: Decision, nxt: Observation) -> None:
+        if not args.quiet:
+            print(decision_line(current["episode"], d, nxt))
+
+    def on_episode(k: int, r: EpisodeResult) -> None:
+        print(outcome_line(k + 1, r))
+        current["episode"] = k + 2
+        if args.save is not None:
+            save_learner(learner, args.save)
+
+    seeds = range(args.seed, args.seed + args.episodes)
+    results = await run_inprocess(
+        task,
+        learner,
+        seeds,
+        max_decisions=args.max_decisions,
+        on_episode=on_episode,
+        on_decision=on_decision,
+    )
+    print(summarise(results).line())
+    return any(r.outcome is Outcome.CRASH for r in results)
+
+
+async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) -> bool:
+    if task is Task.OBSTACLE:
+        raise MissionError(
+            "the obstacle task needs a stereo camera: over MAVSDK only mono "
+            "streams exist here; fly it with --in-process"
+        )
+    if not (math.isfinite(args.speed_factor) and args.speed_factor > 0):
+        raise MissionError("--speed-factor must be positive")
+    alt_m = DEFAULT_ALT_M[task] if args.altitude is None else args.altitude
+    config = MavsdkConfig(
+        args.connect,
+        camera_url=args.camera,
+        camera_latency_s=args.camera_latency_s,
+        wall_per_vehicle_s=1.0 / args.speed_factor,
+        telemetry_hz=100.0 if args.speed_factor > 1.0 else 50.0,
+    )
+    episode_config = EpisodeConfig(task, alt_m, max_decisions=args.max_decisions)
+    results: list[EpisodeResult] = []
+    async with MavsdkPlatform(config) as platform:
+        print(f"connected to {args.connect}; camera {platform.camera_url}")
+        for k in range(1, args.episodes + 1):
+
+            def on_decision(d: Decision, nxt: Observation, k: int = k) -> None:
+                if not args.quiet:
+                    print(decision_line(k, d, nxt))
+
+            result = await run_episode(platform, learner, episode_config, on_decision)
+            results.append(result)
+            print(outcome_line(k, result))
+            if args.save is not None:
+                save_learner(learner, args.save)
+            if result.outcome is Outcome.CRASH:
+                print("crashed: the run stops here")
+                break
+            await platform.return_to_start(args.return_alt)
+    print(summarise(results).line())
+    return any(r.outcome is Outcome.CRASH for r in results)
+
+
+__all__ = ["EpisodeConfig", "decision_line", "fly_task", "outcome_line", "parser"]
