@@ -115,6 +115,9 @@ async def test_collision_crashes_disarms_and_refuses_arming() -> None:
         assert hb.system_status == mavlink.MAV_STATE_CRITICAL
         assert vehicle.snapshot.crashed
         assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == DENIED
+        # Mode requests after the crash are still answered; nothing breaks inside.
+        assert await monitor.command(176, (1, 4, 3), target_system=vehicle.sys_id) == ACCEPTED
+        assert vehicle.handler_errors == 0
 
 
 async def test_tilt_beyond_limit_is_a_crash() -> None:

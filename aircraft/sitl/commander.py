@@ -141,7 +141,11 @@ class Commander:
     def _apply(self, sp: Setpoint) -> None:
         if sp == self._setpoint:
             return
-        self.sim.set_setpoint(sp)
+        try:
+            self.sim.set_setpoint(sp)
+        except AircraftError as exc:  # e.g. refused after a crash: keep the commander going
+            log.warning("setpoint %r refused: %s", sp, exc)
+            return
         self._setpoint = sp
 
     def _pose(self) -> tuple[Ned, float]:
