@@ -1,78 +1,151 @@
-"""The demo flight: take off to 2 m, hover, fly a short velocity pattern, land.
+"""The window mission demo: PFC-BG flies a simulated M100 through a window.
 
-Runs the M100 model in the in-process lockstep simulator (JSBSim + the
-PX4-style controller) as fast as it can, printing a telemetry line about
-twice a second of simulated time.
+1. Over MAVSDK: starts a PX4-like SITL vehicle in this process (aircraft.sitl.SitlVehicle,
+   JSBSim M100, MAVLink on loopback UDP, the window scene's camera streamed as MJPEG and
+   discovered through the MAVLink camera protocol) at a speed factor of 5, connects
+   MAVSDK 4 to it and flies the window task with PFC-BG for a few episodes, printing
+   every decision; between episodes the vehicle flies back over the wall and lands at
+   the start.
+2. In-process, in simulated time: the same episode code over many seeded window scenes,
+   PFC-BG against Q-learning and actor-critic (both on the basic reward R_b, as in the
+   paper), and the hand-coded oracle for reference, printing success rate and
+   decisions per episode in blocks.
 
-Usage: .venv/bin/python scripts/demo.py [--seed N] [--wind-east-mps V]
+Stops everything it started; exit status 0 only if no episode crashed, nothing failed,
+and PFC-BG succeeded in at least 90 % of the in-process episodes.
+
+Usage: .venv/bin/python scripts/demo.py [--sitl-episodes N] [--episodes N] [--seed N]
 """
 
 import argparse
-import math
+import asyncio
+import logging
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # also from a bare checkout
 
-from aircraft.frames import Frd, Ned
-from aircraft.setpoints import Land, Setpoint, Takeoff, VelocityBody, VelocityNed
-from aircraft.simulator import SimConfig, Simulator, Wind
-from aircraft.state import VehicleState
+from aircraft.sitl.clients import free_udp_port
+from aircraft.sitl.scene_camera import SceneCameraConfig
+from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+from mission.episode import EpisodeConfig, EpisodeResult, Outcome, run_episode
+from mission.errors import MissionError
+from mission.fly import decision_line, outcome_line
+from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+from mission.runs import run_inprocess, summarise
+from pfcbg.registry import make_learner
+from pfcbg.states import Task
+from sim_camera.scene import default_scene_text, load_scene
 
-TELEMETRY_PERIOD_S = 0.5
-
-# (what, setpoint, how long to hold it in simulated seconds)
-PLAN: tuple[tuple[str, Setpoint, float], ...] = (
-    ("take off to 2 m", Takeoff(alt_m=2.0), 6.0),
-    ("hover", VelocityNed(Ned(0.0, 0.0, 0.0), yaw_rad=0.0), 3.0),
-    ("north 2 m/s", VelocityNed(Ned(2.0, 0.0, 0.0), yaw_rad=0.0), 3.0),
-    ("east 2 m/s, turn to face east", VelocityNed(Ned(0.0, 2.0, 0.0), yaw_rad=math.pi / 2), 3.0),
-    ("body forward 1.5 m/s, yaw 30 deg/s", VelocityBody(Frd(1.5, 0.0, 0.0), math.radians(30)), 4.0),
-    ("body right 1 m/s, climb 0.5 m/s", VelocityBody(Frd(0.0, 1.0, -0.5), 0.0), 2.0),
-    ("stop", VelocityNed(Ned(0.0, 0.0, 0.0), yaw_rad=math.pi / 2), 2.0),
-    ("land", Land(), 6.0),
-)
+SPEED_FACTOR = 5.0
+RETURN_ALT_M = 6.5  # over the 5 m wall
+BASELINES = ("pfcbg", "q-learning", "actor-critic", "oracle")  # the oracle: the reference
 
 
-def telemetry(s: VehicleState) -> str:
-    p, v, e, b = s.pos_ned_m, s.vel_ned_mps, s.euler_rad, s.battery
-    flags = ("armed " if s.armed else "disarmed ") + ("on ground" if s.on_ground else "airborne")
-    return (
-        f"t {s.time_s:5.1f} s | pos N {p.north:6.2f} E {p.east:6.2f} D {p.down:6.2f} m"
-        f" | vel N {v.north:5.2f} E {v.east:5.2f} D {v.down:5.2f} m/s"
-        f" | roll {math.degrees(e.roll):5.1f} pitch {math.degrees(e.pitch):5.1f}"
-        f" yaw {math.degrees(e.yaw):6.1f} deg"
-        f" | batt {b.voltage_v:5.2f} V {b.current_a:5.1f} A {100.0 * b.remaining_frac:5.1f} %"
-        f" | {flags}"
-    )
-
-
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--wind-east-mps", type=float, default=0.0, help="steady wind toward east")
-    args = ap.parse_args()
-    wall0 = time.perf_counter()
-    sim = Simulator(SimConfig())
-    state = sim.reset(seed=args.seed, wind=Wind(vel_ned_mps=Ned(0.0, args.wind_east_mps, 0.0)))
-    print(telemetry(state))
-    sim.arm()
-    for what, setpoint, hold_s in PLAN:
-        print(f"-- {what}")
-        sim.set_setpoint(setpoint)
-        for _ in range(round(hold_s / TELEMETRY_PERIOD_S)):
-            state = sim.step(TELEMETRY_PERIOD_S)
-            print(telemetry(state))
-    sim.disarm()
-    print(telemetry(sim.state))
+async def fly_over_mavsdk(episodes: int, seed: int, scene_dir: Path) -> list[EpisodeResult]:
+    scene_path = scene_dir / "window.toml"
+    scene_path.write_text(default_scene_text(Task.WINDOW), encoding="utf-8")
+    scene = load_scene(scene_path, seed=seed)
+    opening = scene.opening()
     print(
-        f"-- done: {state.time_s:.1f} s simulated in {time.perf_counter() - wall0:.2f} s wall,"
-        f" landed {'yes' if state.on_ground else 'NO'},"
-        f" {state.battery.used_mah:.0f} mAh used"
+        f"== 1. MAVSDK: SITL vehicle at x{SPEED_FACTOR:g}, window scene seed {seed}"
+        f" (window centre {opening.centre_east_m:+.2f} m east, {opening.centre_height_m:.2f} m"
+        f" high, 3.5 m ahead; decision altitude {scene.decision_alt_m} m)"
     )
-    sim.close()
+    api_port = free_udp_port()
+    sitl = SitlConfig(
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=SPEED_FACTOR,
+        seed=seed,
+        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
+    )
+    learner = make_learner("pfcbg", task=Task.WINDOW, seed=seed)
+    results: list[EpisodeResult] = []
+    async with SitlVehicle(sitl) as vehicle:
+        config = MavsdkConfig(
+            f"udpin://127.0.0.1:{api_port}",
+            telemetry_hz=100.0,
+            wall_per_vehicle_s=1.0 / SPEED_FACTOR,
+            bounds=scene.bounds,
+        )
+        async with MavsdkPlatform(config) as platform:
+            print(f"MAVSDK connected on udp port {api_port}; camera {platform.camera_url}")
+            for k in range(1, episodes + 1):
+                wall0 = time.perf_counter()
+                result = await run_episode(
+                    platform,
+                    learner,
+                    EpisodeConfig(Task.WINDOW, scene.decision_alt_m),
+                    on_decision=lambda d, nxt, k=k: print(decision_line(k, d, nxt)),
+                )
+                results.append(result)
+                pos = vehicle.snapshot.state.pos_ned_m
+                print(
+                    f"{outcome_line(k, result)}; {time.perf_counter() - wall0:.1f} s wall;"
+                    f" vehicle at N {pos.north:.2f} E {pos.east:.2f} m"
+                )
+                if result.outcome is Outcome.CRASH:
+                    break
+                await platform.return_to_start(RETURN_ALT_M)
+                print(f"   back at the start and landed ({time.perf_counter() - wall0:.1f} s wall)")
+    print(summarise(results).line())
+    return results
+
+
+async def compare_in_process(
+    episodes: int, seed: int, block: int
+) -> dict[str, list[EpisodeResult]]:
+    print(
+        f"\n== 2. In-process, simulated time: {episodes} window scenes (seeds {seed}.."
+        f"{seed + episodes - 1}), each learner from scratch, learning across the run"
+    )
+    runs: dict[str, list[EpisodeResult]] = {}
+    for name in BASELINES:
+        learner = make_learner(name, task=Task.WINDOW, seed=seed)
+        wall0 = time.perf_counter()
+        results = await run_inprocess(Task.WINDOW, learner, range(seed, seed + episodes))
+        wall_s = time.perf_counter() - wall0
+        runs[name] = results
+        blocks = []
+        for b in range(0, episodes, block):
+            s = summarise(results[b : b + block])
+            blocks.append(f"{s.success_rate:4.2f} / {s.mean_decisions:4.1f}")
+        print(
+            f"{name:13s} success / decisions per episode, blocks of {block}: " + " | ".join(blocks)
+        )
+        print(f"{'':13s} all: {summarise(results).line()}; {episodes / wall_s:.1f} episodes/s")
+    return runs
+
+
+async def run() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sitl-episodes", type=int, default=3)
+    ap.add_argument("--episodes", type=int, default=40, help="in-process episodes per learner")
+    ap.add_argument("--block", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=2)
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.WARNING)
+    wall0 = time.perf_counter()
+    import tempfile
+
+    try:
+        with tempfile.TemporaryDirectory(prefix="pfcbg-demo-") as tmp:
+            async with asyncio.timeout(60.0 * args.sitl_episodes + 60.0):
+                sitl_results = await fly_over_mavsdk(args.sitl_episodes, args.seed, Path(tmp))
+        runs = await compare_in_process(args.episodes, args.seed, args.block)
+    except (MissionError, TimeoutError) as exc:
+        print(f"demo failed: {exc!r}")
+        return 1
+    pfcbg = summarise(runs["pfcbg"])
+    ok = (
+        len(sitl_results) == args.sitl_episodes
+        and not any(r.outcome is Outcome.CRASH for r in sitl_results)
+        and pfcbg.success_rate >= 0.9
+    )
+    print(f"\n-- demo {'done' if ok else 'FAILED'} in {time.perf_counter() - wall0:.0f} s wall")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(asyncio.run(run()))
