@@ -15,6 +15,7 @@ from typing import Any
 
 import pytest
 from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.camera import CameraAsync
 from mavsdk.asyncio.plugins.offboard import (
     OffboardAsync,
     OffboardError,
@@ -28,6 +29,7 @@ from mavsdk.asyncio.plugins.telemetry import LandedState, TelemetryAsync
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.frames import Ned
+from aircraft.sitl.camera_component import CameraConfig
 from aircraft.sitl.clients import (
     GcsMonitor,
     first_match,
@@ -309,3 +311,15 @@ async def test_flight_at_speed_factor_takes_a_fraction_of_wall_time(speed: float
             assert 3.0 < ratio < 6.0, ratio
         else:
             assert 5.0 < ratio < 24.0, ratio
+
+
+async def test_mavsdk_camera_sees_the_camera_and_its_stream_uri() -> None:
+    uri = "rtsp://127.0.0.1:8554/fpv"
+    async with sitl(13, camera=CameraConfig(uri, (640, 480), 30.0, 90.0)) as (_, system, _, _):
+        camera = CameraAsync(system)
+        cameras = await first_match(camera.subscribe_camera_list(), lambda c: c.cameras, 10)
+        assert [(c.component_id, c.model_name) for c in cameras.cameras] == [(100, "sim_camera")]
+        info = await first_match(camera.subscribe_video_stream_info(), lambda _: True, 15)
+        assert info.component_id == 100
+        assert info.video_stream_info.settings.uri == uri
+        assert info.video_stream_info.settings.horizontal_resolution_pix == 640

@@ -18,12 +18,17 @@ CAMERA_COMPONENT_ID = mavlink.MAV_COMP_ID_CAMERA
 
 CAMERA_INFORMATION = 259
 CAMERA_SETTINGS = 260
+STORAGE_INFORMATION = 261
+CAMERA_CAPTURE_STATUS = 262
 VIDEO_STREAM_INFORMATION = 269
 VIDEO_STREAM_STATUS = 270
 
 CMD_REQUEST_MESSAGE = 512
 CMD_REQUEST_CAMERA_INFORMATION = 521
 CMD_REQUEST_CAMERA_SETTINGS = 522
+CMD_REQUEST_STORAGE_INFORMATION = 525
+CMD_REQUEST_CAMERA_CAPTURE_STATUS = 527
+CMD_SET_CAMERA_MODE = 530
 CMD_REQUEST_VIDEO_STREAM_INFORMATION = 2504
 CMD_REQUEST_VIDEO_STREAM_STATUS = 2505
 
@@ -127,6 +132,8 @@ class CameraComponent:
             wanted = {
                 CMD_REQUEST_CAMERA_INFORMATION: CAMERA_INFORMATION,
                 CMD_REQUEST_CAMERA_SETTINGS: CAMERA_SETTINGS,
+                CMD_REQUEST_STORAGE_INFORMATION: STORAGE_INFORMATION,
+                CMD_REQUEST_CAMERA_CAPTURE_STATUS: CAMERA_CAPTURE_STATUS,
                 CMD_REQUEST_VIDEO_STREAM_INFORMATION: VIDEO_STREAM_INFORMATION,
                 CMD_REQUEST_VIDEO_STREAM_STATUS: VIDEO_STREAM_STATUS,
             }.get(command, -1)
@@ -138,10 +145,40 @@ class CameraComponent:
                     time_boot_ms, mavlink.CAMERA_MODE_VIDEO, math.nan, math.nan, 0
                 )
             ]
+        if command == CMD_SET_CAMERA_MODE:
+            return mavlink.MAV_RESULT_ACCEPTED, []  # one mode (video) only: nothing to change
+        if wanted == STORAGE_INFORMATION:
+            return mavlink.MAV_RESULT_ACCEPTED, [
+                mavlink.MAVLink_storage_information_message(
+                    time_boot_ms,
+                    1,
+                    0,
+                    mavlink.STORAGE_STATUS_NOT_SUPPORTED,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0,
+                    b"",
+                    0,
+                )
+            ]
+        if wanted == CAMERA_CAPTURE_STATUS:
+            return mavlink.MAV_RESULT_ACCEPTED, [
+                mavlink.MAVLink_camera_capture_status_message(
+                    time_boot_ms, 0, 0, 0.0, 0, math.nan, 0, 0
+                )
+            ]
         if wanted == VIDEO_STREAM_INFORMATION:
             return mavlink.MAV_RESULT_ACCEPTED, [self.video_stream_information()]
         if wanted == VIDEO_STREAM_STATUS:
-            return mavlink.MAV_RESULT_ACCEPTED, [self.video_stream_status()]
+            # The information rides along: MAVSDK 4 polls the status but never asks for
+            # the information itself (seen on the wire), so this is how it learns the URI.
+            return mavlink.MAV_RESULT_ACCEPTED, [
+                self.video_stream_status(),
+                self.video_stream_information(),
+            ]
         return mavlink.MAV_RESULT_UNSUPPORTED, []
 
     def camera_information(self, time_boot_ms: int) -> mavlink.MAVLink_camera_information_message:
