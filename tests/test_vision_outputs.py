@@ -180,3 +180,40 @@ def test_boundary_set_aside() -> None:
     assert not near_state_boundary(Task.WINDOW, ImageMeasures(640, 480, None))
     with pytest.raises(VisionError):
         near_state_boundary(Task.OBSTACLE, m(0, 0, 10, 10))
+
+
+def _random_scene_image(rng: np.random.Generator) -> np.ndarray:
+    """Noise, flat colours and random target-coloured rectangles and lines: nothing to rely on."""
+    kind = rng.integers(4)
+    if kind == 0:
+        return rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)
+    img = np.empty((480, 640, 3), np.uint8)
+    img[:] = rng.integers(0, 256, 3)
+    for _ in range(int(rng.integers(1, 12))):
+        colour = [GREEN_BGR, MAGENTA_BGR, tuple(int(c) for c in rng.integers(0, 256, 3))][
+            int(rng.integers(3))
+        ]
+        p0 = (int(rng.integers(-100, 740)), int(rng.integers(-100, 580)))
+        p1 = (int(rng.integers(-100, 740)), int(rng.integers(-100, 580)))
+        if kind == 1:
+            cv2.rectangle(img, p0, p1, colour, int(rng.choice([-1, 1, 5, 30])))
+        else:
+            cv2.line(img, p0, p1, colour, int(rng.integers(1, 40)))
+    return img
+
+
+def test_any_image_gives_a_valid_result_never_a_crash() -> None:
+    rng = np.random.default_rng(123)
+    calibration = StereoCalibration(554.26, 0.15)
+    for _ in range(40):
+        left = _random_scene_image(rng)
+        right = np.roll(left, -int(rng.integers(0, 40)), axis=1) if rng.random() < 0.5 else left
+        for result in (
+            recognise_window(left),
+            recognise_door(left),
+            recognise_obstacle(left, np.ascontiguousarray(right), calibration),
+        ):
+            m = result.image_measures  # ImageMeasures validates its box on construction
+            assert result.found == m.found
+            if m.found:
+                assert 0.0 <= m.w_px <= 640.0 and 0.0 <= m.h_px <= 480.0

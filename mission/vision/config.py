@@ -203,6 +203,7 @@ class ObstacleConfig:
     floor_seed: int = 0
     blob_min_px: int = 300
     edge_refine_px: int = 10
+    foot_reach_px: int = 40  # the bottom edge is searched this far above and below the blob's
     vehicle_half_width_m: float = 0.5  # the spec's 1.0 m collision box
 
     def __post_init__(self) -> None:

@@ -7,9 +7,9 @@ mission.vision.floor), its largest blob after an opening. The blob's box is
 scaled back to full resolution; its left and right edges are snapped, row by
 row, to the strongest grey step of the left image (the disparity map widens
 objects, see _refine_sides) and a straight line is fitted through them. Its
-bottom is extended to the row where it meets the floor plane (the floor band
-removes a few rows of the object's foot) and snapped to a horizontal edge the
-same way. The flight corridor is the spec's band at the blob's median depth;
+bottom is extended to the row where it meets the floor plane (the floor band removes a
+few rows of the object's foot) and snapped to a horizontal edge the same way,
+within ``foot_reach_px``. The flight corridor is the spec's band at the blob's median depth;
 left / right / clear follows pfcbg.states.classify_obstacle.
 """
 
@@ -219,23 +219,31 @@ def _refine_sides(
     return x0, x1
 
 
-def _refine_foot(grey: np.ndarray, box: tuple[float, float, float], reach_px: int) -> float:
+def _refine_foot(grey: np.ndarray, box: tuple[float, float, float, float], reach_px: int) -> float:
     """The blob's bottom, snapped to the strongest horizontal grey edge within ``reach_px``.
 
     The same edge search as the sides, on the transposed image, over the middle
-    60 % of the blob's columns; the fitted line is evaluated at both ends.
+    60 % of the blob's columns, with 4-row means; the fitted line is evaluated at
+    both ends. The reach is wide because the blob's bottom is uncertain both ways:
+    the floor band can cut the object's foot short, and a floor plane that was
+    not found leaves floor in the blob down to the image's bottom. When no edge
+    is found and the image's bottom is within reach, the object goes on out of view.
     """
-    x0, x1, y1 = box
+    x0, x1, y0, y1 = box
     h_px, w_px = grey.shape
     c0, c1 = int(x0 + 0.2 * (x1 - x0)), int(x1 - 0.2 * (x1 - x0))
     cols = np.arange(max(c0, 0), min(c1, w_px), 2)
-    if len(cols) < 5:
+    lo = max(-reach_px, round(y0) + _FOOT_BAND_PX - round(y1))  # not above the blob's top
+    hi = min(reach_px, h_px - _FOOT_BAND_PX - round(y1))
+    if len(cols) < 5 or lo > hi:
         return y1
     guess = np.full(len(cols), round(y1))
-    line = _edge_line(np.ascontiguousarray(grey.T), cols, guess, -reach_px, reach_px, _FOOT_BAND_PX)
+    line = _edge_line(np.ascontiguousarray(grey.T), cols, guess, lo, hi, _FOOT_BAND_PX)
     if line is None:
-        return y1
-    return min(float(h_px), max(line[0] * (x + 0.5) + line[1] for x in (x0, x1)))
+        # no edge between the object and what is below it: it goes on out of view
+        return float(h_px) if h_px - y1 <= reach_px else y1
+    foot = max(line[0] * (x + 0.5) + line[1] for x in (x0, x1))
+    return min(float(h_px), max(y0, foot))
 
 
 def _no_obstacle(w_px: int, h_px: int) -> ObstacleMeasures:
@@ -267,9 +275,11 @@ def _blob_measures(
         y_foot = (blob_disp_px - plane.a * xc - plane.c) / plane.b
         if y1 <= y_foot <= y1 + config.floor_band_px / plane.b + 2 * s:
             y1 = min(float(h_px), y_foot)
-    if config.edge_refine_px > 0 and y1 < h_px - 1:
-        y1 = _refine_foot(left_grey, (x0, x1, y1), config.edge_refine_px)
-    x0, x1 = min(x0, x1), max(x0, x1)
+    if config.foot_reach_px > 0:
+        y1 = _refine_foot(left_grey, (x0, x1, y0, y1), config.foot_reach_px)
+    # the refinements only move edges to image features; keep the box a box whatever they did
+    x0, x1 = (float(np.clip(v, 0.0, w_px)) for v in sorted((x0, x1)))
+    y0, y1 = (float(np.clip(v, 0.0, h_px)) for v in sorted((y0, y1)))
     lo, hi = corridor_band_px(w_px, calibration.fx_px, depth_m, config.vehicle_half_width_m)
     bbox = BoundingBox(x0, y0, x1, y1)
     return ObstacleMeasures(ImageMeasures(w_px, h_px, bbox), depth_m, lo, hi)
