@@ -384,3 +384,19 @@ async def test_slow_motion_keeps_mavlink_on_the_wall_clock() -> None:
         assert len(monitor.heartbeats) - beats >= 2  # still about 1 Hz of wall time
         # time_boot_ms is simulated time.
         assert attitude.time_boot_ms / 1000 == pytest.approx(vehicle.snapshot.state.time_s, abs=0.5)
+
+
+async def test_a_taken_port_is_a_clear_error_and_leaves_nothing_running() -> None:
+    import socket
+
+    from aircraft.sitl.errors import SitlConfigError
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", 0))
+        port = taken.getsockname()[1]
+        vehicle = SitlVehicle(SitlConfig(instance=29, ports=SitlPorts(port, 0, 0, 0)))
+        with pytest.raises(SitlConfigError, match="cannot bind"):
+            await vehicle.start()
+        assert not vehicle.runner.alive
+    with pytest.raises(SitlConfigError):
+        SitlConfig(speed_factor=0.0)

@@ -33,7 +33,6 @@ from aircraft.sitl.camera_component import CAMERA_COMPONENT_ID, CameraComponent,
 from aircraft.sitl.commander import (
     Commander,
     Event,
-    LandedState,
     MavResult,
     Severity,
     StatusEvent,
@@ -232,6 +231,9 @@ class SitlVehicle:
             await self._shutdown_physics()
             for link in self._links:
                 link.close()
+            self._links.clear()
+            if self.scene_camera is not None:
+                await self.scene_camera.stop()
             raise
         self._main_task = asyncio.create_task(self._main(), name=f"sitl-{self.sys_id}")
         log.info(
@@ -933,7 +935,3 @@ class SitlVehicle:
         "PARAM_SET": _handle_param_set,
         "MISSION_REQUEST_LIST": _handle_mission_request_list,
     }
-
-
-def landed(snapshot: Snapshot | None) -> bool:
-    return snapshot is not None and snapshot.landed_state == LandedState.ON_GROUND
