@@ -53,7 +53,10 @@ class InProcessConfig:
     camera: PinholeCamera = field(default_factory=PinholeCamera)  # spec: 640x480, 60 deg
     stereo_baseline_m: float = 0.15
     step: StepConfig = DEFAULT_STEP
-    check_period_s: float = 0.02  # collision, bounds and settle checks (simulated time)
+    check_period_s: float = 0.02  # collision and bounds checks during a step (simulated time)
+    # ... and during holds, the takeoff, the forward move and the landing, where the
+    # checks cost more than the physics they watch (a state and a collision test each)
+    hold_check_period_s: float = 0.04
     takeoff_timeout_s: float = 20.0
     land_timeout_s: float = 20.0
     crash_tilt_deg: float = 60.0  # PX4's FD_FAIL_R / FD_FAIL_P
@@ -66,15 +69,24 @@ class InProcessConfig:
             raise MissionConfigError("InProcessConfig.camera must be a sim_camera PinholeCamera")
         if not isinstance(self.step, StepConfig):
             raise MissionConfigError("InProcessConfig.step must be a StepConfig")
-        for name in ("stereo_baseline_m", "check_period_s", "takeoff_timeout_s", "land_timeout_s"):
+        for name in (
+            "stereo_baseline_m",
+            "check_period_s",
+            "hold_check_period_s",
+            "takeoff_timeout_s",
+            "land_timeout_s",
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
                 raise MissionConfigError(f"InProcessConfig.{name} must be positive, got {v!r}")
         if not 0.0 < self.crash_tilt_deg < 90.0:
             raise MissionConfigError("InProcessConfig.crash_tilt_deg must be in (0, 90)")
-        period_steps = self.check_period_s * self.sim.physics_hz
-        if abs(period_steps - round(period_steps)) > 1e-6:
-            raise MissionConfigError("check_period_s must be a whole number of physics steps")
+        for name in ("check_period_s", "hold_check_period_s"):
+            period_steps = getattr(self, name) * self.sim.physics_hz
+            if abs(period_steps - round(period_steps)) > 1e-6:
+                raise MissionConfigError(f"{name} must be a whole number of physics steps")
+        if self.hold_check_period_s > 0.1:
+            raise MissionConfigError("hold_check_period_s above 0.1 s misses collisions")
 
 
 def _speed_mps(s: VehicleState) -> float:
@@ -105,6 +117,7 @@ class InProcessPlatform:
         self._rig = StereoRig(self.config.camera, self.config.stereo_baseline_m)
         self._calibration = StereoCalibration(self._rig.fx_px, self._rig.baseline_m)
         self._period_s = self.config.check_period_s
+        self._hold_period_s = self.config.hold_check_period_s
         self._tilt_max_rad = math.radians(self.config.crash_tilt_deg)
         self._scene: Scene | None = None
         self._renderer: Renderer | None = None
@@ -156,7 +169,7 @@ class InProcessPlatform:
         calm_since = None
         t_end = sim.time_s + self.config.takeoff_timeout_s
         while sim.time_s < t_end:
-            s = self._advance(self._period_s)
+            s = self._advance(self._hold_period_s)
             if self._stopped():
                 return self._status()
             near = abs(-s.pos_ned_m.down - alt_m) <= 0.05
@@ -228,7 +241,7 @@ class InProcessPlatform:
         while sim.time_s < t_end:
             target, arrived = forward_carrot(start, yaw, distance_m, s.pos_ned_m, lead_m)
             sim.set_setpoint(PositionNed(target, yaw))
-            s = self._advance(self._period_s)
+            s = self._advance(self._hold_period_s)
             if self._stopped():
                 return self._status()
             if arrived and _speed_mps(s) < 2.0 * step.settle_speed_mps:
@@ -245,7 +258,7 @@ class InProcessPlatform:
         sim.set_setpoint(Land())
         t_end = sim.time_s + self.config.land_timeout_s
         while sim.time_s < t_end:
-            s = self._advance(self._period_s)
+            s = self._advance(self._hold_period_s)
             if (s.on_ground and abs(s.vel_ned_mps.down) < 0.05) or self._crash_reason:
                 sim.disarm()
                 return self._status()
@@ -287,7 +300,7 @@ class InProcessPlatform:
         t0 = sim.time_s
         calm_since = None
         while sim.time_s - t0 < step.settle_timeout_s - 1e-9:
-            s = self._advance(self._period_s)
+            s = self._advance(self._hold_period_s)
             if self._stopped():
                 return False
             if sim.time_s - t0 >= step.settle_min_s - 1e-9 and self._calm(s, step):

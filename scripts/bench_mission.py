@@ -1,0 +1,155 @@
+"""Benchmark of the mission layer: in-process episodes per second, and MAVSDK episode wall time.
+
+In-process (simulated time, one core): for each task, N seeded default scenes flown by
+the oracle and by PFC-BG (learning across the run); prints episodes/s, decisions/s,
+simulated seconds per wall second, and where the wall time went (physics: take_off,
+act, fly_forward; rendering: frame; the rest: vision, reward, learner, loop).
+
+With --mavsdk: one window episode with the oracle over MAVSDK against an in-process SITL
+vehicle at each given speed factor (its wall time, connect included and not).
+
+Usage: .venv/bin/python scripts/bench_mission.py [--episodes 50] [--mavsdk 5 10]
+"""
+
+import argparse
+import asyncio
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # also from a bare checkout
+
+import cv2
+
+from mission.episode import EpisodeConfig, EpisodeResult, run_episode
+from mission.inprocess import InProcessPlatform
+from mission.runs import summarise
+from pfcbg.registry import make_learner
+from pfcbg.states import Task
+from sim_camera.scene import default_scene, load_scene
+
+PHYSICS = ("take_off", "act", "fly_forward", "land")
+WINDOW_SCENE = Path(__file__).resolve().parent.parent / "sim_camera" / "scenes" / "window.toml"
+
+
+class TimedPlatform:
+    """Forwards to a platform and adds up the wall time spent in each of its coroutines."""
+
+    def __init__(self, inner: InProcessPlatform) -> None:
+        self.inner = inner
+        self.in_simulated_time = True
+        self.seconds: dict[str, float] = defaultdict(float)
+
+    @property
+    def stereo_calibration(self):
+        return self.inner.stereo_calibration
+
+    def __getattr__(self, name: str):
+        fn = getattr(self.inner, name)
+
+        async def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return await fn(*args, **kwargs)
+            finally:
+                self.seconds[name] += time.perf_counter() - t0
+
+        return timed
+
+
+async def bench_task(task: Task, learner_name: str, episodes: int) -> None:
+    learner = make_learner(learner_name, task=task, seed=0)
+    platform = InProcessPlatform(default_scene(task, seed=0))
+    timed = TimedPlatform(platform)
+    results: list[EpisodeResult] = []
+    reset_s = 0.0
+    wall0 = time.perf_counter()
+    for seed in range(episodes):
+        scene = default_scene(task, seed=seed)
+        t0 = time.perf_counter()
+        platform.reset(scene, seed=seed)
+        reset_s += time.perf_counter() - t0
+        config = EpisodeConfig(task, scene.decision_alt_m)
+        results.append(await run_episode(timed, learner, config))
+    wall_s = time.perf_counter() - wall0
+    platform.close()
+    s = summarise(results)
+    decisions = sum(r.decisions for r in results)
+    sim_s = sum(r.flight_time_s for r in results)
+    physics_s = sum(timed.seconds[k] for k in PHYSICS)
+    render_s = timed.seconds["frame"]
+    rest_s = wall_s - physics_s - render_s - reset_s
+    print(
+        f"{task.value:8s} {learner_name:7s} {episodes / wall_s:6.2f} ep/s {decisions / wall_s:7.1f}"
+        f" decisions/s {sim_s / wall_s:6.0f}x real time | success {s.success_rate:.2f},"
+        f" {s.mean_decisions:4.1f} decisions/ep | wall: physics {physics_s / wall_s:4.0%},"
+        f" render {render_s / wall_s:4.0%}, reset {reset_s / wall_s:4.0%},"
+        f" vision+learner+loop {rest_s / wall_s:4.0%}"
+    )
+
+
+async def bench_mavsdk(speed: float, seed: int = 2) -> None:
+    from aircraft.sitl.clients import free_udp_port
+    from aircraft.sitl.scene_camera import SceneCameraConfig
+    from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+    from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+
+    scene_path = WINDOW_SCENE
+    scene = load_scene(scene_path, seed=seed)
+    api_port = free_udp_port()
+    cfg = SitlConfig(
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=speed,
+        seed=seed,
+        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
+    )
+    wall0 = time.perf_counter()
+    async with asyncio.timeout(300), SitlVehicle(cfg) as vehicle:
+        mc = MavsdkConfig(
+            f"udpin://127.0.0.1:{api_port}",
+            telemetry_hz=100.0,
+            wall_per_vehicle_s=1.0 / speed,
+            bounds=scene.bounds,
+        )
+        async with MavsdkPlatform(mc) as platform:
+            connected_s = time.perf_counter() - wall0
+            t0 = time.perf_counter()
+            oracle = make_learner("oracle", task=Task.WINDOW, seed=0)
+            r = await run_episode(
+                platform, oracle, EpisodeConfig(Task.WINDOW, scene.decision_alt_m)
+            )
+            episode_s = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            await platform.return_to_start(6.5)
+            return_s = time.perf_counter() - t1
+        frames = vehicle.scene_camera.frames_published if vehicle.scene_camera else 0
+    print(
+        f"MAVSDK x{speed:<4g} window seed {seed}: {r.outcome.value}, {r.decisions} decisions,"
+        f" flight {r.flight_time_s:.1f} s simulated in {episode_s:.1f} s wall"
+        f" (x{r.flight_time_s / episode_s:.1f}); connect {connected_s:.2f} s; return and land"
+        f" {return_s:.1f} s; camera frames published {frames}"
+    )
+
+
+async def run() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--tasks", nargs="*", default=[t.value for t in Task])
+    ap.add_argument("--learners", nargs="*", default=["oracle", "pfcbg"])
+    ap.add_argument("--mavsdk", nargs="*", type=float, default=[], help="speed factors")
+    args = ap.parse_args()
+    cv2.setNumThreads(1)
+    print(
+        f"in-process, {args.episodes} episodes per row, default scenes seeds 0..{args.episodes - 1}"
+    )
+    for task_name in args.tasks:
+        for name in args.learners:
+            await bench_task(Task(task_name), name, args.episodes)
+    for speed in args.mavsdk:
+        await bench_mavsdk(speed)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(asyncio.run(run()))
