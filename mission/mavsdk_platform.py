@@ -76,9 +76,11 @@ class MavsdkConfig:
                 f"connect_url must look like udpin://0.0.0.0:14540, got {self.connect_url!r}"
             )
         if self.camera_url is not None and (
-            not isinstance(self.camera_url, str) or "://" not in self.camera_url
+            not isinstance(self.camera_url, str) or not self.camera_url.strip()
         ):
-            raise MissionConfigError(f"camera_url must be a URL, got {self.camera_url!r}")
+            raise MissionConfigError(
+                f"camera_url must be a URL or a device, got {self.camera_url!r}"
+            )
         for name in (
             "telemetry_hz",
             "connect_timeout_s",
