@@ -208,32 +208,22 @@ class SitlVehicle:
             speed_factor=cfg.speed_factor,
             teardown=self._physics_teardown,
         )
-        if cfg.scene_path is not None or cfg.scene_camera is not None:
-            await self._start_scene_camera()
         try:
+            if cfg.scene_path is not None or cfg.scene_camera is not None:
+                await self._start_scene_camera()
             await asyncio.to_thread(self._runner.start)
-        except SitlConfigError:
-            if self.scene_camera is not None:
-                await self.scene_camera.stop()
-            raise
-        ports = cfg.resolved_ports
-        link_configs = [
-            LinkConfig("api", cfg.bind_host, ports.api_bind, cfg.remote_host, ports.api_remote),
-            LinkConfig("gcs", cfg.bind_host, ports.gcs_bind, cfg.remote_host, ports.gcs_remote),
-        ]
-        try:
+            ports = cfg.resolved_ports
+            link_configs = [
+                LinkConfig("api", cfg.bind_host, ports.api_bind, cfg.remote_host, ports.api_remote),
+                LinkConfig("gcs", cfg.bind_host, ports.gcs_bind, cfg.remote_host, ports.gcs_remote),
+            ]
             for lc in link_configs:
                 link = UdpLink(lc, self._on_message)
                 await link.start()
                 self._links.append(link)
                 self._schedules[id(link)] = StreamSchedule(cfg.rates_hz)
-        except SitlConfigError:
-            await self._shutdown_physics()
-            for link in self._links:
-                link.close()
-            self._links.clear()
-            if self.scene_camera is not None:
-                await self.scene_camera.stop()
+        except BaseException:
+            await self._undo_start()
             raise
         self._main_task = asyncio.create_task(self._main(), name=f"sitl-{self.sys_id}")
         log.info(
@@ -245,6 +235,17 @@ class SitlVehicle:
             ports.gcs_remote,
             cfg.speed_factor,
         )
+
+    async def _undo_start(self) -> None:
+        """Stop whatever a failed start() had started (idempotent pieces only)."""
+        await self._shutdown_physics()
+        for link in self._links:
+            link.close()
+        self._links.clear()
+        if self.scene_camera is not None:
+            await self.scene_camera.stop()
+        if self._tlog is not None:
+            self._tlog.close()
 
     async def _start_scene_camera(self) -> None:
         cfg = self.config
@@ -457,7 +458,11 @@ class SitlVehicle:
     async def _heartbeat_loop(self) -> None:
         assert self._heartbeat_now is not None
         while True:
-            self._send_heartbeats()
+            try:
+                self._send_heartbeats()
+            except Exception:  # never let one bad heartbeat stop them all
+                self.handler_errors += 1
+                log.exception("sending heartbeats failed")
             self._heartbeat_now.clear()
             with contextlib.suppress(TimeoutError):
                 async with asyncio.timeout(1.0):
@@ -492,6 +497,7 @@ class SitlVehicle:
         assert self._acks is not None
         while True:
             fut, link, addr, msg, command = await self._acks.get()
+            result: MavResult
             try:
                 async with asyncio.timeout(COMMAND_TIMEOUT_S):
                     result = await asyncio.wrap_future(fut)
@@ -503,7 +509,11 @@ class SitlVehicle:
                 self.handler_errors += 1
                 log.exception("command %d failed", command)
                 result = MavResult.FAILED
-            self._ack(link, addr, msg, command, result)
+            try:
+                self._ack(link, addr, msg, command, result)
+            except Exception:
+                self.handler_errors += 1
+                log.exception("acking command %d failed", command)
 
     # ----- loop: sending -------------------------------------------------------------------
 
