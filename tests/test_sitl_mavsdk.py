@@ -163,6 +163,14 @@ async def test_offboard_velocity_ned_and_body_then_hold() -> None:
         n1, e1, d1 = await ned_position(telemetry)
         assert 7.0 < e1 - e0 < 10.5
         assert abs(n1 - n0) < 1.0 and abs(d1 - d0) < 0.5
+        # Still flying forward: ODOMETRY and HIGHRES_IMU on request (MAVSDK set_rate_*).
+        await telemetry.set_rate_odometry(10.0)
+        odometry = await first_match(telemetry.subscribe_odometry(), lambda _: True, 5)
+        assert odometry.velocity_body.x_m_s == pytest.approx(2.0, abs=0.3)  # forward
+        assert abs(odometry.velocity_body.y_m_s) < 0.3
+        await telemetry.set_rate_imu(10.0)
+        imu = await first_match(telemetry.subscribe_imu(), lambda _: True, 5)
+        assert imu.acceleration_frd.down_m_s2 == pytest.approx(-9.8, abs=0.8)  # specific force
 
         # Stop: PX4 holds where it is.
         await offboard.stop()

@@ -36,6 +36,10 @@ ATTITUDE_QUATERNION = 31
 LOCAL_POSITION_NED = 32
 GLOBAL_POSITION_INT = 33
 VFR_HUD = 74
+HIGHRES_IMU = 105
+ALTITUDE = 141
+SCALED_PRESSURE = 29
+ODOMETRY = 331
 BATTERY_STATUS = 147
 AUTOPILOT_VERSION = 148
 HOME_POSITION = 242
@@ -120,6 +124,10 @@ class MessageFactory:
             AUTOPILOT_VERSION: self.autopilot_version,
             HOME_POSITION: self.home_position,
             EXTENDED_SYS_STATE: self.extended_sys_state,
+            ODOMETRY: self.odometry,
+            ALTITUDE: self.altitude,
+            HIGHRES_IMU: self.highres_imu,
+            SCALED_PRESSURE: self.scaled_pressure,
         }
 
     def can_build(self, msg_id: int) -> bool:
@@ -304,10 +312,85 @@ class MessageFactory:
             int(snap.state.time_s * 1e6),
         )
 
+    def odometry(self, snap: Snapshot) -> mavlink.MAVLink_odometry_message:
+        """Pose in LOCAL_NED, velocity and rates in the body frame (BODY_FRD), as PX4."""
+        s = snap.state
+        vel_frd = _rotate_ned_to_body(s.quat_wxyz, tuple(s.vel_ned_mps))
+        return mavlink.MAVLink_odometry_message(
+            int(s.time_s * 1e6),
+            mavlink.MAV_FRAME_LOCAL_NED,
+            mavlink.MAV_FRAME_BODY_FRD,
+            *s.pos_ned_m,
+            list(s.quat_wxyz),
+            *vel_frd,
+            *s.rate_frd_radps,
+            [math.nan] + [0.0] * 20,  # covariance unknown (first element NaN)
+            [math.nan] + [0.0] * 20,
+            0,
+            mavlink.MAV_ESTIMATOR_TYPE_NAIVE,
+            100,
+        )
+
+    def altitude(self, snap: Snapshot) -> mavlink.MAVLink_altitude_message:
+        s = snap.state
+        amsl_m = self.local.home.alt_amsl_m - s.pos_ned_m.down
+        height_m = -s.pos_ned_m.down
+        return mavlink.MAVLink_altitude_message(
+            int(s.time_s * 1e6), amsl_m, amsl_m, height_m, height_m, height_m, height_m
+        )
+
+    def highres_imu(self, snap: Snapshot) -> mavlink.MAVLink_highres_imu_message:
+        """Accelerometer (specific force), gyro, magnetometer (the Earth's field turned into
+        the body frame) and barometer (ISA) from the true state: noise-free."""
+        s = snap.state
+        mag = _rotate_ned_to_body(s.quat_wxyz, EARTH_FIELD_NED_GAUSS)
+        amsl_m = self.local.home.alt_amsl_m - s.pos_ned_m.down
+        return mavlink.MAVLink_highres_imu_message(
+            int(s.time_s * 1e6),
+            *s.accel_frd_mps2,
+            *s.rate_frd_radps,
+            *mag,
+            isa_pressure_hpa(amsl_m),
+            0.0,
+            amsl_m,
+            20.0,
+            0x1FFF,
+            0,
+        )
+
+    def scaled_pressure(self, snap: Snapshot) -> mavlink.MAVLink_scaled_pressure_message:
+        amsl_m = self.local.home.alt_amsl_m - snap.state.pos_ned_m.down
+        return mavlink.MAVLink_scaled_pressure_message(
+            time_boot_ms(snap), isa_pressure_hpa(amsl_m), 0.0, 2000, 0
+        )
+
     def extended_sys_state(self, snap: Snapshot) -> mavlink.MAVLink_extended_sys_state_message:
         return mavlink.MAVLink_extended_sys_state_message(
             mavlink.MAV_VTOL_STATE_UNDEFINED, int(snap.landed_state)
         )
+
+
+def _rotate_ned_to_body(
+    quat_wxyz: tuple[float, float, float, float], v_ned: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """v in the body (FRD) frame: R(q)^T v, q the body-to-NED rotation (scalar first)."""
+    w, x, y, z = quat_wxyz
+    # Rows of R^T are the columns of R (body axes expressed in NED).
+    r = (
+        (1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)),
+        (2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)),
+        (2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)),
+    )
+    return tuple(sum(row[i] * v_ned[i] for i in range(3)) for row in r)  # type: ignore[return-value]
+
+
+# The Earth's field at home in gauss, NED (a mid-latitude figure: 0.21 north, 0.43 down).
+EARTH_FIELD_NED_GAUSS = (0.21, 0.0, 0.43)
+
+
+def isa_pressure_hpa(alt_amsl_m: float) -> float:
+    """International Standard Atmosphere static pressure (troposphere)."""
+    return 1013.25 * max(1.0 - 2.25577e-5 * alt_amsl_m, 0.01) ** 5.25588
 
 
 def pack_protocol_version(sys_id: int, comp_id: int, seq: int) -> bytes:
