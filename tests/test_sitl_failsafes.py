@@ -226,6 +226,8 @@ async def test_commands_acks_requests_and_targets() -> None:
         await monitor.wait_mode(FlightMode.HOLD, 20)
         assert -vehicle.snapshot.state.pos_ned_m.down == pytest.approx(3.0, abs=0.4)
         assert await monitor.command(400, (0,), target_system=sid) == DENIED  # in the air
+        assert await monitor.command(185, (0,), target_system=sid) == ACCEPTED  # "off": no-op
+        assert vehicle.snapshot.armed
         geo = vehicle.local.to_geodetic(Ned(4.0, 0.0, -3.0))
         ack = asyncio.ensure_future(
             monitor.wait_for(lambda m: m.get_type() == "COMMAND_ACK" and m.command == 192, 3)
@@ -250,6 +252,9 @@ async def test_commands_acks_requests_and_targets() -> None:
         assert (await ack).result == ACCEPTED
         await vehicle.sleep_sim(8.0)
         assert vehicle.snapshot.state.pos_ned_m.north == pytest.approx(4.0, abs=0.5)
+        # Flight termination stops the motors in the air.
+        assert await monitor.command(185, (1,), target_system=sid) == ACCEPTED
+        assert not vehicle.snapshot.armed
 
 
 async def test_camera_component_advertises_the_stream() -> None:

@@ -78,6 +78,7 @@ CMD_NAV_RETURN_TO_LAUNCH = 20
 CMD_NAV_LAND = 21
 CMD_NAV_TAKEOFF = 22
 CMD_DO_SET_MODE = 176
+CMD_DO_FLIGHTTERMINATION = 185
 CMD_DO_REPOSITION = 192
 CMD_COMPONENT_ARM_DISARM = 400
 CMD_GET_MESSAGE_INTERVAL = 510
@@ -822,6 +823,14 @@ class SitlVehicle:
             if p[0] == 1.0:
                 return self._physics_call(lambda c: c.request_arm(force))
             return self._physics_call(lambda c: c.request_disarm(force))
+        if command == CMD_DO_FLIGHTTERMINATION:
+            if not _finite(p[0]):
+                return MavResult.DENIED
+            if p[0] < 0.5:
+                return MavResult.ACCEPTED  # "terminate: off" is a no-op
+            return self._physics_call(
+                lambda c: c.request_disarm(force=True, reason="flight termination")
+            )
         if command == CMD_NAV_TAKEOFF:
             alt_m = self._takeoff_altitude(p[6], frame)
             return self._physics_call(lambda c: c.request_takeoff(alt_m))
