@@ -32,6 +32,7 @@ from pfcbg.states import Task
 
 # Decision altitudes of the spec's default scenes (the door's is drawn per scene in
 # [0.8, 2.5] m in-process; over MAVSDK give the real one with --altitude).
+SPEC_HFOV_DEG = 60.0  # spec: tasks.md, the default camera
 DEFAULT_ALT_M = {Task.WINDOW: 2.0, Task.DOOR: 1.5, Task.OBSTACLE: 1.5}
 
 
@@ -108,6 +109,11 @@ def parser(task: Task) -> argparse.ArgumentParser:
     p.add_argument(
         "--save", type=Path, default=None, help="save the learner here after each episode"
     )
+    p.add_argument(
+        "--any-fov",
+        action="store_true",
+        help="fly even if the camera announces another field of view than 60 deg",
+    )
     p.add_argument("--quiet", action="store_true", help="outcomes only, no decision lines")
     return p
 
@@ -182,7 +188,15 @@ async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) ->
     episode_config = EpisodeConfig(task, alt_m, max_decisions=args.max_decisions)
     results: list[EpisodeResult] = []
     async with MavsdkPlatform(config) as platform:
-        print(f"connected to {args.connect}; camera {platform.camera_url}")
+        hfov = platform.camera_hfov_deg
+        print(f"connected to {args.connect}; camera {platform.camera_url}, hfov {hfov} deg")
+        if hfov is not None and abs(hfov - SPEC_HFOV_DEG) > 3.0 and not args.any_fov:
+            # tau is a fraction of the image: at 90 deg the goal state allows 0.42 m of
+            # sideways error at 3.5 m, more than the window's 0.3 m clearance.
+            raise MissionError(
+                f"the camera's field of view is {hfov:g} deg; the vision and the goal "
+                f"tolerance assume {SPEC_HFOV_DEG:g} deg (pass --any-fov to fly anyway)"
+            )
         for k in range(1, args.episodes + 1):
 
             def on_decision(d: Decision, nxt: Observation, k: int = k) -> None:

@@ -121,6 +121,7 @@ class MavsdkPlatform:
         self._crash_reason = ""
         self._frame_after_s = -math.inf
         self.camera_url: str | None = None
+        self.camera_hfov_deg: float | None = None  # as the camera announced it, if it did
         self.statustexts: list[str] = []
 
     # ---- lifecycle -------------------------------------------------------------------
@@ -214,6 +215,8 @@ class MavsdkPlatform:
                     for cam in cams.cameras:
                         info = await camera.get_video_stream_info(cam.component_id)
                         if info.settings.uri:
+                            hfov = info.settings.horizontal_fov_deg
+                            self.camera_hfov_deg = float(hfov) if hfov > 0 else None
                             return info.settings.uri
                     await asyncio.sleep(0.5)
         except TimeoutError as exc:
@@ -243,8 +246,11 @@ class MavsdkPlatform:
             sender = asyncio.create_task(direct.send_command(cmd))
             try:
                 async for msg in stream:
-                    uri = json.loads(msg.fields_json).get("uri", "")
+                    fields = json.loads(msg.fields_json)
+                    uri = fields.get("uri", "")
                     if uri:
+                        hfov = fields.get("hfov", 0)
+                        self.camera_hfov_deg = float(hfov) if hfov else None
                         return str(uri)
             finally:
                 sender.cancel()

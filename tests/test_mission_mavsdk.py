@@ -42,6 +42,7 @@ async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
             async with MavsdkPlatform(config) as platform:
                 assert vehicle.scene_camera is not None
                 assert platform.camera_url == vehicle.scene_camera.url  # discovered
+                assert platform.camera_hfov_deg == 60.0
                 oracle = make_learner("oracle", task=Task.WINDOW, seed=0)
                 seen = []
                 result = await run_episode(
