@@ -243,12 +243,19 @@ async def test_params_get_set_list() -> None:
         notice = asyncio.ensure_future(
             monitor.wait_for(lambda m: m.get_type() == "STATUSTEXT" and "rejected" in m.text, 3.0)
         )
+        # The notice is longer than 50 characters: it comes in MAVLink 2 chunks.
+        second_chunk = asyncio.ensure_future(
+            monitor.wait_for(lambda m: m.get_type() == "STATUSTEXT" and m.chunk_seq == 1, 3.0)
+        )
         await asyncio.sleep(0)
         monitor.send(mavlink.MAVLink_param_set_message(5, 1, b"MIS_TAKEOFF_ALT", math.nan, 9))
         echo = await reply
         assert echo.param_value == pytest.approx(2.5)
         assert vehicle.params.get("MIS_TAKEOFF_ALT") == pytest.approx(2.5)
-        await notice
+        first = await notice
+        second = await second_chunk
+        assert first.id == second.id != 0 and first.chunk_seq == 0
+        assert "nan" in (first.text + second.text)
 
 
 async def test_two_instances_fly_side_by_side() -> None:

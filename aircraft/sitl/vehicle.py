@@ -70,6 +70,7 @@ AUTOPILOT_COMPONENT_ID = 1
 FORCE_ARM_MAGIC = 21196  # ARM_DISARM param2 that forces (PX4, MAVSDK kill/arm_force)
 COMMAND_TIMEOUT_S = 1.5  # wall time a physics request may take before the ack says FAILED
 STATUSTEXT_LEN = 50
+STATUSTEXT_MAX_LEN = 200  # longer texts are cut (4 chunks)
 # Rejected-setpoint STATUSTEXTs at most this often (wall s), so a flood cannot flood back.
 REJECT_NOTICE_INTERVAL_S = 2.0
 
@@ -178,6 +179,7 @@ class SitlVehicle:
         self._pending_events: list[Event] = []  # physics thread only
         self._stopped: asyncio.Event | None = None
         self._last_reject_notice_s = -math.inf
+        self._statustext_id = 0
         self._param_tasks: set[asyncio.Task] = set()
         self._sim_waiters: list[tuple[float, asyncio.Future]] = []  # (sim time s, future)
         self.statustexts_sent: list[str] = []  # the last few, for diagnostics
@@ -555,9 +557,21 @@ class SitlVehicle:
             self._heartbeat_now.set()  # mode/arming telemetry updates at once
 
     def _statustext(self, severity: Severity, text: str) -> None:
-        raw = text.encode("ascii", errors="replace")[:STATUSTEXT_LEN]
+        """Send to every link; over 50 characters in MAVLink 2 chunks (one id, chunk_seq
+        0, 1, ...; a chunk shorter than 50, possibly empty, ends the text)."""
+        raw = text.encode("ascii", errors="replace")[:STATUSTEXT_MAX_LEN]
         self.statustexts_sent = [*self.statustexts_sent[-49:], raw.decode("ascii")]
-        self._broadcast(mavlink.MAVLink_statustext_message(int(severity), raw, 0, 0))
+        if len(raw) <= STATUSTEXT_LEN:
+            self._broadcast(mavlink.MAVLink_statustext_message(int(severity), raw, 0, 0))
+            return
+        self._statustext_id = self._statustext_id % 0xFFFF + 1
+        chunks = [raw[i : i + STATUSTEXT_LEN] for i in range(0, len(raw), STATUSTEXT_LEN)]
+        if len(chunks[-1]) == STATUSTEXT_LEN:
+            chunks.append(b"")
+        for seq, chunk in enumerate(chunks):
+            self._broadcast(
+                mavlink.MAVLink_statustext_message(int(severity), chunk, self._statustext_id, seq)
+            )
 
     def _deliver_events(self, events: list[Event]) -> None:
         for event in events:
