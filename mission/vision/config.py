@@ -92,6 +92,8 @@ class FrameTargetConfig:
     bar_elongation_min: float = 3.0
     merge_bars: bool = False  # the door: join its two jambs when the lintel is out of view
     bar_overlap_min: float = 0.7
+    # the sizes above are for an image this wide; others are scaled to the image's width
+    reference_width_px: int = 640
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -108,6 +110,7 @@ class FrameTargetConfig:
             refine_band_px=self.refine_band_px,
             refine_stride=self.refine_stride,
             max_edges=self.max_edges,
+            reference_width_px=self.reference_width_px,
             border_band_px=self.border_band_px,
             max_candidates=self.max_candidates,
             bar_width_max_px=self.bar_width_max_px,
@@ -205,6 +208,8 @@ class ObstacleConfig:
     edge_refine_px: int = 10
     foot_reach_px: int = 40  # the bottom edge is searched this far above and below the blob's
     vehicle_half_width_m: float = 0.5  # the spec's 1.0 m collision box
+    # the pixel sizes above are for an image this wide; others are scaled to the image's width
+    reference_width_px: int = 640
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -220,6 +225,7 @@ class ObstacleConfig:
             floor_roll_max_deg=self.floor_roll_max_deg,
             blob_min_px=self.blob_min_px,
             vehicle_half_width_m=self.vehicle_half_width_m,
+            reference_width_px=self.reference_width_px,
         )
         if self.num_disparities % 16:
             raise VisionError(f"{owner}.num_disparities must be a multiple of 16")
@@ -230,5 +236,6 @@ class ObstacleConfig:
             floor_rows_fraction=self.floor_rows_fraction,
             floor_inliers_min=self.floor_inliers_min,
         )
-        if self.edge_refine_px < 0:
-            raise VisionError(f"{owner}.edge_refine_px must be >= 0")
+        for name in ("edge_refine_px", "foot_reach_px"):
+            if getattr(self, name) < 0:
+                raise VisionError(f"{owner}.{name} must be >= 0, got {getattr(self, name)}")

@@ -11,6 +11,7 @@ Pixel convention (as pfcbg.measures): pixel (col, row) covers [col, col + 1) x
 last lit column is c has x_max = c + 1.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -153,9 +154,33 @@ def _hough_edges(
     return tuple(edges)
 
 
+@lru_cache(maxsize=16)
+def scaled_config(cfg: FrameTargetConfig, image_w_px: int) -> FrameTargetConfig:
+    """``cfg`` with its sizes scaled from ``reference_width_px`` to an image ``image_w_px`` wide.
+
+    Blocks, areas, bar widths and Hough lengths are sizes of the target in the
+    image, so they scale with the resolution; the erosion kernel and the refit
+    band are about pixels themselves and do not.
+    """
+    k = image_w_px / cfg.reference_width_px
+    if k == 1.0:
+        return cfg
+    return dataclasses.replace(
+        cfg,
+        block_px=max(2, round(cfg.block_px * k)),
+        min_area_px=max(4, round(cfg.min_area_px * k * k)),
+        hough_votes_min=max(4, round(cfg.hough_votes_min * k)),
+        hough_length_min_px=max(4, round(cfg.hough_length_min_px * k)),
+        hough_gap_max_px=max(1, round(cfg.hough_gap_max_px * k)),
+        bar_width_max_px=cfg.bar_width_max_px * k,
+        reference_width_px=image_w_px,
+    )
+
+
 def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTarget | None:
     """The target frame in ``image_bgr`` (already checked), or None when there is none."""
     h_px, w_px = image_bgr.shape[:2]
+    cfg = scaled_config(cfg, w_px)
     mask = colour_mask(image_bgr, cfg.colour, cfg.morph_kernel_px)
     candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
     seen: set[tuple[float, float, float, float]] = set()

@@ -13,6 +13,7 @@ within ``foot_reach_px``. The flight corridor is the spec's band at the blob's m
 left / right / clear follows pfcbg.states.classify_obstacle.
 """
 
+import dataclasses
 from functools import lru_cache
 
 import cv2
@@ -136,6 +137,27 @@ def _edge_line(
     return a, float(x0 - a * y0)
 
 
+@lru_cache(maxsize=8)
+def scaled_obstacle_config(config: ObstacleConfig, image_w_px: int) -> ObstacleConfig:
+    """``config`` with its sizes scaled from ``reference_width_px`` to an image ``image_w_px`` wide.
+
+    The downscale grows with the width so that the disparity search spans the
+    same depths (fx grows with the width at a given field of view); the blob's
+    least area and the edge searches' reaches scale as sizes in the image.
+    """
+    k = image_w_px / config.reference_width_px
+    if k == 1.0:
+        return config
+    return dataclasses.replace(
+        config,
+        downscale=max(1, round(config.downscale * k)),
+        blob_min_px=max(4, round(config.blob_min_px * k * k)),
+        edge_refine_px=round(config.edge_refine_px * k),
+        foot_reach_px=round(config.foot_reach_px * k),
+        reference_width_px=image_w_px,
+    )
+
+
 def recognise_obstacle(
     left_bgr: np.ndarray,
     right_bgr: np.ndarray,
@@ -148,6 +170,7 @@ def recognise_obstacle(
     if left_bgr.shape != right_bgr.shape:
         raise VisionError(f"stereo images differ in size: {left_bgr.shape} vs {right_bgr.shape}")
     h_px, w_px = left_bgr.shape[:2]
+    config = scaled_obstacle_config(config, w_px)
     s = config.downscale
     if w_px // s < config.num_disparities + config.block_px or h_px // s < config.block_px:
         raise VisionError(f"image {w_px}x{h_px} px is too small for the stereo search")
