@@ -25,6 +25,7 @@ from mission.episode import (
 from mission.errors import MissionError
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.runs import run_inprocess, summarise
+from mission.vision import StereoCalibration
 from pfcbg.learner import Learner
 from pfcbg.persistence import load_learner, save_learner
 from pfcbg.registry import available_learners, make_learner
@@ -170,10 +171,17 @@ async def _fly_in_process(task: Task, learner: Learner, args: argparse.Namespace
 
 
 async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) -> bool:
-    if task is Task.OBSTACLE:
+    stereo = None
+    if args.right_camera is not None:
+        if args.camera is None or args.stereo_fx_px is None:
+            raise MissionError(
+                "a stereo camera needs --camera (left), --right-camera and --stereo-fx-px"
+            )
+        stereo = StereoCalibration(args.stereo_fx_px, args.stereo_baseline_m)
+    if task is Task.OBSTACLE and stereo is None:
         raise MissionError(
-            "the obstacle task needs a stereo camera: over MAVSDK only mono "
-            "streams exist here; fly it with --in-process"
+            "the obstacle task needs a stereo camera (--camera, --right-camera, "
+            "--stereo-fx-px): the SITL streams mono only; or fly it --in-process"
         )
     if not (math.isfinite(args.speed_factor) and args.speed_factor > 0):
         raise MissionError("--speed-factor must be positive")
@@ -182,6 +190,8 @@ async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) ->
         args.connect,
         camera_url=args.camera,
         camera_latency_s=args.camera_latency_s,
+        right_camera_url=args.right_camera,
+        stereo=stereo,
         wall_per_vehicle_s=1.0 / args.speed_factor,
         telemetry_hz=100.0 if args.speed_factor > 1.0 else 50.0,
     )

@@ -19,8 +19,9 @@ camera's URL (``rtsp://...``, ``udp://...``; anything ``cv2.VideoCapture`` opens
 - Crash: the vehicle disarming by itself while flying (PX4 and the SITL disarm on a
   crash), or a "crash" STATUSTEXT; out of bounds: the optional ``bounds`` box.
 - Frames: ``mission.frame_source`` (the SITL's stream by simulated time, or a reader
-  thread on ``cv2.VideoCapture``). Mono only: the SITL streams one camera, so the
-  obstacle (stereo) task runs in-process only (docs/mission.md).
+  thread on ``cv2.VideoCapture``). A stereo camera is two streams (``right_camera_url``
+  and its ``stereo`` calibration): the SITL streams one camera, so for the obstacle task
+  ``mission.sim_stereo_camera`` serves the pair beside it (docs/mission.md).
 """
 
 import asyncio
@@ -63,6 +64,11 @@ class MavsdkConfig:
     connect_url: str = "udpin://0.0.0.0:14540"
     camera_url: str | None = None  # None: discover it through the MAVLink camera protocol
     camera_latency_s: float = 0.0  # of a VideoCapture camera (vehicle seconds)
+    # A stereo camera as two streams (left = camera_url, right = right_camera_url) of a
+    # rectified pair with this calibration; both or neither.
+    right_camera_url: str | None = None
+    stereo: StereoCalibration | None = None
+    stereo_pair_tolerance_s: float = 0.02  # left and right stamps at most this apart
     step: StepConfig = DEFAULT_STEP
     telemetry_hz: float = 50.0
     connect_timeout_s: float = 20.0
@@ -94,6 +100,12 @@ class MavsdkConfig:
                 or not (math.isfinite(v) and v > 0)
             ):
                 raise MissionConfigError(f"MavsdkConfig.{name} must be positive, got {v!r}")
+        if (self.right_camera_url is None) != (self.stereo is None):
+            raise MissionConfigError("a stereo camera needs both right_camera_url and stereo")
+        if self.stereo is not None and not isinstance(self.stereo, StereoCalibration):
+            raise MissionConfigError("MavsdkConfig.stereo must be a StereoCalibration")
+        if self.right_camera_url is not None and self.camera_url is None:
+            raise MissionConfigError("a stereo camera needs camera_url (the left stream) too")
         if self.bounds is not None and not callable(getattr(self.bounds, "contains", None)):
             raise MissionConfigError("MavsdkConfig.bounds needs a contains(pos_ned_m) method")
 
@@ -111,6 +123,7 @@ class MavsdkPlatform:
         self._system: Any = None
         self._tasks: list[asyncio.Task] = []
         self._source: FrameSource | None = None
+        self._right_source: FrameSource | None = None
         self._sample = asyncio.Event()
         self._pos: Ned | None = None
         self._vel: Ned | None = None
@@ -174,6 +187,10 @@ class MavsdkPlatform:
         self._source = await open_frame_source(
             url, lambda: self._time_s or 0.0, cfg.camera_latency_s
         )
+        if cfg.right_camera_url is not None:
+            self._right_source = await open_frame_source(
+                cfg.right_camera_url, lambda: self._time_s or 0.0, cfg.camera_latency_s
+            )
 
     async def _wait_armable(self, timeout_s: float) -> None:
         health = self.telemetry.subscribe_health()
@@ -192,9 +209,10 @@ class MavsdkPlatform:
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await task
         self._tasks = []
-        if self._source is not None:
-            await self._source.close()
-            self._source = None
+        for source in (self._source, self._right_source):
+            if source is not None:
+                await source.close()
+        self._source = self._right_source = None
         if self._mav is not None:
             self._mav.destroy()
             self._mav = None
@@ -330,7 +348,7 @@ class MavsdkPlatform:
     # ---- the Platform protocol ---------------------------------------------------------
     @property
     def stereo_calibration(self) -> StereoCalibration | None:
-        return None
+        return self.config.stereo
 
     def _stopped(self) -> bool:
         cfg = self.config
@@ -431,13 +449,23 @@ class MavsdkPlatform:
                 calm_since = None
 
     async def frame(self, stereo: bool = False) -> Frames:
-        if stereo:
-            raise PlatformError("this camera is mono: the obstacle task needs a stereo pair")
         if self._source is None:
             raise PlatformError("not connected")
         timeout_s = self._wall(2.0)
-        image, stamp = await self._source.frame_at_or_after(self._frame_after_s, timeout_s)
-        return Frames(image, stamp)
+        if not stereo:
+            image, stamp = await self._source.frame_at_or_after(self._frame_after_s, timeout_s)
+            return Frames(image, stamp)
+        if self._right_source is None:
+            raise PlatformError("this camera is mono: the obstacle task needs a stereo pair")
+        # The left frame at or after the settle, then the right one of the same moment.
+        after_s = self._frame_after_s
+        for _ in range(5):
+            left, left_s = await self._source.frame_at_or_after(after_s, timeout_s)
+            right, right_s = await self._right_source.frame_at_or_after(left_s, timeout_s)
+            if abs(right_s - left_s) <= self.config.stereo_pair_tolerance_s:
+                return Frames(left, left_s, right)
+            after_s = right_s
+        raise PlatformError("the stereo streams do not give frames of the same moment")
 
     async def fly_forward(self, distance_m: float) -> FlightStatus:
         from mavsdk.asyncio.plugins.offboard import PositionNedYaw, VelocityBodyYawspeed

@@ -150,3 +150,17 @@ def test_forward_carrot_stays_on_the_line() -> None:
     assert target == pytest.approx((2.0, 1.0, -2.0)) and not arrived
     target, arrived = forward_carrot(start, math.pi / 2, 5.0, Ned(0.0, 6.0, -2.0), lead_m=1.0)
     assert target == pytest.approx((0.0, 6.0, -2.0)) and arrived
+
+
+async def test_same_seeds_same_episodes() -> None:
+    """A sweep is reproducible: the same scene seeds and learner seed give the same
+    decisions, rewards and flight times, bit for bit (fresh JSBSim per reset)."""
+
+    async def fly() -> list:
+        learner = make_learner("pfcbg", Task.DOOR, 7)
+        return await run_inprocess(Task.DOOR, learner, [11, 12, 11])
+
+    a, b = await fly(), await fly()
+    assert [r.trace for r in a] == [r.trace for r in b]
+    assert [r.flight_time_s for r in a] == [r.flight_time_s for r in b]
+    assert [r.outcome for r in a] == [r.outcome for r in b]

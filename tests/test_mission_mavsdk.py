@@ -10,9 +10,10 @@ from aircraft.sitl.scene_camera import SceneCameraConfig
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 from mission.episode import EpisodeConfig, Outcome, run_episode
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+from mission.sim_stereo_camera import SimStereoCamera
 from pfcbg.registry import make_learner
 from pfcbg.states import Task, is_goal
-from sim_camera.scene import load_scene
+from sim_camera.scene import default_scene, load_scene
 
 REPO = Path(__file__).resolve().parent.parent
 SPEED = 5.0
@@ -69,3 +70,45 @@ async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
                 landed = await platform.land()
                 assert not landed.crashed
                 assert not vehicle.snapshot.armed
+
+
+async def test_obstacle_episode_over_mavsdk_with_a_stereo_camera() -> None:
+    """The obstacle task over MAVSDK: the SITL streams mono only, so a simulated stereo
+    camera (mission.sim_stereo_camera) serves the pair beside it as two streams."""
+    seed = 1
+    scene = default_scene(Task.OBSTACLE, seed=seed)
+    api_port = free_udp_port()
+    sitl_config = SitlConfig(
+        instance=41, ports=SitlPorts(0, api_port, 0, 0), speed_factor=SPEED, seed=seed
+    )
+
+    def collision(pos, yaw):
+        return scene.first_collision(pos, yaw, include_floor=False)
+
+    async with asyncio.timeout(120):
+        async with (
+            SitlVehicle(sitl_config, collision_checker=collision) as vehicle,
+            SimStereoCamera(vehicle, scene) as stereo,
+        ):
+            config = MavsdkConfig(
+                f"udpin://127.0.0.1:{api_port}",
+                camera_url=stereo.left_url,
+                right_camera_url=stereo.right_url,
+                stereo=stereo.calibration,
+                telemetry_hz=100.0,
+                wall_per_vehicle_s=1.0 / SPEED,
+                bounds=scene.bounds,
+            )
+            async with MavsdkPlatform(config) as platform:
+                oracle = make_learner("oracle", task=Task.OBSTACLE, seed=0)
+                result = await run_episode(
+                    platform, oracle, EpisodeConfig(Task.OBSTACLE, scene.decision_alt_m)
+                )
+                assert result.outcome is Outcome.SUCCESS, (result, platform.statustexts)
+                assert result.decisions >= 2
+                truth = vehicle.snapshot
+                assert not truth.crashed
+                pole = scene.object("pole").boxes[0]
+                assert truth.state.pos_ned_m.north > pole.hi_ned_m.north + 0.5  # past it
+                await platform.land()
+            assert stereo.pairs_published > result.decisions
