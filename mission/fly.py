@@ -77,6 +77,17 @@ def parser(task: Task) -> argparse.ArgumentParser:
         default=0.0,
         help="a VideoCapture camera's delay, vehicle seconds",
     )
+    p.add_argument(
+        "--right-camera",
+        default=None,
+        help="a stereo camera's right stream URL (--camera is then the left one)",
+    )
+    p.add_argument(
+        "--stereo-fx-px", type=float, default=None, help="the rectified pair's focal length, px"
+    )
+    p.add_argument(
+        "--stereo-baseline-m", type=float, default=0.15, help="stereo baseline, m (%(default)s)"
+    )
     p.add_argument("--learner", default="pfcbg", choices=available_learners())
     p.add_argument("--episodes", type=int, default=1)
     p.add_argument(
