@@ -70,6 +70,8 @@ DEFAULT_SPREADS: Mapping[Task, PoseSpread] = {
 
 @dataclass(frozen=True, slots=True)
 class Pose:
+    """A vehicle pose in one of the harness's scenes (NED metres; roll, pitch, yaw radians)."""
+
     scene_index: int
     pos_ned_m: tuple[float, float, float]
     euler_rad: tuple[float, float, float]
@@ -85,25 +87,31 @@ def target_centre_ned_m(scene: Scene) -> tuple[float, float, float]:
 
 
 def sample_poses(scenes: list[Scene], n: int, seed: int, spread: PoseSpread) -> list[Pose]:
+    """``n`` seeded hovering poses over ``scenes`` (each pose picks one), as the module says."""
     rng = np.random.default_rng(seed)
     poses = []
-    sig, lim = math.radians(spread.attitude_sigma_deg), math.radians(spread.attitude_max_deg)
+    sigma_rad = math.radians(spread.attitude_sigma_deg)
+    limit_rad = math.radians(spread.attitude_max_deg)
     for _ in range(n):
         k = int(rng.integers(len(scenes)))
         scene = scenes[k]
-        _, east_c, down_c = target_centre_ned_m(scene)
+        _, east_c_m, down_c_m = target_centre_ned_m(scene)
         if rng.random() < spread.near_fraction:
-            de, du = spread.near_east_m, spread.near_up_m
+            half_east_m, half_up_m = spread.near_east_m, spread.near_up_m
         else:
-            de, du = spread.wide_east_m, spread.wide_up_m
-        up_c = scene.decision_alt_m if spread.fixed_altitude else -down_c
-        alt = float(
-            np.clip(up_c + rng.uniform(-du, du), spread.altitude_min_m, spread.altitude_max_m)
+            half_east_m, half_up_m = spread.wide_east_m, spread.wide_up_m
+        up_c_m = scene.decision_alt_m if spread.fixed_altitude else -down_c_m
+        alt_m = float(
+            np.clip(
+                up_c_m + rng.uniform(-half_up_m, half_up_m),
+                spread.altitude_min_m,
+                spread.altitude_max_m,
+            )
         )
-        east = east_c + rng.uniform(-de, de)
-        north = rng.uniform(-spread.north_jitter_m, spread.north_jitter_m)
-        roll, pitch, yaw = np.clip(rng.normal(0.0, sig, 3), -lim, lim)
-        poses.append(Pose(k, (north, east, -alt), (float(roll), float(pitch), float(yaw))))
+        east_m = east_c_m + rng.uniform(-half_east_m, half_east_m)
+        north_m = rng.uniform(-spread.north_jitter_m, spread.north_jitter_m)
+        roll, pitch, yaw = np.clip(rng.normal(0.0, sigma_rad, 3), -limit_rad, limit_rad)
+        poses.append(Pose(k, (north_m, east_m, -alt_m), (float(roll), float(pitch), float(yaw))))
     return poses
 
 
