@@ -15,7 +15,7 @@ The learner belongs to the caller and persists across episodes.
 import asyncio
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 from mission.errors import MissionConfigError
@@ -91,7 +91,6 @@ class EpisodeConfig:
     window: WindowConfig = DEFAULT_WINDOW_CONFIG
     door: DoorConfig = DEFAULT_DOOR_CONFIG
     obstacle: ObstacleConfig = DEFAULT_OBSTACLE_CONFIG
-    extra: dict = field(default_factory=dict, compare=False)  # free-form, for callers' notes
 
     def __post_init__(self) -> None:
         if not isinstance(self.task, Task):
@@ -150,7 +149,7 @@ async def observe(platform: Platform, config: EpisodeConfig) -> Observation:
     """One frame through the vision pipeline to a state and a reward."""
     frames = await platform.frame(stereo=config.task is Task.OBSTACLE)
     calibration = platform.stereo_calibration
-    if getattr(platform, "in_simulated_time", False):
+    if platform.in_simulated_time:
         vision = recognise(config, frames, calibration)
     else:  # a live vehicle: keep the event loop (MAVSDK, camera) free during the OpenCV work
         vision = await asyncio.to_thread(recognise, config, frames, calibration)

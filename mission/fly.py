@@ -149,8 +149,8 @@ async def fly_task(task: Task, argv: list[str] | None = None) -> int:
             crashed = await _fly_in_process(task, learner, args)
         else:
             crashed = await _fly_mavsdk(task, learner, args)
-    except MissionError as exc:
-        print(f"mission error: {exc}")
+    except (MissionError, TimeoutError) as exc:
+        print(f"mission error: {exc!r}")
         return 1
     return 1 if crashed else 0
 

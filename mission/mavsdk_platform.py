@@ -26,13 +26,15 @@ camera's URL (``rtsp://...``, ``udp://...``; anything ``cv2.VideoCapture`` opens
 
 import asyncio
 import contextlib
+import functools
 import json
 import math
+from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from aircraft.frames import Ned
-from mission.errors import MissionConfigError, PlatformError, PlatformTimeout
+from mission.errors import MissionConfigError, MissionError, PlatformError, PlatformTimeout
 from mission.frame_source import FrameSource, open_frame_source
 from mission.platform import (
     DEFAULT_STEP,
@@ -49,6 +51,7 @@ MAV_CMD_REQUEST_MESSAGE = 512
 VIDEO_STREAM_INFORMATION_ID = 269
 CAMERA_COMPONENT_ID = 100
 _ORIGIN = Ned(0.0, 0.0, 0.0)  # the takeoff point
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,26 @@ class MavsdkConfig:
             raise MissionConfigError("MavsdkConfig.bounds needs a contains(pos_ned_m) method")
 
 
+def _vehicle_call(fn: Callable[..., Awaitable[T]]) -> Callable[..., Awaitable[T]]:
+    """Turn what MAVSDK raises (ActionError, OffboardError, ...) and timeouts into the
+    mission's PlatformError and PlatformTimeout, naming the call."""
+
+    @functools.wraps(fn)
+    async def call(*args: Any, **kwargs: Any) -> T:
+        try:
+            return await fn(*args, **kwargs)
+        except MissionError:
+            raise
+        except TimeoutError as exc:
+            raise PlatformTimeout(f"{fn.__name__}: the vehicle did not answer in time") from exc
+        except Exception as exc:
+            if type(exc).__module__.startswith("mavsdk"):
+                raise PlatformError(f"{fn.__name__}: {exc}") from exc
+            raise
+
+    return call
+
+
 class MavsdkPlatform:
     """A ``mission.platform.Platform`` over ``mavsdk.asyncio``; use ``async with``."""
 
@@ -149,6 +172,7 @@ class MavsdkPlatform:
     async def __aexit__(self, *exc_info: object) -> None:
         await self.close()
 
+    @_vehicle_call
     async def connect(self) -> None:
         from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
         from mavsdk.asyncio.plugins.action import ActionAsync
@@ -362,6 +386,7 @@ class MavsdkPlatform:
         out = bounds is not None and self._pos is not None and not bounds.contains(self._pos)
         return FlightStatus(self._now_s(), pos, bool(self._crash_reason), self._crash_reason, out)
 
+    @_vehicle_call
     async def take_off(self, alt_m: float) -> FlightStatus:
         from mavsdk.asyncio.plugins.offboard import VelocityBodyYawspeed
         from mavsdk.asyncio.plugins.telemetry import FlightMode
@@ -401,6 +426,7 @@ class MavsdkPlatform:
         await self._hold_until_settled()
         return await self.status()
 
+    @_vehicle_call
     async def act(self, action: Action) -> ActionReport:
         from mavsdk.asyncio.plugins.offboard import VelocityBodyYawspeed
 
@@ -448,6 +474,7 @@ class MavsdkPlatform:
             else:
                 calm_since = None
 
+    @_vehicle_call
     async def frame(self, stereo: bool = False) -> Frames:
         if self._source is None:
             raise PlatformError("not connected")
@@ -467,6 +494,7 @@ class MavsdkPlatform:
             after_s = right_s
         raise PlatformError("the stereo streams do not give frames of the same moment")
 
+    @_vehicle_call
     async def fly_forward(self, distance_m: float) -> FlightStatus:
         from mavsdk.asyncio.plugins.offboard import PositionNedYaw, VelocityBodyYawspeed
 
@@ -481,7 +509,8 @@ class MavsdkPlatform:
         if self._crash_reason:
             raise PlatformError(f"crashed ({self._crash_reason})")
         cfg, step = self.config, self.config.step
-        assert self._pos is not None and self._euler_deg is not None  # connected
+        if self._pos is None or self._euler_deg is None:
+            raise PlatformError("fly_forward: no telemetry (not connected)")
         start, yaw_deg = self._pos, self._euler_deg[2]
         lead_m = step.forward_speed_mps / 0.95  # PX4's MPC_XY_P default
         budget_s = distance_m / step.forward_speed_mps * 3.0 + 10.0
@@ -521,14 +550,17 @@ class MavsdkPlatform:
         )
         return await self.status()
 
+    @_vehicle_call
     async def land(self) -> FlightStatus:
         """Land here and wait for PX4's auto-disarm."""
         return await self._leave_offboard_and(self.action.land, "landing and disarm", 60.0)
 
+    @_vehicle_call
     async def return_to_launch(self) -> FlightStatus:
         """PX4's RTL (climb to RTL_RETURN_ALT, fly home, land, disarm): back to the start."""
         return await self._leave_offboard_and(self.action.return_to_launch, "RTL and disarm", 120.0)
 
+    @_vehicle_call
     async def return_to_start(
         self, over_alt_m: float, start_ned_m: Ned = _ORIGIN, tolerance_m: float = 0.1
     ) -> FlightStatus:

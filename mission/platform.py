@@ -117,6 +117,10 @@ class Platform(Protocol):
     from one task at a time; each has its own timeout and raises ``MissionError`` subclasses
     (``PlatformError``, ``PlatformTimeout``) when the vehicle does not do what was asked."""
 
+    # True when the platform's coroutines compute in simulated time and never wait (the
+    # episode then runs vision inline); False for a live vehicle (vision in a thread).
+    in_simulated_time: bool
+
     @property
     def stereo_calibration(self) -> StereoCalibration | None:
         """The rectified pair's calibration when the camera is stereo, else None."""
