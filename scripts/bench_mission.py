@@ -89,6 +89,23 @@ async def bench_task(task: Task, learner_name: str, episodes: int) -> None:
     )
 
 
+def bench_sweep(runs_per_process: int, episodes: int) -> None:
+    from mission.sweep import RunJob, sweep
+
+    for processes in (1, 2):
+        jobs = [
+            RunJob(Task.WINDOW, "pfcbg", learner_seed=k, scene_seeds=tuple(range(episodes)))
+            for k in range(processes * runs_per_process)
+        ]
+        wall0 = time.perf_counter()
+        n = sum(len(results) for _, results in sweep(jobs, processes=processes))
+        wall_s = time.perf_counter() - wall0
+        print(
+            f"sweep    pfcbg   {processes} process(es): {len(jobs)} runs x {episodes} window"
+            f" episodes, {n / wall_s:6.2f} ep/s in all (worker start-up included)"
+        )
+
+
 async def bench_mavsdk(speed: float, seed: int = 2) -> None:
     from aircraft.sitl.clients import free_udp_port
     from aircraft.sitl.scene_camera import SceneCameraConfig
@@ -138,6 +155,9 @@ async def run() -> int:
     ap.add_argument("--tasks", nargs="*", default=[t.value for t in Task])
     ap.add_argument("--learners", nargs="*", default=["oracle", "pfcbg"])
     ap.add_argument("--mavsdk", nargs="*", type=float, default=[], help="speed factors")
+    ap.add_argument(
+        "--sweep", type=int, default=0, help="also: 2 x this many window runs over 2 processes"
+    )
     args = ap.parse_args()
     cv2.setNumThreads(1)
     print(
@@ -146,6 +166,8 @@ async def run() -> int:
     for task_name in args.tasks:
         for name in args.learners:
             await bench_task(Task(task_name), name, args.episodes)
+    if args.sweep:
+        await asyncio.to_thread(bench_sweep, args.sweep, args.episodes)
     for speed in args.mavsdk:
         await bench_mavsdk(speed)
     return 0

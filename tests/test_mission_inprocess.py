@@ -13,6 +13,7 @@ from mission.errors import MissionConfigError, PlatformError
 from mission.inprocess import InProcessPlatform
 from mission.platform import Platform, StepConfig, forward_carrot
 from mission.runs import run_inprocess, summarise
+from mission.sweep import RunJob, sweep
 from pfcbg.actions import Action
 from pfcbg.registry import make_learner
 from pfcbg.states import Task, WindowState, is_goal
@@ -164,3 +165,19 @@ async def test_same_seeds_same_episodes() -> None:
     assert [r.trace for r in a] == [r.trace for r in b]
     assert [r.flight_time_s for r in a] == [r.flight_time_s for r in b]
     assert [r.outcome for r in a] == [r.outcome for r in b]
+
+
+def test_sweep_over_two_processes_gives_the_runs_of_one() -> None:
+    jobs = [
+        RunJob(Task.WINDOW, "pfcbg", learner_seed=1, scene_seeds=(5, 6)),
+        RunJob(Task.DOOR, "q-learning", learner_seed=2, scene_seeds=(7,), max_decisions=5),
+    ]
+    here = [results for _, results in sweep(jobs, processes=1)]
+    spread = list(sweep(jobs, processes=2))
+    assert [job for job, _ in spread] == jobs
+    assert [[r.trace for r in results] for _, results in spread] == [
+        [r.trace for r in results] for results in here
+    ]
+    assert len(here[0]) == 2 and len(here[1]) == 1
+    with pytest.raises(MissionConfigError):
+        RunJob(Task.WINDOW, "no-such-learner", 0, (1,))
