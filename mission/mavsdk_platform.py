@@ -402,8 +402,10 @@ class MavsdkPlatform:
         async with asyncio.timeout(cfg.command_timeout_s * 3):
             await self.action.set_takeoff_altitude(float(alt_m))
             await self.action.arm()
+        # From the first armed sample on, the vehicle disarming by itself is a crash (a
+        # stale "disarmed" sample right after the arm's ack must not count as one).
+        await self._wait_for(lambda: self._armed, cfg.command_timeout_s, "the armed state")
         self._flying = True
-        self._armed = True
         async with asyncio.timeout(cfg.command_timeout_s):
             await self.action.takeoff()
         await self._wait_for(
