@@ -13,7 +13,7 @@ from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.sim_stereo_camera import SimStereoCamera
 from pfcbg.registry import make_learner
 from pfcbg.states import Task, is_goal
-from sim_camera.scene import default_scene, load_scene
+from sim_camera.scene import default_scene, default_scene_text, load_scene
 
 REPO = Path(__file__).resolve().parent.parent
 SPEED = 5.0
@@ -112,3 +112,41 @@ async def test_obstacle_episode_over_mavsdk_with_a_stereo_camera() -> None:
                 assert truth.state.pos_ned_m.north > pole.hi_ned_m.north + 0.5  # past it
                 await platform.land()
             assert stereo.pairs_published > result.decisions
+
+
+async def test_crash_over_mavsdk_is_detected(tmp_path: Path) -> None:
+    """A window narrower than the vehicle (0.9 m against its 1.0 m box): the SITL's scene
+    collision crashes the vehicle on the way through and the episode reports a crash."""
+    text = default_scene_text(Task.WINDOW).replace("width_m = 1.6", "width_m = 0.9", 1)
+    scene_path = tmp_path / "narrow-window.toml"
+    scene_path.write_text(text, encoding="utf-8")
+    seed = 2
+    scene = load_scene(scene_path, seed=seed)
+    api_port = free_udp_port()
+    sitl_config = SitlConfig(
+        instance=42,
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=SPEED,
+        seed=seed,
+        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
+    )
+    async with asyncio.timeout(120):
+        async with SitlVehicle(sitl_config) as vehicle:
+            config = MavsdkConfig(
+                f"udpin://127.0.0.1:{api_port}",
+                telemetry_hz=100.0,
+                wall_per_vehicle_s=1.0 / SPEED,
+                bounds=scene.bounds,
+            )
+            async with MavsdkPlatform(config) as platform:
+                oracle = make_learner("oracle", task=Task.WINDOW, seed=0)
+                result = await run_episode(
+                    platform, oracle, EpisodeConfig(Task.WINDOW, scene.decision_alt_m)
+                )
+                assert result.outcome is Outcome.CRASH, result
+                assert is_goal(result.final_state)  # it crashed after deciding to go
+                assert "collision" in result.crash_reason
+                assert vehicle.snapshot.crashed and not vehicle.snapshot.armed
+                assert vehicle.snapshot.state.pos_ned_m.north < scene.opening().south_face_north_m
+                landed = await platform.land()  # nothing left to land: no error
+                assert landed.crashed
