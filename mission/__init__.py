@@ -1,1 +1,12 @@
-"""mission layer: the same task code over MAVSDK and in-process in simulated time."""
+"""mission layer: the same task code over MAVSDK and in-process in simulated time.
+
+- ``mission.platform``: the ``Platform`` protocol (what the mission sees of a vehicle and
+  its camera) and its small values; ``mission.inprocess``: the lockstep simulator and
+  sim_camera in simulated time; ``mission.mavsdk_platform``: a PX4 vehicle over MAVSDK,
+  frames via ``mission.frame_source`` (``mission.sim_stereo_camera`` for a SITL stereo pair).
+- ``mission.episode``: one episode, the same loop on both; ``mission.runs`` and
+  ``mission.sweep``: many in-process episodes; ``mission.fly``: the scripts' body.
+- ``mission.vision``: the OpenCV state recognition (docs/vision.md).
+
+docs/mission.md describes the layering and the figures.
+"""
