@@ -3,12 +3,16 @@ with the frames from the SITL's camera stream, discovered through the MAVLink ca
 protocol. Everything started here is stopped here."""
 
 import asyncio
+import math
 from pathlib import Path
+
+import pytest
 
 from aircraft.sitl.clients import free_udp_port
 from aircraft.sitl.scene_camera import SceneCameraConfig
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 from mission.episode import EpisodeConfig, Outcome, run_episode
+from mission.fly import fly_task
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.sim_stereo_camera import SimStereoCamera
 from pfcbg.registry import make_learner
@@ -150,3 +154,30 @@ async def test_crash_over_mavsdk_is_detected(tmp_path: Path) -> None:
                 assert vehicle.snapshot.state.pos_ned_m.north < scene.opening().south_face_north_m
                 landed = await platform.land()  # nothing left to land: no error
                 assert landed.crashed
+
+
+async def test_fly_script_over_mavsdk_flies_back_between_episodes(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """scripts/fly_window.py's body against an in-test SITL: two episodes, the vehicle
+    flying back over the wall to the start and landing in between (and at the end)."""
+    scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
+    seed = 4
+    api_port = free_udp_port()
+    sitl_config = SitlConfig(
+        instance=43,
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=SPEED,
+        seed=seed,
+        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
+    )
+    args = ["--connect", f"udpin://127.0.0.1:{api_port}", "--speed-factor", str(SPEED)]
+    args += ["--episodes", "2", "--learner", "oracle", "--quiet"]
+    async with asyncio.timeout(120), SitlVehicle(sitl_config) as vehicle:
+        assert await fly_task(Task.WINDOW, args) == 0
+        out = capsys.readouterr().out
+        assert out.count("oracle: SUCCESS") == 2, out
+        assert "hfov 60.0 deg" in out
+        end = vehicle.snapshot
+        assert not end.armed and not end.crashed
+        assert math.hypot(end.state.pos_ned_m.north, end.state.pos_ned_m.east) < 0.3
