@@ -162,7 +162,7 @@ async def test_fly_script_over_mavsdk_flies_back_between_episodes(
     """scripts/fly_window.py's body against an in-test SITL: two episodes, the vehicle
     flying back over the wall to the start and landing in between (and at the end)."""
     scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
-    seed = 4
+    seed = 2  # few decisions: the test is about the return between episodes
     api_port = free_udp_port()
     sitl_config = SitlConfig(
         instance=43,
