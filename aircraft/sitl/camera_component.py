@@ -59,7 +59,7 @@ class CameraConfig:
     stream_uri: str  # e.g. "udp://127.0.0.1:5600" or "rtsp://127.0.0.1:8554/cam"
     resolution_px: tuple[int, int] = (640, 480)  # width, height
     framerate_hz: float = 30.0
-    hfov_deg: float = 90.0
+    hfov_deg: float = 60.0  # the spec's default camera (tasks.md)
     bitrate_bps: int = 2_000_000
     name: str = "m100-fpv"
 

@@ -30,7 +30,7 @@ class SceneCameraConfig:
     frame_rate_hz: float = 15.0  # frames per second of simulated time
     width_px: int = 640
     height_px: int = 480
-    hfov_deg: float = 90.0
+    hfov_deg: float = 60.0  # the spec's default camera (tasks.md)
     stream_port: int = 0  # 0: ephemeral
 
     def __post_init__(self) -> None:
