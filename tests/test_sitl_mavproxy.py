@@ -2,6 +2,7 @@
 
 import asyncio
 import contextlib
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -14,7 +15,10 @@ from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 
 MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
 
-pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed")
+# ./dev installs MAVProxy; under CI its absence is a failure, not a skip.
+pytestmark = pytest.mark.skipif(
+    MAVPROXY is None and not os.environ.get("CI"), reason="MAVProxy is not installed"
+)
 
 
 async def _until(predicate, timeout_s: float) -> None:
