@@ -37,6 +37,29 @@ SPEC_HFOV_DEG = 60.0  # spec: tasks.md, the default camera
 DEFAULT_ALT_M = {Task.WINDOW: 2.0, Task.DOOR: 1.5, Task.OBSTACLE: 1.5}
 
 
+def route_mavsdk_logs() -> None:
+    """Send MAVSDK's own log lines (its C++ core prints them to stdout) to Python's
+    ``logging`` as logger "mavsdk", so that the scripts' output is theirs alone; with
+    logging at WARNING, MAVSDK's debug and info lines are dropped."""
+    import logging
+
+    from mavsdk.logging import LogLevel, log_subscribe
+
+    logger = logging.getLogger("mavsdk")
+    levels = {
+        LogLevel.DEBUG: logging.DEBUG,
+        LogLevel.INFO: logging.INFO,
+        LogLevel.WARN: logging.WARNING,
+        LogLevel.ERROR: logging.ERROR,
+    }
+
+    def handler(level: LogLevel, message: str, file: str | None, line: int) -> bool:
+        logger.log(levels.get(level, logging.INFO), "%s", message)
+        return True  # handled: MAVSDK does not print it
+
+    log_subscribe(handler)
+
+
 def state_name(state: object) -> str:
     return getattr(state, "name", str(state))
 
@@ -143,6 +166,8 @@ async def fly_task(task: Task, argv: list[str] | None = None) -> int:
         print("--episodes must be at least 1")
         return 2
     learner = _learner(task, args)
+    if not args.in_process:
+        route_mavsdk_logs()
     crashed = False
     try:
         if args.in_process:

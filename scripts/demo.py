@@ -31,7 +31,7 @@ from aircraft.sitl.scene_camera import SceneCameraConfig
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 from mission.episode import EpisodeConfig, EpisodeResult, Outcome, run_episode
 from mission.errors import MissionError
-from mission.fly import decision_line, outcome_line
+from mission.fly import decision_line, outcome_line, route_mavsdk_logs
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.runs import run_inprocess, summarise
 from pfcbg.registry import make_learner
@@ -126,6 +126,7 @@ async def run() -> int:
     ap.add_argument("--seed", type=int, default=2)
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING)
+    route_mavsdk_logs()  # MAVSDK's info lines to logging (dropped at WARNING)
     wall0 = time.perf_counter()
     import tempfile
 
