@@ -165,23 +165,20 @@ class InProcessPlatform:
         sim = self._sim
         sim.arm()
         sim.set_setpoint(Takeoff(alt_m=float(alt_m)))
-        step = self.config.step
-        calm_since = None
         t_end = sim.time_s + self.config.takeoff_timeout_s
-        while sim.time_s < t_end:
-            s = self._advance(self._hold_period_s)
+        while abs(-self._state.pos_ned_m.down - alt_m) > 0.05:
+            if sim.time_s >= t_end:
+                raise PlatformError(
+                    f"take_off: not at {alt_m} m after {self.config.takeoff_timeout_s} s"
+                )
+            self._advance(self._hold_period_s)
             if self._stopped():
                 return self._status()
-            near = abs(-s.pos_ned_m.down - alt_m) <= 0.05
-            if near and self._calm(s, step):
-                calm_since = s.time_s if calm_since is None else calm_since
-                if s.time_s - calm_since >= step.settle_dwell_s:
-                    sim.set_setpoint(_HOLD)
-                    self._floor_counts = True
-                    return self._status()
-            else:
-                calm_since = None
-        raise PlatformError(f"take_off: not at {alt_m} m after {self.config.takeoff_timeout_s} s")
+        self._hold_until_settled()  # still on the Takeoff setpoint: it holds the altitude
+        if not self._stopped():
+            sim.set_setpoint(_HOLD)
+            self._floor_counts = True
+        return self._status()
 
     async def act(self, action: Action) -> ActionReport:
         if not isinstance(action, Action):
@@ -287,12 +284,12 @@ class InProcessPlatform:
 
     @staticmethod
     def _calm(s: VehicleState, step: StepConfig) -> bool:
-        tilt_max = math.radians(step.settle_tilt_deg)
-        e = s.euler_rad
+        rate_max = math.radians(step.settle_rate_degps)
+        r = s.rate_frd_radps
         return (
             _speed_mps(s) < step.settle_speed_mps
-            and abs(e.roll) < tilt_max
-            and abs(e.pitch) < tilt_max
+            and abs(r.forward) < rate_max
+            and abs(r.right) < rate_max
         )
 
     def _hold_until_settled(self) -> bool:

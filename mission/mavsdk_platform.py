@@ -151,6 +151,7 @@ class MavsdkPlatform:
         self._pos: Ned | None = None
         self._vel: Ned | None = None
         self._euler_deg: tuple[float, float, float] | None = None
+        self._rates_degps: tuple[float, float] | None = None  # roll, pitch
         self._time_s: float | None = None
         self._armed = False
         self._flying = False  # between our takeoff and our land: a disarm then is a crash
@@ -314,8 +315,14 @@ class MavsdkPlatform:
 
     async def _follow_attitude(self) -> None:
         async for a in self.telemetry.subscribe_attitude_euler():
+            t_s = a.timestamp_us * 1e-6
+            prev, prev_t_s = self._euler_deg, self._time_s
+            if prev is not None and prev_t_s is not None and t_s > prev_t_s:
+                # roll and pitch rates from successive samples (vehicle clock)
+                dt_s = t_s - prev_t_s
+                self._rates_degps = ((a.roll_deg - prev[0]) / dt_s, (a.pitch_deg - prev[1]) / dt_s)
             self._euler_deg = (a.roll_deg, a.pitch_deg, a.yaw_deg)
-            self._time_s = a.timestamp_us * 1e-6
+            self._time_s = t_s
             self._notify()
 
     async def _follow_armed(self) -> None:
@@ -359,14 +366,14 @@ class MavsdkPlatform:
 
     def _calm(self) -> bool:
         step = self.config.step
-        if self._vel is None or self._euler_deg is None:
+        if self._vel is None or self._rates_degps is None:
             return False
         speed = math.sqrt(sum(v * v for v in self._vel))
-        roll, pitch, _ = self._euler_deg
+        roll_rate, pitch_rate = self._rates_degps
         return (
             speed < step.settle_speed_mps
-            and abs(roll) < step.settle_tilt_deg
-            and abs(pitch) < step.settle_tilt_deg
+            and abs(roll_rate) < step.settle_rate_degps
+            and abs(pitch_rate) < step.settle_rate_degps
         )
 
     # ---- the Platform protocol ---------------------------------------------------------

@@ -38,16 +38,17 @@ class StepConfig:
 
     The step: body velocity ``speed_mps`` along the action's FRD direction for
     ``duration_s``, then a zero-velocity hold. Settled: for ``settle_dwell_s`` the
-    speed stayed under ``settle_speed_mps`` and roll and pitch under
-    ``settle_tilt_deg`` (the camera looks level again), checked no sooner than
+    speed stayed under ``settle_speed_mps`` and the roll and pitch rates under
+    ``settle_rate_degps`` (the camera has stopped swinging), checked no sooner than
     ``settle_min_s`` after the hold began; ``settle_timeout_s`` after the hold began
-    the frame is taken anyway (and the action reported as not settled).
+    the frame is taken anyway (and the action reported as not settled). Rates, not
+    angles: in a steady wind the vehicle holds its position tilted into the wind.
     """
 
     speed_mps: float = 0.4
     duration_s: float = 0.5
     settle_speed_mps: float = 0.05
-    settle_tilt_deg: float = 1.0
+    settle_rate_degps: float = 3.0
     settle_min_s: float = 0.3
     settle_dwell_s: float = 0.2
     settle_timeout_s: float = 6.0
@@ -59,7 +60,7 @@ class StepConfig:
             speed_mps=self.speed_mps,
             duration_s=self.duration_s,
             settle_speed_mps=self.settle_speed_mps,
-            settle_tilt_deg=self.settle_tilt_deg,
+            settle_rate_degps=self.settle_rate_degps,
             settle_min_s=self.settle_min_s,
             settle_dwell_s=self.settle_dwell_s,
             settle_timeout_s=self.settle_timeout_s,

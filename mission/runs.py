@@ -12,6 +12,7 @@ reset with the same seed. The learner persists across the run: it is what learns
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
+from aircraft.simulator import Wind
 from mission.episode import DecisionCallback, EpisodeConfig, EpisodeResult, Outcome, run_episode
 from mission.inprocess import InProcessConfig, InProcessPlatform
 from pfcbg.learner import Learner
@@ -29,17 +30,22 @@ async def run_inprocess(
     max_decisions: int = 60,
     on_episode: EpisodeCallback | None = None,
     on_decision: DecisionCallback | None = None,
+    wind: Wind | None = None,
 ) -> list[EpisodeResult]:
-    """Fly one in-process episode per seed with ``learner``; the results in order."""
+    """Fly one in-process episode per seed with ``learner``; the results in order.
+
+    ``wind`` (steady wind and Dryden turbulence, seeded by the episode's seed) applies to
+    every episode; camera noise and blur are ``platform_config.effects``.
+    """
     platform: InProcessPlatform | None = None
     results: list[EpisodeResult] = []
     try:
         for k, seed in enumerate(scene_seeds):
             scene = default_scene(task, seed=seed)
             if platform is None:
-                platform = InProcessPlatform(scene, platform_config, seed=seed)
+                platform = InProcessPlatform(scene, platform_config, seed=seed, wind=wind)
             else:
-                platform.reset(scene, seed=seed)
+                platform.reset(scene, seed=seed, wind=wind)
             config = EpisodeConfig(task, scene.decision_alt_m, max_decisions=max_decisions)
             result = await run_episode(platform, learner, config, on_decision)
             results.append(result)

@@ -19,8 +19,10 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
+from aircraft.simulator import Wind
 from mission.episode import EpisodeResult
 from mission.errors import MissionConfigError
+from mission.inprocess import InProcessConfig
 from mission.runs import run_inprocess
 from pfcbg.registry import available_learners, make_learner
 from pfcbg.states import Task
@@ -33,6 +35,8 @@ class RunJob:
     learner_seed: int
     scene_seeds: tuple[int, ...]
     max_decisions: int = 60
+    platform_config: InProcessConfig | None = None  # None: the defaults
+    wind: Wind | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.task, Task):
@@ -56,7 +60,14 @@ def run_job(job: RunJob) -> list[EpisodeResult]:
         raise MissionConfigError("run_job/sweep run their own event loop: call them from a thread")
     learner = make_learner(job.learner, task=job.task, seed=job.learner_seed)
     return asyncio.run(
-        run_inprocess(job.task, learner, job.scene_seeds, max_decisions=job.max_decisions)
+        run_inprocess(
+            job.task,
+            learner,
+            job.scene_seeds,
+            job.platform_config,
+            max_decisions=job.max_decisions,
+            wind=job.wind,
+        )
     )
 
 

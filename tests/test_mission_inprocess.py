@@ -8,6 +8,7 @@ import math
 import pytest
 
 from aircraft.frames import Ned
+from aircraft.simulator import Wind
 from mission.episode import EpisodeConfig, Outcome, run_episode
 from mission.errors import MissionConfigError, PlatformError
 from mission.inprocess import InProcessPlatform
@@ -181,3 +182,16 @@ def test_sweep_over_two_processes_gives_the_runs_of_one() -> None:
     assert len(here[0]) == 2 and len(here[1]) == 1
     with pytest.raises(MissionConfigError):
         RunJob(Task.WINDOW, "no-such-learner", 0, (1,))
+
+
+async def test_oracle_flies_through_the_window_in_a_gusty_crosswind() -> None:
+    """3 m/s from the west with Dryden turbulence: the vehicle holds tilted into the
+    wind (settled means stopped, not level), and the straight move holds its line."""
+    wind = Wind(vel_ned_mps=Ned(0.0, 3.0, 0.0), turbulence_20ft_mps=3.0)
+    results = await run_inprocess(
+        Task.WINDOW, make_learner("oracle", Task.WINDOW, 0), [3, 4], wind=wind
+    )
+    assert [r.outcome for r in results] == [Outcome.SUCCESS] * 2, results
+    assert sum(d.settled for r in results for d in r.trace) >= 0.8 * sum(
+        r.decisions for r in results
+    )
