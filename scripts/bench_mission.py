@@ -160,6 +160,10 @@ async def run() -> int:
     )
     args = ap.parse_args()
     cv2.setNumThreads(1)
+    if args.mavsdk:
+        from mission.fly import route_mavsdk_logs
+
+        route_mavsdk_logs()  # MAVSDK's info lines off stdout
     print(
         f"in-process, {args.episodes} episodes per row, default scenes seeds 0..{args.episodes - 1}"
     )
