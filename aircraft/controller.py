@@ -18,11 +18,25 @@ from dataclasses import dataclass, fields
 from enum import Enum
 
 from aircraft.errors import ConfigError
-from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityBody, VelocityNed
+from aircraft.setpoints import (
+    AttitudeThrust,
+    Idle,
+    Land,
+    PositionNed,
+    Setpoint,
+    Takeoff,
+    VelocityBody,
+    VelocityNed,
+)
 
 G_MPS2 = 9.80665
 THRUST_EFF_TAU_S = 0.3  # time constant of the thrust-efficiency estimate
 _YAW_LEAD_MAX_RAD = math.radians(30.0)  # how far an integrated yaw setpoint may lead
+# An AttitudeThrust setpoint is not limited by MPC_TILTMAX_AIR (PX4's offboard attitude
+# is not either), only to this envelope: below the 60 deg failure detector (FD_FAIL_R/P)
+# so that a commanded attitude alone cannot trip it, and where the FCS's Euler-angle
+# attitude loop still behaves.
+ATTITUDE_TILT_MAX_DEG = 55.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,6 +114,7 @@ class FlightMode(Enum):
     IDLE = "idle"  # armed, motors at idle (on the ground, or landed after Land)
     POSITION = "position"  # PositionNed and Takeoff
     VELOCITY = "velocity"  # VelocityNed, VelocityBody
+    ATTITUDE = "attitude"  # AttitudeThrust: no position or velocity loop
     LAND = "land"
 
 
@@ -192,6 +207,8 @@ class OuterLoop:
             return FlightMode.LAND
         if isinstance(sp, PositionNed | Takeoff):
             return FlightMode.POSITION
+        if isinstance(sp, AttitudeThrust):
+            return FlightMode.ATTITUDE
         return FlightMode.VELOCITY
 
     # --- the loop -----------------------------------------------------------------------
@@ -213,6 +230,8 @@ class OuterLoop:
             return InnerCommand(True, cfg.idle_thrust_norm, 0.0, 0.0, 0.0, False)
 
         sp = self._setpoint
+        if isinstance(sp, AttitudeThrust):
+            return self._attitude_command(sp, m)
         if self._hold is None:
             self._hold = self._targets_from(sp, m)
         hold_n, hold_e, hold_d, hold_yaw = self._hold
@@ -313,6 +332,37 @@ class OuterLoop:
             self._detect_touchdown(m, dt)
         run_integrators = not on_ground
         return InnerCommand(True, collective, roll_sp, pitch_sp, yaw_rate, run_integrators)
+
+    def _attitude_command(self, sp: AttitudeThrust, m: Measurement) -> InnerCommand:
+        """Offboard attitude: the setpoint's roll and pitch (within ATTITUDE_TILT_MAX_DEG),
+        its yaw through the yaw P loop plus its yaw-rate feed-forward, and its thrust.
+
+        thrust_norm goes to the motors as the collective, divided by (V / 25.2 V)^2 (the
+        battery scaling every mode has, so MPC_THR_HOVER hovers at any charge) and kept
+        at or above MPC_THR_MIN in the air (the mixer keeps attitude authority); no
+        thrust-efficiency estimate, no altitude loop: the client owns the altitude.
+        """
+        cfg = self.cfg
+        roll, pitch, yaw = sp.euler_rad
+        # thrust direction (unit, up is -down) in the frame turned by the setpoint's yaw,
+        # as the velocity loop builds it: x = -cos(roll) sin(pitch), y = sin(roll)
+        fx, fy = -math.cos(roll) * math.sin(pitch), math.sin(roll)
+        fd = -math.cos(roll) * math.cos(pitch)
+        tilt_max = math.radians(ATTITUDE_TILT_MAX_DEG)
+        if -fd < math.cos(tilt_max):  # beyond the envelope (or upside down): scale back
+            fh = math.hypot(fx, fy)
+            k = math.sin(tilt_max) / fh if fh > 1e-9 else 0.0
+            fx, fy, fd = fx * k, fy * k, -math.cos(tilt_max)
+            roll, pitch = math.asin(fy), math.atan2(-fx, -fd)
+        yaw_rate_max = math.radians(cfg.yaw_rate_max_degps)
+        yaw_rate = sp.yaw_rate_radps + cfg.yaw_p_per_s * wrap_pi(yaw - m.yaw_rad)
+        yaw_rate = min(max(yaw_rate, -yaw_rate_max), yaw_rate_max)
+        ratio_sq = max(m.volts_ratio * m.volts_ratio, 0.25)
+        collective = min(max(sp.thrust_norm / ratio_sq, cfg.idle_thrust_norm), 1.0)
+        # the thrust-efficiency estimate resumes from fresh data after this mode
+        self._last_unsaturated = False
+        run_integrators = m.wow_count < 3
+        return InnerCommand(True, collective, roll, pitch, yaw_rate, run_integrators)
 
     def _update_thrust_efficiency(self, m: Measurement, cos_tilt: float, dt: float) -> None:
         """Thrust obtained over thrust commanded, from the accelerometer (like PX4's

@@ -9,7 +9,9 @@ import math
 from dataclasses import dataclass, fields
 
 from aircraft.errors import SetpointError
-from aircraft.frames import Frd, Ned
+from aircraft.frames import Euler, Frd, Ned
+
+_QUAT_NORM_MIN = 1e-3  # a quaternion shorter than this carries no usable rotation
 
 
 def _check_finite(obj: object) -> None:
@@ -72,4 +74,89 @@ class VelocityBody:
         _check_finite(self)
 
 
-Setpoint = Idle | Takeoff | Land | PositionNed | VelocityNed | VelocityBody
+@dataclass(frozen=True, slots=True)
+class AttitudeThrust:
+    """An attitude and a collective thrust, as PX4's offboard attitude control
+    (MAVLink SET_ATTITUDE_TARGET, MAVSDK's offboard.set_attitude).
+
+    quat_wxyz: the body-to-NED rotation, scalar first (w, x, y, z); any finite,
+    non-zero quaternion is accepted and stored normalised with w >= 0 (q and -q are
+    the same rotation). Roll, pitch and yaw are its 3-2-1 Euler angles (`euler_rad`).
+
+    thrust_norm: collective thrust in [0, 1], PX4's convention: thrust per motor over
+    one motor's full-scale thrust at full battery voltage, so the vehicle hovers at
+    about MPC_THR_HOVER (`ControllerConfig.hover_thrust_norm`, set from the mass).
+    The controller passes it to the motors unchanged but for the battery scaling
+    (see aircraft/controller.py); it does not hold the altitude.
+
+    yaw_rate_radps: heading-rate feed-forward added to the yaw loop (PX4's
+    yaw_sp_move_rate from SET_ATTITUDE_TARGET's body_yaw_rate); 0 for none. As in PX4's
+    attitude mode, body roll and pitch rates are not part of the setpoint.
+    """
+
+    quat_wxyz: tuple[float, float, float, float]
+    thrust_norm: float
+    yaw_rate_radps: float = 0.0
+
+    def __post_init__(self) -> None:
+        q = self.quat_wxyz
+        if not isinstance(q, tuple) or len(q) != 4:
+            raise SetpointError(f"AttitudeThrust.quat_wxyz must be 4 numbers, got {q!r}")
+        _check_finite(self)
+        norm = math.sqrt(sum(c * c for c in q))
+        if norm < _QUAT_NORM_MIN:
+            raise SetpointError(f"AttitudeThrust.quat_wxyz has no rotation (norm {norm:.3g})")
+        sign = -1.0 if q[0] < 0.0 else 1.0
+        unit = tuple(float(sign * c / norm) for c in q)
+        object.__setattr__(self, "quat_wxyz", unit)
+        check_attitude_thrust(self)
+
+    @classmethod
+    def from_euler(
+        cls, euler_rad: Euler, thrust_norm: float, yaw_rate_radps: float = 0.0
+    ) -> "AttitudeThrust":
+        """From 3-2-1 Euler angles (rad: roll right-down, pitch nose-up, yaw east of north)."""
+        vals = tuple(euler_rad) if isinstance(euler_rad, tuple) else ()
+        if len(vals) != 3 or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            for v in vals
+        ):
+            raise SetpointError(
+                f"AttitudeThrust.from_euler needs 3 finite angles, got {euler_rad!r}"
+            )
+        roll, pitch, yaw = vals
+        cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+        cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+        cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+        q = (
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        )
+        return cls(q, thrust_norm, yaw_rate_radps)
+
+    @property
+    def euler_rad(self) -> Euler:
+        """3-2-1 Euler angles of quat_wxyz (rad); pitch in [-pi/2, pi/2]."""
+        w, x, y, z = self.quat_wxyz
+        roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+        pitch = math.asin(min(max(2.0 * (w * y - z * x), -1.0), 1.0))
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return Euler(roll, pitch, yaw)
+
+
+def check_attitude_thrust(sp: AttitudeThrust) -> None:
+    """The checks of a built AttitudeThrust (unit quaternion, thrust in [0, 1]), without
+    normalising: for one that may have been built around its __init__."""
+    q = sp.quat_wxyz
+    if not isinstance(q, tuple) or len(q) != 4:
+        raise SetpointError(f"AttitudeThrust.quat_wxyz must be 4 numbers, got {q!r}")
+    _check_finite(sp)
+    if abs(math.sqrt(sum(c * c for c in q)) - 1.0) > 1e-6:
+        raise SetpointError(f"AttitudeThrust.quat_wxyz is not a unit quaternion: {q!r}")
+    if not 0.0 <= sp.thrust_norm <= 1.0:
+        raise SetpointError(f"AttitudeThrust.thrust_norm must be in [0, 1], got {sp.thrust_norm}")
+
+
+Setpoint = Idle | Takeoff | Land | PositionNed | VelocityNed | VelocityBody | AttitudeThrust

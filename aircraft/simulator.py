@@ -26,7 +26,17 @@ from aircraft.controller import G_MPS2, ControllerConfig, InnerCommand, Measurem
 from aircraft.errors import ConfigError, SetpointError, SimulatorStateError
 from aircraft.frames import Euler, Frd, Ned
 from aircraft.model import load_fdm
-from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityBody, VelocityNed
+from aircraft.setpoints import (
+    AttitudeThrust,
+    Idle,
+    Land,
+    PositionNed,
+    Setpoint,
+    Takeoff,
+    VelocityBody,
+    VelocityNed,
+    check_attitude_thrust,
+)
 from aircraft.state import VehicleState
 
 EMPTY_MASS_KG = 2.355  # with the TB47D battery, as in m100.xml
@@ -134,7 +144,9 @@ def hover_thrust_norm(mass_kg: float) -> float:
 
 
 def _check_setpoint(sp: object) -> Setpoint:
-    if not isinstance(sp, Idle | Takeoff | Land | PositionNed | VelocityNed | VelocityBody):
+    if not isinstance(
+        sp, Idle | Takeoff | Land | PositionNed | VelocityNed | VelocityBody | AttitudeThrust
+    ):
         raise SetpointError(f"not a setpoint: {sp!r}")
     # The setpoints validate themselves when built; check again in case one was
     # built around its __init__ (frozen dataclasses can be).
@@ -147,6 +159,8 @@ def _check_setpoint(sp: object) -> Setpoint:
                 raise SetpointError(f"{type(sp).__name__}.{name} is not finite: {item!r}")
     if isinstance(sp, Takeoff) and sp.alt_m <= 0.0:
         raise SetpointError("Takeoff.alt_m must be positive")
+    if isinstance(sp, AttitudeThrust):
+        check_attitude_thrust(sp)
     return sp
 
 

@@ -1,0 +1,196 @@
+"""Offboard-style attitude + thrust setpoints (AttitudeThrust) on the real JSBSim model."""
+
+import itertools
+import math
+
+import pytest
+
+from aircraft.controller import ATTITUDE_TILT_MAX_DEG
+from aircraft.errors import SetpointError
+from aircraft.frames import Euler, Ned
+from aircraft.setpoints import AttitudeThrust, PositionNed, Takeoff
+from aircraft.simulator import SimConfig, Simulator
+from aircraft.state import VehicleState
+
+NAN, INF = math.nan, math.inf
+
+
+def _hovering() -> Simulator:
+    """Taken off to 3 m and settled there."""
+    sim = Simulator(SimConfig())
+    sim.reset(seed=0)
+    sim.arm()
+    sim.set_setpoint(Takeoff(alt_m=3.0))
+    sim.step(7.0)
+    return sim
+
+
+def hover_thrust(sim: Simulator) -> float:
+    return sim.controller_config.hover_thrust_norm
+
+
+def attitude(roll_deg: float, pitch_deg: float, yaw_deg: float, thrust: float) -> AttitudeThrust:
+    return AttitudeThrust.from_euler(
+        Euler(math.radians(roll_deg), math.radians(pitch_deg), math.radians(yaw_deg)), thrust
+    )
+
+
+def record(sim: Simulator, duration_s: float, dt_s: float = 0.02) -> list[VehicleState]:
+    return [sim.step(dt_s) for _ in range(round(duration_s / dt_s))]
+
+
+def tilt_deg(s: VehicleState) -> float:
+    return math.degrees(math.acos(math.cos(s.euler_rad.roll) * math.cos(s.euler_rad.pitch)))
+
+
+# --- the setpoint itself -------------------------------------------------------------------
+
+
+def test_quaternion_is_normalised_and_sign_fixed():
+    sp = AttitudeThrust((-2.0, 0.0, 0.0, 0.0), 0.3)
+    assert sp.quat_wxyz == (1.0, 0.0, 0.0, 0.0)
+    sp = AttitudeThrust((0.0, 0.0, 0.0, 3.0), 0.3)  # 180 deg about down: yaw pi
+    assert abs(sp.euler_rad.yaw) == pytest.approx(math.pi)
+    assert math.sqrt(sum(c * c for c in sp.quat_wxyz)) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    "euler_deg", [(0, 0, 0), (10, -20, 30), (-30, 15, -170), (5, 80, 90), (-40, -10, 179)]
+)
+def test_euler_round_trip(euler_deg):
+    e = Euler(*(math.radians(a) for a in euler_deg))
+    back = AttitudeThrust.from_euler(e, 0.2).euler_rad
+    assert back.roll == pytest.approx(e.roll, abs=1e-9)
+    assert back.pitch == pytest.approx(e.pitch, abs=1e-9)
+    assert math.remainder(back.yaw - e.yaw, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    "quat, thrust, yaw_rate",
+    [
+        ((NAN, 0.0, 0.0, 0.0), 0.3, 0.0),
+        ((1.0, INF, 0.0, 0.0), 0.3, 0.0),
+        ((0.0, 0.0, 0.0, 0.0), 0.3, 0.0),
+        ((1e-9, 0.0, 0.0, 0.0), 0.3, 0.0),
+        ((1.0, 0.0, 0.0), 0.3, 0.0),
+        ((1.0, 0.0, 0.0, "x"), 0.3, 0.0),
+        ((1.0, 0.0, 0.0, 0.0), NAN, 0.0),
+        ((1.0, 0.0, 0.0, 0.0), -0.1, 0.0),
+        ((1.0, 0.0, 0.0, 0.0), 1.01, 0.0),
+        ((1.0, 0.0, 0.0, 0.0), 0.3, INF),
+    ],
+)
+def test_bad_attitude_setpoints_are_refused(quat, thrust, yaw_rate):
+    with pytest.raises(SetpointError):
+        AttitudeThrust(quat, thrust, yaw_rate)
+
+
+def test_from_euler_refuses_nan():
+    with pytest.raises(SetpointError):
+        AttitudeThrust.from_euler(Euler(0.0, NAN, 0.0), 0.3)
+
+
+# --- flying it -------------------------------------------------------------------------
+
+
+def test_level_at_hover_thrust_roughly_holds_altitude():
+    sim = _hovering()
+    start = sim.state
+    sim.set_setpoint(attitude(0, 0, 0, hover_thrust(sim)))
+    states = record(sim, 4.0)
+    assert all(abs(s.pos_ned_m.down - start.pos_ned_m.down) < 0.3 for s in states)
+    assert all(math.hypot(s.pos_ned_m.north, s.pos_ned_m.east) < 0.3 for s in states)
+    assert all(tilt_deg(s) < 1.0 for s in states)
+
+
+def test_pitch_down_10_deg_accelerates_north_and_holds_the_pitch():
+    sim = _hovering()
+    sim.set_setpoint(attitude(0, -10, 0, hover_thrust(sim)))
+    states = record(sim, 3.0)
+    settled = [s for s in states if s.time_s - states[0].time_s >= 0.5]
+    assert all(abs(math.degrees(s.euler_rad.pitch) + 10.0) < 1.0 for s in settled)
+    assert all(abs(math.degrees(s.euler_rad.roll)) < 1.0 for s in settled)
+    assert all(abs(math.degrees(s.euler_rad.yaw)) < 1.0 for s in settled)
+    end = states[-1]
+    # g tan(10 deg) = 1.7 m/s2 while the thrust still balances the weight, less drag
+    assert 3.0 < end.vel_ned_mps.north < 6.0
+    assert abs(end.vel_ned_mps.east) < 0.2
+    assert end.pos_ned_m.north > 3.0
+    assert all(
+        s.vel_ned_mps.north >= b.vel_ned_mps.north - 1e-3 for b, s in itertools.pairwise(settled)
+    )
+
+
+def test_roll_right_accelerates_east():
+    sim = _hovering()
+    sim.set_setpoint(attitude(10, 0, 0, hover_thrust(sim)))
+    states = record(sim, 3.0)
+    settled = [s for s in states if s.time_s - states[0].time_s >= 0.5]
+    assert all(abs(math.degrees(s.euler_rad.roll) - 10.0) < 1.0 for s in settled)
+    end = states[-1]
+    assert 3.0 < end.vel_ned_mps.east < 6.0
+    assert abs(end.vel_ned_mps.north) < 0.2
+
+
+def test_yaw_comes_from_the_quaternion():
+    """Facing east (yaw 90) and pitching down flies east."""
+    sim = _hovering()
+    sim.set_setpoint(attitude(0, -10, 90, hover_thrust(sim)))
+    states = record(sim, 4.0)
+    end = states[-1]
+    assert math.degrees(end.euler_rad.yaw) == pytest.approx(90.0, abs=2.0)
+    assert end.vel_ned_mps.east > 2.0
+    assert abs(end.vel_ned_mps.north) < 0.5 * end.vel_ned_mps.east
+
+
+def test_thrust_above_hover_climbs_below_descends():
+    sim = _hovering()
+    d0 = sim.state.pos_ned_m.down
+    sim.set_setpoint(attitude(0, 0, 0, 1.2 * hover_thrust(sim)))
+    up = record(sim, 2.0)[-1]
+    assert up.pos_ned_m.down < d0 - 1.0  # 0.2 g up for 2 s, less drag: about 3.5 m
+    assert up.vel_ned_mps.down < -1.0
+    sim.set_setpoint(attitude(0, 0, 0, 0.85 * hover_thrust(sim)))
+    down = record(sim, 2.0)[-1]
+    assert down.vel_ned_mps.down > 0.5
+
+
+def test_tilt_is_kept_within_the_envelope_not_mpc_tiltmax():
+    sim = _hovering()
+    sim.set_setpoint(attitude(80, 0, 0, 0.4))
+    states = record(sim, 1.5)
+    peak = max(tilt_deg(s) for s in states)
+    assert peak > sim.controller_config.tilt_max_deg + 5.0  # not MPC_TILTMAX_AIR (35)
+    assert peak < ATTITUDE_TILT_MAX_DEG + 2.0
+    assert not states[-1].crashed
+
+
+def test_nan_quaternion_built_around_init_is_refused_and_flight_goes_on():
+    sim = _hovering()
+    held = PositionNed(Ned(0.0, 0.0, -3.0), 0.0)
+    sim.set_setpoint(held)
+    bad = object.__new__(AttitudeThrust)  # bypasses __post_init__
+    object.__setattr__(bad, "quat_wxyz", (NAN, 0.0, 0.0, 0.0))
+    object.__setattr__(bad, "thrust_norm", 0.3)
+    object.__setattr__(bad, "yaw_rate_radps", 0.0)
+    with pytest.raises(SetpointError):
+        sim.set_setpoint(bad)
+    unnormal = object.__new__(AttitudeThrust)
+    object.__setattr__(unnormal, "quat_wxyz", (2.0, 0.0, 0.0, 0.0))
+    object.__setattr__(unnormal, "thrust_norm", 0.3)
+    object.__setattr__(unnormal, "yaw_rate_radps", 0.0)
+    with pytest.raises(SetpointError):
+        sim.set_setpoint(unnormal)
+    assert sim.setpoint == held
+    s = sim.step(2.0)
+    assert abs(s.pos_ned_m.down + 3.0) < 0.05 and not s.crashed
+
+
+def test_back_to_position_hold_after_attitude_flight():
+    sim = _hovering()
+    sim.set_setpoint(attitude(0, -10, 0, hover_thrust(sim)))
+    sim.step(2.0)
+    here = sim.state.pos_ned_m
+    sim.set_setpoint(PositionNed(Ned(here.north + 5.0, here.east, -3.0), 0.0))
+    s = sim.step(10.0)
+    assert math.dist(s.pos_ned_m, (here.north + 5.0, here.east, -3.0)) < 0.3
