@@ -6,14 +6,21 @@ mark fields to IGNORE: 1 x, 2 y, 4 z, 8 vx, 16 vy, 32 vz, 64/128/256 acceleratio
 yaw) in MAV_FRAME_LOCAL_NED; set_velocity_body 0x05C7 (velocity and yaw rate) in
 MAV_FRAME_BODY_NED; set_position_ned 0x09F8 (position and yaw) in LOCAL_NED.
 Yaw and yaw rate are radians and rad/s, yaw 0 north, positive east (clockwise from above).
+
+SET_ATTITUDE_TARGET ``type_mask`` bits (ATTITUDE_TARGET_TYPEMASK), set = ignore unless
+noted: 1 body roll rate, 2 body pitch rate, 4 body yaw rate, 32 THRUST_BODY_SET (use the
+MAVLink 2 ``thrust_body`` extension instead of ``thrust``), 64 throttle, 128 attitude.
+MAVSDK's set_attitude sends 0x07 (attitude and thrust, from its roll/pitch/yaw in
+degrees), set_attitude_rate 0x80 (body rates and thrust).
 """
 
 import math
+import struct
 from dataclasses import dataclass
 
 from aircraft.errors import SetpointError
 from aircraft.frames import Frd, Ned
-from aircraft.setpoints import PositionNed, Setpoint, VelocityBody, VelocityNed
+from aircraft.setpoints import AttitudeThrust, PositionNed, Setpoint, VelocityBody, VelocityNed
 from aircraft.sitl.errors import SetpointDecodeError
 from aircraft.sitl.geo import LocalFrame
 
@@ -35,6 +42,14 @@ FRAME_BODY_NED = 8
 FRAME_BODY_OFFSET_NED = 9
 FRAME_GLOBAL_TERRAIN_ALT = 10
 FRAME_GLOBAL_TERRAIN_ALT_INT = 11
+
+# ATTITUDE_TARGET_TYPEMASK bits.
+ATT_IGNORE_ROLL_RATE = 0x01
+ATT_IGNORE_PITCH_RATE = 0x02
+ATT_IGNORE_YAW_RATE = 0x04
+ATT_THRUST_BODY_SET = 0x20
+ATT_IGNORE_THROTTLE = 0x40
+ATT_IGNORE_ATTITUDE = 0x80
 
 MAX_OFFSET_M = 10_000.0
 MAX_SPEED_MPS = 100.0
@@ -187,3 +202,71 @@ def decode_global_target(
         fields.type_mask, pos, fields.vel, fields.yaw_rad, fields.yaw_rate_radps
     )
     return decode_target(local_fields, FRAME_LOCAL_NED, pose)
+
+
+@dataclass(frozen=True, slots=True)
+class AttitudeFields:
+    """SET_ATTITUDE_TARGET's fields (rad/s, normalised thrust; body FRD)."""
+
+    type_mask: int
+    quat_wxyz: tuple[float, float, float, float]
+    body_rates_radps: tuple[float, float, float]  # roll, pitch, yaw
+    thrust_norm: float
+    thrust_body_norm: tuple[float, float, float]  # MAVLink 2 extension; zeros if absent
+
+
+_MAVLINK2_MAGIC = 0xFD
+_MAVLINK2_HEADER_LEN = 10
+_THRUST_BODY_OFFSET = 39  # after SET_ATTITUDE_TARGET's 39-byte MAVLink 1 payload
+_THRUST_BODY = struct.Struct("<3f")
+
+
+def thrust_body_from_frame(frame: bytes) -> tuple[float, float, float]:
+    """SET_ATTITUDE_TARGET's ``thrust_body`` (float[3], a MAVLink 2 extension) from the
+    raw frame: pymavlink's common dialect predates the field and drops it. MAVLink 2
+    trims trailing zero bytes, so a short payload is zero-padded; MAVLink 1 has none."""
+    if len(frame) < _MAVLINK2_HEADER_LEN or frame[0] != _MAVLINK2_MAGIC:
+        return (0.0, 0.0, 0.0)
+    payload = bytes(frame[_MAVLINK2_HEADER_LEN : _MAVLINK2_HEADER_LEN + frame[1]])
+    end = _THRUST_BODY_OFFSET + _THRUST_BODY.size
+    payload = payload[:end].ljust(end, b"\x00")
+    return _THRUST_BODY.unpack_from(payload, _THRUST_BODY_OFFSET)
+
+
+def decode_attitude_target(fields: AttitudeFields, hover_thrust_norm: float) -> AttitudeThrust:
+    """The simulator setpoint a SET_ATTITUDE_TARGET asks for, as PX4 reads it.
+
+    Attitude used: the quaternion (yaw included) and the collective; the body roll and
+    pitch rates are ignored (so is PX4 in attitude mode), the body yaw rate, if used,
+    is a heading-rate feed-forward. Thrust: ``thrust`` unless THRUST_BODY_SET, then
+    -thrust_body[2] (body z is down; its x and y do not apply to a multicopter);
+    throttle ignored: ``hover_thrust_norm`` (MPC_THR_HOVER; PX4 would command zero).
+    Attitude ignored (body-rate setpoints, MAVSDK's set_attitude_rate): refused, the
+    simulator has no body-rate setpoint. Raises SetpointDecodeError.
+    """
+    mask = fields.type_mask
+    if mask & ATT_IGNORE_ATTITUDE:
+        if not mask & (ATT_IGNORE_ROLL_RATE | ATT_IGNORE_PITCH_RATE):
+            raise SetpointDecodeError("body-rate setpoints are not supported: send an attitude")
+        raise SetpointDecodeError(f"type_mask 0x{mask:02X} asks for nothing this vehicle follows")
+    _check(fields.quat_wxyz, 1e3, "attitude quaternion")
+    yaw_rate_radps = 0.0
+    if not mask & ATT_IGNORE_YAW_RATE:
+        _check((fields.body_rates_radps[2],), MAX_YAW_RATE_RADPS, "body yaw rate")
+        yaw_rate_radps = fields.body_rates_radps[2]
+    if mask & ATT_THRUST_BODY_SET:
+        _check(fields.thrust_body_norm, 1.0, "thrust_body")
+        thrust_norm = -fields.thrust_body_norm[2]
+    elif mask & ATT_IGNORE_THROTTLE:
+        thrust_norm = hover_thrust_norm
+    else:
+        thrust_norm = fields.thrust_norm
+    _check((thrust_norm,), 1.0, "thrust")
+    if thrust_norm < 0.0:
+        raise SetpointDecodeError(
+            f"thrust must be in [0, 1] (no reverse thrust), got {thrust_norm}"
+        )
+    try:
+        return AttitudeThrust(fields.quat_wxyz, thrust_norm, yaw_rate_radps)
+    except SetpointError as exc:
+        raise SetpointDecodeError(str(exc)) from exc

@@ -42,7 +42,15 @@ from aircraft.sitl.errors import ParamError, SetpointDecodeError, SitlConfigErro
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
 from aircraft.sitl.links import Address, Encoder, LinkConfig, UdpLink
 from aircraft.sitl.modes import FlightMode
-from aircraft.sitl.offboard import Pose, TargetFields, decode_global_target, decode_target
+from aircraft.sitl.offboard import (
+    AttitudeFields,
+    Pose,
+    TargetFields,
+    decode_attitude_target,
+    decode_global_target,
+    decode_target,
+    thrust_body_from_frame,
+)
 from aircraft.sitl.params import (
     CONTROLLER_PARAMS,
     ParamChange,
@@ -689,10 +697,19 @@ class SitlVehicle:
         )
 
     def _handle_attitude_target(
-        self, link: UdpLink, msg: mavlink.MAVLink_message, addr: Address
+        self, link: UdpLink, msg: mavlink.MAVLink_set_attitude_target_message, addr: Address
     ) -> None:
-        if self._for_me(msg):
-            self._notice_rejected("SET_ATTITUDE_TARGET not supported: use velocity setpoints")
+        if not self._for_me(msg):
+            return
+        fields = AttitudeFields(
+            msg.type_mask,
+            tuple(msg.q),
+            (msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate),
+            msg.thrust,
+            thrust_body_from_frame(msg.get_msgbuf()),
+        )
+        hover_thrust_norm = self.params.get_float("MPC_THR_HOVER")
+        self._offer_setpoint(lambda: decode_attitude_target(fields, hover_thrust_norm))
 
     # -- parameters --
 
