@@ -30,6 +30,7 @@ from mission.platform import (
     FlightStatus,
     Frames,
     StepConfig,
+    check_forward_distance,
     forward_carrot,
 )
 from mission.vision import StereoCalibration
@@ -221,14 +222,7 @@ class InProcessPlatform:
         return Frames(f.image_bgr, s.time_s)
 
     async def fly_forward(self, distance_m: float) -> FlightStatus:
-        if (
-            isinstance(distance_m, bool)
-            or not isinstance(distance_m, int | float)
-            or not (math.isfinite(distance_m) and 0.0 < distance_m <= 50.0)
-        ):
-            raise MissionConfigError(
-                f"fly_forward: distance must be in (0, 50] m, got {distance_m!r}"
-            )
+        check_forward_distance(distance_m)
         self._require_flyable()
         sim, step = self._sim, self.config.step
         s = self._state

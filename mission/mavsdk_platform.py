@@ -42,6 +42,7 @@ from mission.platform import (
     FlightStatus,
     Frames,
     StepConfig,
+    check_forward_distance,
     forward_carrot,
 )
 from mission.vision import StereoCalibration
@@ -507,14 +508,7 @@ class MavsdkPlatform:
     async def fly_forward(self, distance_m: float) -> FlightStatus:
         from mavsdk.asyncio.plugins.offboard import PositionNedYaw, VelocityBodyYawspeed
 
-        if (
-            isinstance(distance_m, bool)
-            or not isinstance(distance_m, int | float)
-            or not (math.isfinite(distance_m) and 0.0 < distance_m <= 50.0)
-        ):
-            raise MissionConfigError(
-                f"fly_forward: distance must be in (0, 50] m, got {distance_m!r}"
-            )
+        check_forward_distance(distance_m)
         if self._crash_reason:
             raise PlatformError(f"crashed ({self._crash_reason})")
         cfg, step = self.config, self.config.step

@@ -145,6 +145,22 @@ class Platform(Protocol):
         """Now: time, position, crash and out-of-bounds flags."""
 
 
+MAX_FORWARD_M = 50.0  # a longer "one straight move" is not a goal move of the spec's scenes
+
+
+def check_forward_distance(distance_m: object) -> float:
+    """``distance_m`` of a ``fly_forward``, refused with MissionConfigError unless in (0, 50] m."""
+    if (
+        isinstance(distance_m, bool)
+        or not isinstance(distance_m, int | float)
+        or not (math.isfinite(distance_m) and 0.0 < distance_m <= MAX_FORWARD_M)
+    ):
+        raise MissionConfigError(
+            f"fly_forward: distance must be in (0, {MAX_FORWARD_M:g}] m, got {distance_m!r}"
+        )
+    return float(distance_m)
+
+
 def forward_carrot(
     start_ned_m: Ned, yaw_rad: float, distance_m: float, pos_ned_m: Ned, lead_m: float
 ) -> tuple[Ned, bool]:

@@ -133,6 +133,20 @@ async def test_leaving_the_bounds_is_lost() -> None:
     platform.close()
 
 
+@pytest.mark.parametrize("distance_m", [math.nan, math.inf, 0.0, -1.0, 51.0, True, "3"])
+async def test_a_bad_forward_distance_is_refused_and_the_vehicle_keeps_hovering(
+    distance_m: object,
+) -> None:
+    platform = InProcessPlatform(default_scene(Task.WINDOW, seed=0), seed=0)
+    before = await platform.take_off(2.0)
+    with pytest.raises(MissionConfigError, match="fly_forward"):
+        await platform.fly_forward(distance_m)  # type: ignore[arg-type]
+    after = await platform.status()
+    assert not after.crashed
+    assert after.pos_ned_m.down == pytest.approx(before.pos_ned_m.down, abs=0.05)
+    platform.close()
+
+
 def test_bad_configs_are_refused() -> None:
     with pytest.raises(MissionConfigError):
         EpisodeConfig(Task.WINDOW, decision_alt_m=math.nan)
