@@ -20,6 +20,7 @@ from enum import Enum
 from aircraft.errors import ConfigError
 from aircraft.setpoints import (
     AttitudeThrust,
+    BodyRatesThrust,
     Idle,
     Land,
     PositionNed,
@@ -37,6 +38,10 @@ _YAW_LEAD_MAX_RAD = math.radians(30.0)  # how far an integrated yaw setpoint may
 # so that a commanded attitude alone cannot trip it, and where the FCS's Euler-angle
 # attitude loop still behaves.
 ATTITUDE_TILT_MAX_DEG = 55.0
+# BodyRatesThrust: roll/pitch rates within the FCS's own Euler-rate clip (m100.xml), and
+# how far the attitude target integrated from the rates may lead the attitude.
+BODY_RATE_RP_MAX_RADPS = 3.8
+_RATE_LEAD_MAX_RAD = math.radians(30.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,6 +120,7 @@ class FlightMode(Enum):
     POSITION = "position"  # PositionNed and Takeoff
     VELOCITY = "velocity"  # VelocityNed, VelocityBody
     ATTITUDE = "attitude"  # AttitudeThrust: no position or velocity loop
+    BODY_RATES = "body_rates"  # BodyRatesThrust: attitude target integrated from rates
     LAND = "land"
 
 
@@ -153,6 +159,22 @@ def wrap_pi(angle_rad: float) -> float:
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def _tilt_envelope(roll_rad: float, pitch_rad: float) -> tuple[float, float]:
+    """Roll and pitch (3-2-1) with the tilt brought within ATTITUDE_TILT_MAX_DEG, keeping
+    the direction of the tilt. The thrust direction (unit, up is -down) in the frame
+    turned by the yaw is x = -cos(roll) sin(pitch), y = sin(roll), d = -cos(roll)
+    cos(pitch), as the velocity loop builds it; cos(tilt) = -d."""
+    fx, fy = -math.cos(roll_rad) * math.sin(pitch_rad), math.sin(roll_rad)
+    fd = -math.cos(roll_rad) * math.cos(pitch_rad)
+    tilt_max = math.radians(ATTITUDE_TILT_MAX_DEG)
+    if -fd >= math.cos(tilt_max):
+        return roll_rad, pitch_rad
+    fh = math.hypot(fx, fy)  # beyond the envelope (or upside down): scale back
+    k = math.sin(tilt_max) / fh if fh > 1e-9 else 0.0
+    fx, fy, fd = fx * k, fy * k, -math.cos(tilt_max)
+    return math.asin(fy), math.atan2(-fx, -fd)
+
+
 class OuterLoop:
     """Position/velocity/acceleration controller; call `update` every 1/ctrl_hz seconds."""
 
@@ -165,6 +187,8 @@ class OuterLoop:
         self._touchdown_s = 0.0
         self._hold: tuple[float, float, float, float] | None = None  # n, e, d, yaw targets
         self._thrust_eff = 1.0  # thrust obtained / thrust the hover model predicts
+        # BodyRatesThrust: the attitude target (roll, pitch, yaw in rad) integrated so far
+        self._rate_att: tuple[float, float, float] | None = None
         self._reset_integrators()
 
     # --- commands ---------------------------------------------------------------------
@@ -177,12 +201,15 @@ class OuterLoop:
         self._setpoint = Idle() if not armed else self._setpoint
         self._landed = False
         self._hold = None
+        self._rate_att = None
         self._reset_integrators()
 
     def set_setpoint(self, sp: Setpoint) -> None:
         """A new setpoint; the same one again (streamed, as offboard does) changes nothing."""
         if sp == self._setpoint:
             return
+        if not (isinstance(sp, BodyRatesThrust) and isinstance(self._setpoint, BodyRatesThrust)):
+            self._rate_att = None  # a new rate stream starts from the attitude it finds
         self._setpoint = sp
         self._landed = False
         self._touchdown_s = 0.0
@@ -209,6 +236,8 @@ class OuterLoop:
             return FlightMode.POSITION
         if isinstance(sp, AttitudeThrust):
             return FlightMode.ATTITUDE
+        if isinstance(sp, BodyRatesThrust):
+            return FlightMode.BODY_RATES
         return FlightMode.VELOCITY
 
     # --- the loop -----------------------------------------------------------------------
@@ -232,6 +261,8 @@ class OuterLoop:
         sp = self._setpoint
         if isinstance(sp, AttitudeThrust):
             return self._attitude_command(sp, m)
+        if isinstance(sp, BodyRatesThrust):
+            return self._body_rates_command(sp, m)
         if self._hold is None:
             self._hold = self._targets_from(sp, m)
         hold_n, hold_e, hold_d, hold_yaw = self._hold
@@ -335,31 +366,63 @@ class OuterLoop:
 
     def _attitude_command(self, sp: AttitudeThrust, m: Measurement) -> InnerCommand:
         """Offboard attitude: the setpoint's roll and pitch (within ATTITUDE_TILT_MAX_DEG),
-        its yaw through the yaw P loop plus its yaw-rate feed-forward, and its thrust.
+        its yaw through the yaw P loop plus its yaw-rate feed-forward, and its thrust."""
+        cfg = self.cfg
+        roll, pitch, yaw = sp.euler_rad
+        roll, pitch = _tilt_envelope(roll, pitch)
+        yaw_rate_max = math.radians(cfg.yaw_rate_max_degps)
+        yaw_rate = sp.yaw_rate_radps + cfg.yaw_p_per_s * wrap_pi(yaw - m.yaw_rad)
+        yaw_rate = min(max(yaw_rate, -yaw_rate_max), yaw_rate_max)
+        return self._direct_command(sp.thrust_norm, roll, pitch, yaw_rate, m)
+
+    def _body_rates_command(self, sp: BodyRatesThrust, m: Measurement) -> InnerCommand:
+        """Offboard body rates, flown through an attitude target that the rates move.
+
+        The FCS's inner loop takes roll and pitch angles (and a yaw rate), so the rates
+        are turned into 3-2-1 Euler rates and integrated into a target that leads the
+        attitude by at most 30 deg per axis and stays in the tilt envelope; the
+        attitude P loop then turns at the commanded rate once it lags by rate / MC_ROLL_P.
+        Zero rates hold the attitude reached. No flips: the envelope bounds the tilt.
+        """
+        cfg = self.cfg
+        dt = self._dt_s
+        yaw_rate_max = math.radians(cfg.yaw_rate_max_degps)
+        p, q, r = sp.rate_frd_radps
+        p = min(max(p, -BODY_RATE_RP_MAX_RADPS), BODY_RATE_RP_MAX_RADPS)
+        q = min(max(q, -BODY_RATE_RP_MAX_RADPS), BODY_RATE_RP_MAX_RADPS)
+        r = min(max(r, -yaw_rate_max), yaw_rate_max)
+        if self._rate_att is None:
+            self._rate_att = (m.roll_rad, m.pitch_rad, m.yaw_rad)
+        roll, pitch, yaw = self._rate_att
+        # body rates -> Euler rates at the target attitude (|pitch| <= 55 deg here)
+        sr, cr = math.sin(roll), math.cos(roll)
+        cp = math.cos(pitch)
+        roll_dot = p + math.tan(pitch) * (sr * q + cr * r)
+        pitch_dot = cr * q - sr * r
+        yaw_dot = (sr * q + cr * r) / cp
+        lead = _RATE_LEAD_MAX_RAD
+        roll = m.roll_rad + min(max(wrap_pi(roll + roll_dot * dt - m.roll_rad), -lead), lead)
+        pitch = m.pitch_rad + min(max(pitch + pitch_dot * dt - m.pitch_rad, -lead), lead)
+        yaw = m.yaw_rad + min(max(wrap_pi(yaw + yaw_dot * dt - m.yaw_rad), -lead), lead)
+        roll, pitch = _tilt_envelope(wrap_pi(roll), pitch)
+        self._rate_att = (roll, pitch, yaw)
+        yaw_rate = yaw_dot + cfg.yaw_p_per_s * wrap_pi(yaw - m.yaw_rad)
+        yaw_rate = min(max(yaw_rate, -yaw_rate_max), yaw_rate_max)
+        return self._direct_command(sp.thrust_norm, roll, pitch, yaw_rate, m)
+
+    def _direct_command(
+        self, thrust_norm: float, roll: float, pitch: float, yaw_rate: float, m: Measurement
+    ) -> InnerCommand:
+        """The inner command of the offboard attitude and rate modes.
 
         thrust_norm goes to the motors as the collective, divided by (V / 25.2 V)^2 (the
         battery scaling every mode has, so MPC_THR_HOVER hovers at any charge) and kept
         at or above MPC_THR_MIN in the air (the mixer keeps attitude authority); no
         thrust-efficiency estimate, no altitude loop: the client owns the altitude.
         """
-        cfg = self.cfg
-        roll, pitch, yaw = sp.euler_rad
-        # thrust direction (unit, up is -down) in the frame turned by the setpoint's yaw,
-        # as the velocity loop builds it: x = -cos(roll) sin(pitch), y = sin(roll)
-        fx, fy = -math.cos(roll) * math.sin(pitch), math.sin(roll)
-        fd = -math.cos(roll) * math.cos(pitch)
-        tilt_max = math.radians(ATTITUDE_TILT_MAX_DEG)
-        if -fd < math.cos(tilt_max):  # beyond the envelope (or upside down): scale back
-            fh = math.hypot(fx, fy)
-            k = math.sin(tilt_max) / fh if fh > 1e-9 else 0.0
-            fx, fy, fd = fx * k, fy * k, -math.cos(tilt_max)
-            roll, pitch = math.asin(fy), math.atan2(-fx, -fd)
-        yaw_rate_max = math.radians(cfg.yaw_rate_max_degps)
-        yaw_rate = sp.yaw_rate_radps + cfg.yaw_p_per_s * wrap_pi(yaw - m.yaw_rad)
-        yaw_rate = min(max(yaw_rate, -yaw_rate_max), yaw_rate_max)
         ratio_sq = max(m.volts_ratio * m.volts_ratio, 0.25)
-        collective = min(max(sp.thrust_norm / ratio_sq, cfg.idle_thrust_norm), 1.0)
-        # the thrust-efficiency estimate resumes from fresh data after this mode
+        collective = min(max(thrust_norm / ratio_sq, self.cfg.idle_thrust_norm), 1.0)
+        # the thrust-efficiency estimate resumes from fresh data after these modes
         self._last_unsaturated = False
         run_integrators = m.wow_count < 3
         return InnerCommand(True, collective, roll, pitch, yaw_rate, run_integrators)

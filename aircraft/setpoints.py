@@ -159,4 +159,38 @@ def check_attitude_thrust(sp: AttitudeThrust) -> None:
         raise SetpointError(f"AttitudeThrust.thrust_norm must be in [0, 1], got {sp.thrust_norm}")
 
 
-Setpoint = Idle | Takeoff | Land | PositionNed | VelocityNed | VelocityBody | AttitudeThrust
+@dataclass(frozen=True, slots=True)
+class BodyRatesThrust:
+    """Body rates and a collective thrust, as PX4's offboard rate control (MAVLink
+    SET_ATTITUDE_TARGET with the attitude ignored, MAVSDK's offboard.set_attitude_rate).
+
+    rate_frd_radps: roll, pitch and yaw rates about the body axes (FRD, rad/s; positive
+    roll right side down, pitch nose up, yaw nose right). thrust_norm: as AttitudeThrust.
+    The controller flies them through an attitude target it integrates from the rates
+    (see aircraft/controller.py): the model's inner loop takes attitudes, not rates.
+    """
+
+    rate_frd_radps: Frd
+    thrust_norm: float
+
+    def __post_init__(self) -> None:
+        r = self.rate_frd_radps
+        if not isinstance(r, tuple) or len(r) != 3:
+            raise SetpointError(f"BodyRatesThrust.rate_frd_radps must be 3 numbers, got {r!r}")
+        _check_finite(self)
+        if not 0.0 <= self.thrust_norm <= 1.0:
+            raise SetpointError(
+                f"BodyRatesThrust.thrust_norm must be in [0, 1], got {self.thrust_norm}"
+            )
+
+
+Setpoint = (
+    Idle
+    | Takeoff
+    | Land
+    | PositionNed
+    | VelocityNed
+    | VelocityBody
+    | AttitudeThrust
+    | BodyRatesThrust
+)

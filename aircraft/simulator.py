@@ -28,6 +28,7 @@ from aircraft.frames import Euler, Frd, Ned
 from aircraft.model import load_fdm
 from aircraft.setpoints import (
     AttitudeThrust,
+    BodyRatesThrust,
     Idle,
     Land,
     PositionNed,
@@ -145,7 +146,15 @@ def hover_thrust_norm(mass_kg: float) -> float:
 
 def _check_setpoint(sp: object) -> Setpoint:
     if not isinstance(
-        sp, Idle | Takeoff | Land | PositionNed | VelocityNed | VelocityBody | AttitudeThrust
+        sp,
+        Idle
+        | Takeoff
+        | Land
+        | PositionNed
+        | VelocityNed
+        | VelocityBody
+        | AttitudeThrust
+        | BodyRatesThrust,
     ):
         raise SetpointError(f"not a setpoint: {sp!r}")
     # The setpoints validate themselves when built; check again in case one was
@@ -161,6 +170,10 @@ def _check_setpoint(sp: object) -> Setpoint:
         raise SetpointError("Takeoff.alt_m must be positive")
     if isinstance(sp, AttitudeThrust):
         check_attitude_thrust(sp)
+    if isinstance(sp, BodyRatesThrust) and (
+        len(sp.rate_frd_radps) != 3 or not 0.0 <= sp.thrust_norm <= 1.0
+    ):
+        raise SetpointError(f"BodyRatesThrust out of range: {sp!r}")
     return sp
 
 

@@ -7,21 +7,21 @@ import pytest
 
 from aircraft.controller import ATTITUDE_TILT_MAX_DEG
 from aircraft.errors import SetpointError
-from aircraft.frames import Euler, Ned
-from aircraft.setpoints import AttitudeThrust, PositionNed, Takeoff
+from aircraft.frames import Euler, Frd, Ned
+from aircraft.setpoints import AttitudeThrust, BodyRatesThrust, PositionNed, Takeoff
 from aircraft.simulator import SimConfig, Simulator
 from aircraft.state import VehicleState
 
 NAN, INF = math.nan, math.inf
 
 
-def _hovering() -> Simulator:
-    """Taken off to 3 m and settled there."""
+def _hovering(alt_m: float = 3.0) -> Simulator:
+    """Taken off to alt_m and settled there."""
     sim = Simulator(SimConfig())
     sim.reset(seed=0)
     sim.arm()
-    sim.set_setpoint(Takeoff(alt_m=3.0))
-    sim.step(7.0)
+    sim.set_setpoint(Takeoff(alt_m=alt_m))
+    sim.step(4.0 + alt_m / 1.5 + 1.0)
     return sim
 
 
@@ -194,3 +194,58 @@ def test_back_to_position_hold_after_attitude_flight():
     sim.set_setpoint(PositionNed(Ned(here.north + 5.0, here.east, -3.0), 0.0))
     s = sim.step(10.0)
     assert math.dist(s.pos_ned_m, (here.north + 5.0, here.east, -3.0)) < 0.3
+
+
+# --- body rates ------------------------------------------------------------------------
+
+
+def rates(p_degps: float, q_degps: float, r_degps: float, thrust: float) -> BodyRatesThrust:
+    return BodyRatesThrust(Frd(*(math.radians(v) for v in (p_degps, q_degps, r_degps))), thrust)
+
+
+@pytest.mark.parametrize(
+    "rate, thrust",
+    [((NAN, 0.0, 0.0), 0.3), ((0.0, INF, 0.0), 0.3), ((0.0, 0.0), 0.3), ((0.0, 0.0, 0.0), 1.5)],
+)
+def test_bad_body_rate_setpoints_are_refused(rate, thrust):
+    with pytest.raises(SetpointError):
+        BodyRatesThrust(rate, thrust)
+
+
+def test_zero_body_rates_hold_the_attitude():
+    sim = _hovering()
+    sim.set_setpoint(rates(0, 0, 0, hover_thrust(sim)))
+    states = record(sim, 3.0)
+    assert all(tilt_deg(s) < 1.0 for s in states)
+    assert all(abs(math.degrees(s.euler_rad.yaw)) < 1.0 for s in states)
+
+
+def test_roll_rate_turns_at_the_rate_then_holds_the_roll():
+    sim = _hovering()
+    sim.set_setpoint(rates(20, 0, 0, hover_thrust(sim)))
+    ramp = record(sim, 1.0)
+    turning = [s for s in ramp if s.time_s - ramp[0].time_s >= 0.3]
+    assert all(
+        math.degrees(s.rate_frd_radps.forward) == pytest.approx(20.0, abs=2.0) for s in turning
+    )
+    sim.set_setpoint(rates(0, 0, 0, hover_thrust(sim)))
+    held = record(sim, 2.0)[25:]  # after the 0.5 s the attitude loop needs to catch up
+    assert all(math.degrees(s.euler_rad.roll) == pytest.approx(20.0, abs=1.5) for s in held)
+    assert held[-1].vel_ned_mps.east > 2.0
+
+
+def test_yaw_rate_turns_the_heading():
+    sim = _hovering()
+    sim.set_setpoint(rates(0, 0, 45, hover_thrust(sim)))
+    states = record(sim, 2.0)
+    assert math.degrees(states[-1].euler_rad.yaw) == pytest.approx(90.0, abs=8.0)
+    assert all(tilt_deg(s) < 2.0 for s in states)
+
+
+def test_body_rates_cannot_tilt_beyond_the_envelope():
+    sim = _hovering(alt_m=15.0)
+    sim.set_setpoint(rates(0, 200, 0, 0.3))  # would flip over in 1.8 s
+    states = record(sim, 1.5)
+    assert max(tilt_deg(s) for s in states) < ATTITUDE_TILT_MAX_DEG + 2.0
+    assert math.degrees(states[-1].euler_rad.pitch) > ATTITUDE_TILT_MAX_DEG - 2.0
+    assert not states[-1].crashed

@@ -8,7 +8,7 @@ import struct
 from typing import Any
 
 import pytest
-from mavsdk.asyncio.plugins.offboard import Attitude, OffboardAsync
+from mavsdk.asyncio.plugins.offboard import Attitude, AttitudeRate, OffboardAsync
 from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import FlightMode as MavsdkMode
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
@@ -16,6 +16,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from pymavlink.generator.mavcrc import x25crc
 
 from aircraft.errors import SetpointError
+from aircraft.setpoints import BodyRatesThrust
 from aircraft.sitl.clients import GcsMonitor, first_match
 from aircraft.sitl.errors import SetpointDecodeError
 from aircraft.sitl.modes import FlightMode
@@ -64,6 +65,14 @@ def test_yaw_rate_used_as_feed_forward_and_roll_pitch_rates_ignored():
     assert sp.quat_wxyz == LEVEL_Q and sp.yaw_rate_radps == 0.0
 
 
+def test_attitude_ignored_gives_body_rates_as_mavsdk_set_attitude_rate():
+    sp = decode_attitude_target(fields(0x80, q=(NAN,) * 4, rates=(0.1, -0.2, 0.3)), HOVER)
+    assert isinstance(sp, BodyRatesThrust)
+    assert sp.rate_frd_radps == pytest.approx((0.1, -0.2, 0.3)) and sp.thrust_norm == 0.3
+    sp = decode_attitude_target(fields(0x84, rates=(0.1, -0.2, NAN)), HOVER)
+    assert sp.rate_frd_radps == pytest.approx((0.1, -0.2, 0.0))  # yaw rate ignored: 0
+
+
 def test_throttle_ignored_means_hover_and_thrust_body_set_uses_its_z():
     assert decode_attitude_target(fields(0x47, thrust=NAN), HOVER).thrust_norm == HOVER
     sp = decode_attitude_target(fields(0x27, thrust=NAN, thrust_body=(0.0, 0.0, -0.31)), HOVER)
@@ -83,8 +92,11 @@ def test_throttle_ignored_means_hover_and_thrust_body_set_uses_its_z():
         fields(0x03, rates=(0.0, 0.0, 100.0)),
         fields(0x27, thrust_body=(0.0, 0.0, NAN)),
         fields(0x27, thrust_body=(0.0, 0.0, 0.5)),  # downward thrust
-        fields(0x80, rates=(0.1, 0.2, 0.3)),  # body rates only: not supported
+        fields(0x81, rates=(0.1, 0.2, 0.3)),  # attitude and roll rate ignored: nothing
         fields(0x87),  # nothing used
+        fields(0x80, rates=(0.1, NAN, 0.3)),
+        fields(0x80, rates=(50.0, 0.0, 0.0)),
+        fields(0x80, thrust=1.2),
     ],
 )
 def test_bad_or_unsupported_attitude_targets_are_refused(bad):
@@ -173,6 +185,39 @@ async def test_mavsdk_set_attitude_level_holds_pitch_moves_forward_stop_holds() 
         later = await ned_position(telemetry)
         assert math.dist(held, later) < 0.3
         assert FlightMode.OFFBOARD in {h.mode for h in monitor.heartbeats}
+        assert vehicle.handler_errors == 0
+
+
+async def test_mavsdk_set_attitude_rate_rolls_and_holds_the_roll_then_hold() -> None:
+    async with sitl(42) as (vehicle, system, _monitor, _):
+        telemetry, offboard = TelemetryAsync(system), OffboardAsync(system)
+        await take_off(system, 5.0)
+        hover = await ParamAsync(system).get_param_float("MPC_THR_HOVER")
+        await offboard.set_attitude_rate(AttitudeRate(0.0, 0.0, 0.0, hover))
+        await offboard.start()
+        await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.OFFBOARD, 5)
+        await vehicle.sleep_sim(1.0)
+        level = await first_match(telemetry.subscribe_attitude_euler(), lambda _: True, 5)
+        assert abs(level.roll_deg) < 1.0 and abs(level.pitch_deg) < 1.0
+
+        # 10 deg/s to the right for 1.5 s, then no rate: it keeps about 15 deg of roll
+        # (less the lag of rate / MC_ROLL_P the attitude loop starts with) and goes east.
+        _, e0, _ = await ned_position(telemetry)
+        await offboard.set_attitude_rate(AttitudeRate(10.0, 0.0, 0.0, hover))
+        await vehicle.sleep_sim(1.5)
+        await offboard.set_attitude_rate(AttitudeRate(0.0, 0.0, 0.0, hover))
+        await vehicle.sleep_sim(1.5)
+        rolled = await first_match(telemetry.subscribe_attitude_euler(), lambda _: True, 5)
+        assert rolled.roll_deg == pytest.approx(15.0, abs=3.0)
+        assert abs(rolled.pitch_deg) < 1.0
+        _, e1, _ = await ned_position(telemetry)
+        assert e1 - e0 > 1.0
+
+        await offboard.stop()
+        await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.HOLD, 5)
+        await vehicle.sleep_sim(4.0)
+        held = await first_match(telemetry.subscribe_attitude_euler(), lambda _: True, 5)
+        assert abs(held.roll_deg) < 3.0
         assert vehicle.handler_errors == 0
 
 

@@ -20,7 +20,14 @@ from dataclasses import dataclass
 
 from aircraft.errors import SetpointError
 from aircraft.frames import Frd, Ned
-from aircraft.setpoints import AttitudeThrust, PositionNed, Setpoint, VelocityBody, VelocityNed
+from aircraft.setpoints import (
+    AttitudeThrust,
+    BodyRatesThrust,
+    PositionNed,
+    Setpoint,
+    VelocityBody,
+    VelocityNed,
+)
 from aircraft.sitl.errors import SetpointDecodeError
 from aircraft.sitl.geo import LocalFrame
 
@@ -233,27 +240,8 @@ def thrust_body_from_frame(frame: bytes) -> tuple[float, float, float]:
     return _THRUST_BODY.unpack_from(payload, _THRUST_BODY_OFFSET)
 
 
-def decode_attitude_target(fields: AttitudeFields, hover_thrust_norm: float) -> AttitudeThrust:
-    """The simulator setpoint a SET_ATTITUDE_TARGET asks for, as PX4 reads it.
-
-    Attitude used: the quaternion (yaw included) and the collective; the body roll and
-    pitch rates are ignored (so is PX4 in attitude mode), the body yaw rate, if used,
-    is a heading-rate feed-forward. Thrust: ``thrust`` unless THRUST_BODY_SET, then
-    -thrust_body[2] (body z is down; its x and y do not apply to a multicopter);
-    throttle ignored: ``hover_thrust_norm`` (MPC_THR_HOVER; PX4 would command zero).
-    Attitude ignored (body-rate setpoints, MAVSDK's set_attitude_rate): refused, the
-    simulator has no body-rate setpoint. Raises SetpointDecodeError.
-    """
+def _attitude_thrust_norm(fields: AttitudeFields, hover_thrust_norm: float) -> float:
     mask = fields.type_mask
-    if mask & ATT_IGNORE_ATTITUDE:
-        if not mask & (ATT_IGNORE_ROLL_RATE | ATT_IGNORE_PITCH_RATE):
-            raise SetpointDecodeError("body-rate setpoints are not supported: send an attitude")
-        raise SetpointDecodeError(f"type_mask 0x{mask:02X} asks for nothing this vehicle follows")
-    _check(fields.quat_wxyz, 1e3, "attitude quaternion")
-    yaw_rate_radps = 0.0
-    if not mask & ATT_IGNORE_YAW_RATE:
-        _check((fields.body_rates_radps[2],), MAX_YAW_RATE_RADPS, "body yaw rate")
-        yaw_rate_radps = fields.body_rates_radps[2]
     if mask & ATT_THRUST_BODY_SET:
         _check(fields.thrust_body_norm, 1.0, "thrust_body")
         thrust_norm = -fields.thrust_body_norm[2]
@@ -266,7 +254,40 @@ def decode_attitude_target(fields: AttitudeFields, hover_thrust_norm: float) -> 
         raise SetpointDecodeError(
             f"thrust must be in [0, 1] (no reverse thrust), got {thrust_norm}"
         )
+    return thrust_norm
+
+
+def decode_attitude_target(
+    fields: AttitudeFields, hover_thrust_norm: float
+) -> AttitudeThrust | BodyRatesThrust:
+    """The simulator setpoint a SET_ATTITUDE_TARGET asks for, as PX4 reads it.
+
+    Attitude used: AttitudeThrust, the quaternion (yaw included) and the collective; the
+    body roll and pitch rates are ignored (so is PX4 in attitude mode), the body yaw
+    rate, if used, is a heading-rate feed-forward. Attitude ignored, roll and pitch
+    rates used (MAVSDK's set_attitude_rate): BodyRatesThrust, a yaw rate ignored is 0;
+    with the roll or pitch rate ignored as well PX4 follows nothing, nor does this.
+    Thrust: ``thrust`` unless THRUST_BODY_SET, then -thrust_body[2] (body z is down; its
+    x and y do not apply to a multicopter); throttle ignored: ``hover_thrust_norm``
+    (MPC_THR_HOVER; PX4 would command zero). Raises SetpointDecodeError.
+    """
+    mask = fields.type_mask
     try:
+        if mask & ATT_IGNORE_ATTITUDE:
+            if mask & (ATT_IGNORE_ROLL_RATE | ATT_IGNORE_PITCH_RATE):
+                raise SetpointDecodeError(
+                    f"type_mask 0x{mask:02X} asks for nothing this vehicle follows"
+                )
+            p, q, r = fields.body_rates_radps
+            r = 0.0 if mask & ATT_IGNORE_YAW_RATE else r
+            _check((p, q, r), MAX_YAW_RATE_RADPS, "body rates")
+            return BodyRatesThrust(Frd(p, q, r), _attitude_thrust_norm(fields, hover_thrust_norm))
+        _check(fields.quat_wxyz, 1e3, "attitude quaternion")
+        yaw_rate_radps = 0.0
+        if not mask & ATT_IGNORE_YAW_RATE:
+            _check((fields.body_rates_radps[2],), MAX_YAW_RATE_RADPS, "body yaw rate")
+            yaw_rate_radps = fields.body_rates_radps[2]
+        thrust_norm = _attitude_thrust_norm(fields, hover_thrust_norm)
         return AttitudeThrust(fields.quat_wxyz, thrust_norm, yaw_rate_radps)
     except SetpointError as exc:
         raise SetpointDecodeError(str(exc)) from exc
