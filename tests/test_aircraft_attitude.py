@@ -1,4 +1,9 @@
-"""Offboard-style attitude + thrust setpoints (AttitudeThrust) on the real JSBSim model."""
+"""Offboard-style attitude and body-rate setpoints (AttitudeThrust, BodyRatesThrust) on
+the real JSBSim model.
+
+`.venv/bin/python -m tests.test_aircraft_attitude` prints the response figures that
+docs/aircraft.md quotes (deterministic).
+"""
 
 import itertools
 import math
@@ -249,3 +254,55 @@ def test_body_rates_cannot_tilt_beyond_the_envelope():
     assert max(tilt_deg(s) for s in states) < ATTITUDE_TILT_MAX_DEG + 2.0
     assert math.degrees(states[-1].euler_rad.pitch) > ATTITUDE_TILT_MAX_DEG - 2.0
     assert not states[-1].crashed
+
+
+def print_figures() -> None:
+    """The responses docs/aircraft.md quotes, from a hover at 3 m."""
+    sim = _hovering()
+    hov, d0 = hover_thrust(sim), sim.state.pos_ned_m.down
+    sim.set_setpoint(attitude(0, 0, 0, hov))
+    s = sim.step(10.0)
+    drift_m = math.hypot(s.pos_ned_m.north, s.pos_ned_m.east)
+    print(
+        f"level at MPC_THR_HOVER {hov:.3f}, 10 s: altitude {d0 - s.pos_ned_m.down:+.2f} m, "
+        f"drift {drift_m * 1000:.0f} mm"
+    )
+    sim = _hovering()
+    sim.set_setpoint(attitude(0, -10, 0, hov))
+    st = record(sim, 3.0, 0.01)
+    t90_s = next(x.time_s - st[0].time_s for x in st if math.degrees(x.euler_rad.pitch) < -9.0)
+    err_deg = max(abs(math.degrees(x.euler_rad.pitch) + 10.0) for x in st[50:])
+    print(
+        f"pitch -10 deg at MPC_THR_HOVER: 90 % of the pitch in {t90_s:.2f} s, within "
+        f"{err_deg:.2f} deg after 0.5 s; after 3 s {st[-1].vel_ned_mps.north:.2f} m/s north, "
+        f"altitude {d0 - st[-1].pos_ned_m.down:+.2f} m"
+    )
+    sim = _hovering()
+    sim.set_setpoint(attitude(0, 0, 0, 1.2 * hov))
+    s = sim.step(2.0)
+    print(
+        f"1.2 x MPC_THR_HOVER, 2 s: climbs {d0 - s.pos_ned_m.down:.2f} m, {-s.vel_ned_mps.down:.2f} m/s up"
+    )
+    sim = _hovering()
+    sim.set_setpoint(attitude(80, 0, 0, 0.4))
+    print(
+        f"roll 80 deg asked: tilt peaks at {max(tilt_deg(x) for x in record(sim, 1.5, 0.01)):.1f} deg"
+    )
+    sim = _hovering()
+    sim.set_setpoint(rates(20, 0, 0, hov))
+    st = record(sim, 1.0, 0.01)
+    t90_s = next(
+        x.time_s - st[0].time_s for x in st if math.degrees(x.rate_frd_radps.forward) > 18.0
+    )
+    rr = [math.degrees(x.rate_frd_radps.forward) for x in st[30:]]
+    sim.set_setpoint(rates(0, 0, 0, hov))
+    s = sim.step(2.0)
+    print(
+        f"body roll rate 20 deg/s for 1 s, then 0: 90 % of the rate in {t90_s:.2f} s, then "
+        f"{min(rr):.1f} to {max(rr):.1f} deg/s; roll {math.degrees(st[-1].euler_rad.roll):.1f} "
+        f"deg at the end, held at {math.degrees(s.euler_rad.roll):.1f} deg"
+    )
+
+
+if __name__ == "__main__":
+    print_figures()
