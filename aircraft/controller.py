@@ -1,7 +1,9 @@
 """The outer half of a PX4-style multicopter cascade, run in Python at its own rate.
 
 position -> velocity -> acceleration -> (collective thrust, roll, pitch) and
-yaw -> yaw rate. The inner half (attitude P loop, body-rate PID loop, mixer,
+yaw -> yaw rate; the offboard attitude and body-rate setpoints (AttitudeThrust,
+BodyRatesThrust) skip the position and velocity loops and give roll, pitch, yaw
+and the collective directly. The inner half (attitude P loop, body-rate PID loop, mixer,
 ESCs) is JSBSim's flight control system in aircraft/jsbsim_root/aircraft/m100/
 m100.xml, which runs in C++ at the physics rate; this module writes its
 setpoints and reads back only what it needs, once per control period.
@@ -33,9 +35,9 @@ from aircraft.setpoints import (
 G_MPS2 = 9.80665
 THRUST_EFF_TAU_S = 0.3  # time constant of the thrust-efficiency estimate
 _YAW_LEAD_MAX_RAD = math.radians(30.0)  # how far an integrated yaw setpoint may lead
-# An AttitudeThrust setpoint is not limited by MPC_TILTMAX_AIR (PX4's offboard attitude
+# AttitudeThrust and BodyRatesThrust setpoints are not limited by MPC_TILTMAX_AIR (PX4's offboard attitude
 # is not either), only to this envelope: below the 60 deg failure detector (FD_FAIL_R/P)
-# so that a commanded attitude alone cannot trip it, and where the FCS's Euler-angle
+# so that a command alone cannot trip it, and where the FCS's Euler-angle
 # attitude loop still behaves.
 ATTITUDE_TILT_MAX_DEG = 55.0
 # BodyRatesThrust: roll/pitch rates within the FCS's own Euler-rate clip (m100.xml), and
