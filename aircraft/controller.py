@@ -1,10 +1,11 @@
 """The outer half of a PX4-style multicopter cascade, run in Python at its own rate.
 
 position -> velocity -> acceleration -> (collective thrust, roll, pitch) and
-yaw -> yaw rate; the offboard attitude and body-rate setpoints (AttitudeThrust,
-BodyRatesThrust) skip the position and velocity loops and give roll, pitch, yaw
-and the collective directly. The inner half (attitude P loop, body-rate PID loop, mixer,
-ESCs) is JSBSim's flight control system in aircraft/jsbsim_root/aircraft/m100/
+yaw -> yaw rate; the offboard attitude setpoint (AttitudeThrust) skips the position
+and velocity loops and gives roll, pitch, yaw and the collective directly, and the
+body-rate one (BodyRatesThrust) also skips the attitude loop: its rates go straight to
+the FCS's rate PID (its rate mode). The inner half (attitude P loop, body-rate PID loop,
+mixer, ESCs) is JSBSim's flight control system in aircraft/jsbsim_root/aircraft/m100/
 m100.xml, which runs in C++ at the physics rate; this module writes its
 setpoints and reads back only what it needs, once per control period.
 
@@ -20,6 +21,7 @@ from dataclasses import dataclass, fields
 from enum import Enum
 
 from aircraft.errors import ConfigError
+from aircraft.frames import Frd
 from aircraft.setpoints import (
     AttitudeThrust,
     BodyRatesThrust,
@@ -40,10 +42,9 @@ _YAW_LEAD_MAX_RAD = math.radians(30.0)  # how far an integrated yaw setpoint may
 # so that a command alone cannot trip it, and where the FCS's Euler-angle
 # attitude loop still behaves.
 ATTITUDE_TILT_MAX_DEG = 55.0
-# BodyRatesThrust: roll/pitch rates within the FCS's own Euler-rate clip (m100.xml), and
-# how far the attitude target integrated from the rates may lead the attitude.
+# BodyRatesThrust: roll/pitch rates within the FCS's own Euler-rate clip (m100.xml), about
+# PX4's MC_ROLLRATE_MAX (220 deg/s).
 BODY_RATE_RP_MAX_RADPS = 3.8
-_RATE_LEAD_MAX_RAD = math.radians(30.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,7 +123,7 @@ class FlightMode(Enum):
     POSITION = "position"  # PositionNed and Takeoff
     VELOCITY = "velocity"  # VelocityNed, VelocityBody
     ATTITUDE = "attitude"  # AttitudeThrust: no position or velocity loop
-    BODY_RATES = "body_rates"  # BodyRatesThrust: attitude target integrated from rates
+    BODY_RATES = "body_rates"  # BodyRatesThrust: body rates straight to the rate PID
     LAND = "land"
 
 
@@ -154,6 +155,9 @@ class InnerCommand:
     pitch_sp_rad: float
     yaw_rate_sp_radps: float
     integrators_run: bool  # False: the inner integrators are reset and held at zero
+    # Body rates (FRD body axes) straight to the rate PID, bypassing the attitude loop
+    # and the three setpoints above (the FCS's rate mode); None: the attitude loop.
+    rate_sp_frd_radps: Frd | None = None
 
 
 def wrap_pi(angle_rad: float) -> float:
@@ -177,6 +181,33 @@ def _tilt_envelope(roll_rad: float, pitch_rad: float) -> tuple[float, float]:
     return math.asin(fy), math.atan2(-fx, -fd)
 
 
+def _tilt_rate_limited(
+    p_radps: float, q_radps: float, roll_rad: float, pitch_rad: float, gain_per_s: float
+) -> tuple[float, float]:
+    """Body roll and pitch rates with their tilt-increasing part at most
+    gain_per_s x (ATTITUDE_TILT_MAX_DEG - tilt), so the tilt closes on the envelope like
+    a P loop and stops there (beyond it, this turns the vehicle back to it).
+
+    With g = (-sin(pitch), sin(roll) cos(pitch), cos(roll) cos(pitch)) the down direction
+    in body axes, cos(tilt) = g_z and d cos(tilt)/dt = g . (omega x z) = g_x q - g_y p,
+    so d tilt/dt = a . (p, q) with the unit vector a = (g_y, -g_x) / sin(tilt). Only the
+    rate along a is limited; the rate about it (which swings the direction of the tilt)
+    and the yaw rate (which leaves the tilt alone) pass unchanged.
+    """
+    gx, gy = -math.sin(pitch_rad), math.sin(roll_rad) * math.cos(pitch_rad)
+    sin_tilt = math.hypot(gx, gy)
+    if sin_tilt < 1e-6:  # level: no direction, and the envelope is far
+        return p_radps, q_radps
+    tilt_rad = math.atan2(sin_tilt, math.cos(roll_rad) * math.cos(pitch_rad))
+    ax, ay = gy / sin_tilt, -gx / sin_tilt
+    tilt_rate = ax * p_radps + ay * q_radps
+    allowed = gain_per_s * (math.radians(ATTITUDE_TILT_MAX_DEG) - tilt_rad)
+    if tilt_rate <= allowed:
+        return p_radps, q_radps
+    excess = tilt_rate - allowed
+    return p_radps - excess * ax, q_radps - excess * ay
+
+
 class OuterLoop:
     """Position/velocity/acceleration controller; call `update` every 1/ctrl_hz seconds."""
 
@@ -189,8 +220,6 @@ class OuterLoop:
         self._touchdown_s = 0.0
         self._hold: tuple[float, float, float, float] | None = None  # n, e, d, yaw targets
         self._thrust_eff = 1.0  # thrust obtained / thrust the hover model predicts
-        # BodyRatesThrust: the attitude target (roll, pitch, yaw in rad) integrated so far
-        self._rate_att: tuple[float, float, float] | None = None
         self._reset_integrators()
 
     # --- commands ---------------------------------------------------------------------
@@ -203,15 +232,12 @@ class OuterLoop:
         self._setpoint = Idle() if not armed else self._setpoint
         self._landed = False
         self._hold = None
-        self._rate_att = None
         self._reset_integrators()
 
     def set_setpoint(self, sp: Setpoint) -> None:
         """A new setpoint; the same one again (streamed, as offboard does) changes nothing."""
         if sp == self._setpoint:
             return
-        if not (isinstance(sp, BodyRatesThrust) and isinstance(self._setpoint, BodyRatesThrust)):
-            self._rate_att = None  # a new rate stream starts from the attitude it finds
         self._setpoint = sp
         self._landed = False
         self._touchdown_s = 0.0
@@ -378,42 +404,30 @@ class OuterLoop:
         return self._direct_command(sp.thrust_norm, roll, pitch, yaw_rate, m)
 
     def _body_rates_command(self, sp: BodyRatesThrust, m: Measurement) -> InnerCommand:
-        """Offboard body rates, flown through an attitude target that the rates move.
-
-        The FCS's inner loop takes roll and pitch angles (and a yaw rate), so the rates
-        are turned into 3-2-1 Euler rates and integrated into a target that leads the
-        attitude by at most 30 deg per axis and stays in the tilt envelope; the
-        attitude P loop then turns at the commanded rate once it lags by rate / MC_ROLL_P.
-        Zero rates hold the attitude reached. No flips: the envelope bounds the tilt.
+        """Offboard body rates, straight to the FCS's rate PID (as PX4 feeds them to its
+        rate controller), clipped to BODY_RATE_RP_MAX_RADPS and MC_YAWRATE_MAX, with the
+        tilt-increasing part limited near ATTITUDE_TILT_MAX_DEG (`_tilt_rate_limited`).
+        Zero rates hold the rates at zero (the attitude then stays where it is, drifting
+        only with what the rate loop does not reject); no flips: the envelope bounds it.
         """
-        cfg = self.cfg
-        dt = self._dt_s
-        yaw_rate_max = math.radians(cfg.yaw_rate_max_degps)
+        yaw_rate_max = math.radians(self.cfg.yaw_rate_max_degps)
         p, q, r = sp.rate_frd_radps
         p = min(max(p, -BODY_RATE_RP_MAX_RADPS), BODY_RATE_RP_MAX_RADPS)
         q = min(max(q, -BODY_RATE_RP_MAX_RADPS), BODY_RATE_RP_MAX_RADPS)
         r = min(max(r, -yaw_rate_max), yaw_rate_max)
-        if self._rate_att is None:
-            self._rate_att = (m.roll_rad, m.pitch_rad, m.yaw_rad)
-        roll, pitch, yaw = self._rate_att
-        # body rates -> Euler rates at the target attitude (|pitch| <= 55 deg here)
-        sr, cr = math.sin(roll), math.cos(roll)
-        cp = math.cos(pitch)
-        roll_dot = p + math.tan(pitch) * (sr * q + cr * r)
-        pitch_dot = cr * q - sr * r
-        yaw_dot = (sr * q + cr * r) / cp
-        lead = _RATE_LEAD_MAX_RAD
-        roll = m.roll_rad + min(max(wrap_pi(roll + roll_dot * dt - m.roll_rad), -lead), lead)
-        pitch = m.pitch_rad + min(max(pitch + pitch_dot * dt - m.pitch_rad, -lead), lead)
-        yaw = m.yaw_rad + min(max(wrap_pi(yaw + yaw_dot * dt - m.yaw_rad), -lead), lead)
-        roll, pitch = _tilt_envelope(wrap_pi(roll), pitch)
-        self._rate_att = (roll, pitch, yaw)
-        yaw_rate = yaw_dot + cfg.yaw_p_per_s * wrap_pi(yaw - m.yaw_rad)
-        yaw_rate = min(max(yaw_rate, -yaw_rate_max), yaw_rate_max)
-        return self._direct_command(sp.thrust_norm, roll, pitch, yaw_rate, m)
+        p, q = _tilt_rate_limited(p, q, m.roll_rad, m.pitch_rad, self.cfg.att_rp_p_per_s)
+        return self._direct_command(
+            sp.thrust_norm, m.roll_rad, m.pitch_rad, 0.0, m, rate_sp=Frd(p, q, r)
+        )
 
     def _direct_command(
-        self, thrust_norm: float, roll: float, pitch: float, yaw_rate: float, m: Measurement
+        self,
+        thrust_norm: float,
+        roll: float,
+        pitch: float,
+        yaw_rate: float,
+        m: Measurement,
+        rate_sp: Frd | None = None,
     ) -> InnerCommand:
         """The inner command of the offboard attitude and rate modes.
 
@@ -427,7 +441,7 @@ class OuterLoop:
         # the thrust-efficiency estimate resumes from fresh data after these modes
         self._last_unsaturated = False
         run_integrators = m.wow_count < 3
-        return InnerCommand(True, collective, roll, pitch, yaw_rate, run_integrators)
+        return InnerCommand(True, collective, roll, pitch, yaw_rate, run_integrators, rate_sp)
 
     def _update_thrust_efficiency(self, m: Measurement, cos_tilt: float, dt: float) -> None:
         """Thrust obtained over thrust commanded, from the accelerometer (like PX4's

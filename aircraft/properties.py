@@ -100,6 +100,12 @@ PITCH_SP_RAD = _p("fcs/m100/pitch-sp-rad", "rad", writable=True)
 YAW_RATE_SP_RADPS = _p("fcs/m100/yaw-rate-sp-radps", "rad/s", writable=True)
 VOLTS_RATIO = _p("fcs/m100/volts-ratio", "battery V / 25.2 V", writable=True)
 INTEGRATOR_TRIGGER = _p("fcs/m100/integrator-trigger", "-1 reset, 0 run, 1 hold", writable=True)
+# Direct body-rate input: with RATE_MODE_NORM 1 the rate PID takes these body rates
+# (FRD body axes) instead of the attitude loop's; 0 in every mode but BodyRatesThrust.
+RATE_MODE_NORM = _p("fcs/m100/rate-mode-norm", "1 body rates in, 0 attitude loop", writable=True)
+RATE_P_SP_RADPS = _p("fcs/m100/rate-p-sp-radps", "rad/s (about forward)", writable=True)
+RATE_Q_SP_RADPS = _p("fcs/m100/rate-q-sp-radps", "rad/s (about right)", writable=True)
+RATE_R_SP_RADPS = _p("fcs/m100/rate-r-sp-radps", "rad/s (about down)", writable=True)
 GAIN_ATT_RP_P_PER_S = _p("fcs/m100/gain/att-rp-p-per-s", "1/s", writable=True)
 GAIN_RATE_RP_P = _p("fcs/m100/gain/rate-rp-p", "1/(rad/s)", writable=True)
 GAIN_RATE_RP_I = _p("fcs/m100/gain/rate-rp-i", "1/rad", writable=True)

@@ -400,6 +400,10 @@ class Simulator:
         self._set_yaw_rate = io.writer(P.YAW_RATE_SP_RADPS)
         self._set_volts = io.writer(P.VOLTS_RATIO)
         self._set_trigger = io.writer(P.INTEGRATOR_TRIGGER)
+        self._set_rate_mode = io.writer(P.RATE_MODE_NORM)
+        self._set_rate_p = io.writer(P.RATE_P_SP_RADPS)
+        self._set_rate_q = io.writer(P.RATE_Q_SP_RADPS)
+        self._set_rate_r = io.writer(P.RATE_R_SP_RADPS)
 
     def _write_gains(self, cfg: ControllerConfig) -> None:
         io = self._io
@@ -491,6 +495,14 @@ class Simulator:
         self._set_yaw_rate(cmd.yaw_rate_sp_radps)
         self._set_volts(volts_ratio)
         self._set_trigger(0.0 if cmd.integrators_run else -1.0)
+        rates = cmd.rate_sp_frd_radps
+        if rates is None:  # the attitude loop drives the rate PID
+            self._set_rate_mode(0.0)
+        else:
+            self._set_rate_mode(1.0)
+            self._set_rate_p(rates.forward)
+            self._set_rate_q(rates.right)
+            self._set_rate_r(rates.down)
 
     @property
     def state(self) -> VehicleState:

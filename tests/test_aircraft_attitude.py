@@ -226,17 +226,36 @@ def test_zero_body_rates_hold_the_attitude():
 
 
 def test_roll_rate_turns_at_the_rate_then_holds_the_roll():
+    """The rates go straight to the rate loop: no attitude target lags them."""
     sim = _hovering()
     sim.set_setpoint(rates(20, 0, 0, hover_thrust(sim)))
-    ramp = record(sim, 1.0)
-    turning = [s for s in ramp if s.time_s - ramp[0].time_s >= 0.3]
-    assert all(
-        math.degrees(s.rate_frd_radps.forward) == pytest.approx(20.0, abs=2.0) for s in turning
-    )
+    ramp = record(sim, 1.0, 0.01)
+    t0_s = ramp[0].time_s - 0.01
+    rate_degps = [math.degrees(s.rate_frd_radps.forward) for s in ramp]
+    t90_s = next(s.time_s - t0_s for s, r in zip(ramp, rate_degps, strict=True) if r > 18.0)
+    assert t90_s <= 0.1
+    turning = [r for s, r in zip(ramp, rate_degps, strict=True) if s.time_s - t0_s > 0.1]
+    assert all(18.0 < r < 23.0 for r in turning)
+    assert all(abs(math.degrees(s.rate_frd_radps.right)) < 1.0 for s in ramp)
+    roll_reached_deg = math.degrees(ramp[-1].euler_rad.roll)
+    assert roll_reached_deg == pytest.approx(20.0, abs=1.0)
     sim.set_setpoint(rates(0, 0, 0, hover_thrust(sim)))
-    held = record(sim, 2.0)[25:]  # after the 0.5 s the attitude loop needs to catch up
-    assert all(math.degrees(s.euler_rad.roll) == pytest.approx(20.0, abs=1.5) for s in held)
+    held = record(sim, 2.0)
+    assert all(
+        math.degrees(s.euler_rad.roll) == pytest.approx(roll_reached_deg, abs=1.0) for s in held
+    )
     assert held[-1].vel_ned_mps.east > 2.0
+
+
+def test_pitch_rate_is_tracked_about_the_body_axis():
+    sim = _hovering()
+    sim.set_setpoint(rates(0, -30, 0, hover_thrust(sim)))
+    states = record(sim, 0.5, 0.01)
+    t0_s = states[0].time_s - 0.01
+    late = [s for s in states if s.time_s - t0_s > 0.1]
+    assert all(math.degrees(s.rate_frd_radps.right) == pytest.approx(-30.0, abs=4.0) for s in late)
+    assert all(abs(math.degrees(s.rate_frd_radps.forward)) < 1.0 for s in states)
+    assert math.degrees(states[-1].euler_rad.pitch) == pytest.approx(-15.0, abs=2.0)
 
 
 def test_yaw_rate_turns_the_heading():
@@ -254,6 +273,34 @@ def test_body_rates_cannot_tilt_beyond_the_envelope():
     assert max(tilt_deg(s) for s in states) < ATTITUDE_TILT_MAX_DEG + 2.0
     assert math.degrees(states[-1].euler_rad.pitch) > ATTITUDE_TILT_MAX_DEG - 2.0
     assert not states[-1].crashed
+
+
+def test_at_the_envelope_the_tilt_can_still_change_direction():
+    """Rolled to 54 deg, a body pitch rate swings the tilt round instead of adding to
+    it: only the tilt-increasing part of the rates is limited."""
+    sim = _hovering(alt_m=15.0)
+    sim.set_setpoint(attitude(54, 0, 0, 0.3))
+    sim.step(1.0)
+    sim.set_setpoint(rates(0, 30, 0, 0.3))
+    states = record(sim, 1.0)
+    assert max(tilt_deg(s) for s in states) < ATTITUDE_TILT_MAX_DEG + 2.0
+    assert all(math.degrees(s.rate_frd_radps.right) > 20.0 for s in states[10:])
+    # pitched up by the swing, still at the envelope (not levelled)
+    assert math.degrees(states[-1].euler_rad.pitch) > 10.0
+    assert tilt_deg(states[-1]) > ATTITUDE_TILT_MAX_DEG - 2.0
+    assert not states[-1].crashed
+
+
+def test_back_to_position_hold_after_body_rate_flight():
+    """Leaving BodyRatesThrust hands the rate loop back to the attitude loop."""
+    sim = _hovering()
+    sim.set_setpoint(rates(15, -15, 30, hover_thrust(sim)))
+    sim.step(1.0)
+    here = sim.state.pos_ned_m
+    sim.set_setpoint(PositionNed(Ned(here.north, here.east, -3.0), 0.0))
+    s = sim.step(10.0)
+    assert math.dist(s.pos_ned_m, (here.north, here.east, -3.0)) < 0.3
+    assert tilt_deg(s) < 1.0 and abs(math.degrees(s.euler_rad.yaw)) < 1.0
 
 
 def print_figures() -> None:
@@ -291,16 +338,32 @@ def print_figures() -> None:
     sim = _hovering()
     sim.set_setpoint(rates(20, 0, 0, hov))
     st = record(sim, 1.0, 0.01)
-    t90_s = next(
-        x.time_s - st[0].time_s for x in st if math.degrees(x.rate_frd_radps.forward) > 18.0
-    )
-    rr = [math.degrees(x.rate_frd_radps.forward) for x in st[30:]]
+    t0_s = st[0].time_s - 0.01
+    t90_s = next(x.time_s - t0_s for x in st if math.degrees(x.rate_frd_radps.forward) > 18.0)
+    rr = [math.degrees(x.rate_frd_radps.forward) for x in st if x.time_s - t0_s > 0.1]
     sim.set_setpoint(rates(0, 0, 0, hov))
     s = sim.step(2.0)
     print(
         f"body roll rate 20 deg/s for 1 s, then 0: 90 % of the rate in {t90_s:.2f} s, then "
-        f"{min(rr):.1f} to {max(rr):.1f} deg/s; roll {math.degrees(st[-1].euler_rad.roll):.1f} "
+        f"{min(rr):.1f} to {max(rr):.1f} deg/s after 0.1 s; roll {math.degrees(st[-1].euler_rad.roll):.1f} "
         f"deg at the end, held at {math.degrees(s.euler_rad.roll):.1f} deg"
+    )
+    for p_degps, q_degps in ((0, 200), (200, 200)):
+        sim = _hovering(alt_m=15.0)
+        sim.set_setpoint(rates(p_degps, q_degps, 0, 0.3))
+        st = record(sim, 2.0, 0.0025)
+        print(
+            f"body rates ({p_degps}, {q_degps}, 0) deg/s, thrust 0.3: tilt peaks at "
+            f"{max(tilt_deg(x) for x in st):.1f} deg, {tilt_deg(st[-1]):.1f} deg after 2 s"
+        )
+    sim = _hovering()
+    sim.set_setpoint(rates(0, 0, 45, hov))
+    st = record(sim, 2.0, 0.01)
+    t0_s = st[0].time_s - 0.01
+    t90_s = next(x.time_s - t0_s for x in st if math.degrees(x.rate_frd_radps.down) > 40.5)
+    print(
+        f"body yaw rate 45 deg/s for 2 s: 90 % of the rate in {t90_s:.2f} s, heading "
+        f"{math.degrees(st[-1].euler_rad.yaw):.1f} deg at the end"
     )
 
 

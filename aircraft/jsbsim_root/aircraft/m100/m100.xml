@@ -161,6 +161,14 @@
     <property value="0"> fcs/m100/yaw-rate-sp-radps </property>   <!-- Euler yaw rate (d psi / dt) -->
     <property value="1"> fcs/m100/volts-ratio </property>         <!-- battery terminal volts / 25.2 V -->
     <property value="-1"> fcs/m100/integrator-trigger </property> <!-- -1 reset, 0 integrate, 1 hold -->
+    <!-- Direct body-rate input (offboard SET_ATTITUDE_TARGET with the attitude
+         ignored): with rate-mode-norm 1 the three body-rate setpoints below
+         (FRD body axes, rad/s) feed the rate PID and the attitude P loop is
+         bypassed; with 0 (every other mode) they are ignored. -->
+    <property value="0"> fcs/m100/rate-mode-norm </property>      <!-- 1 body rates in, 0 attitude loop -->
+    <property value="0"> fcs/m100/rate-p-sp-radps </property>     <!-- body roll rate (about forward) -->
+    <property value="0"> fcs/m100/rate-q-sp-radps </property>     <!-- body pitch rate (about right) -->
+    <property value="0"> fcs/m100/rate-r-sp-radps </property>     <!-- body yaw rate (about down) -->
     <property value="8.0"> fcs/m100/gain/att-rp-p-per-s </property>
     <property value="0.06"> fcs/m100/gain/rate-rp-p </property>
     <property value="0.15"> fcs/m100/gain/rate-rp-i </property>
@@ -170,7 +178,8 @@
 
     <channel name="attitude">
       <!-- Euler-angle P loop for roll and pitch; the tilt stays within 35 deg,
-           where this is close to PX4's quaternion error. -->
+           where this is close to PX4's quaternion error. Its body rates go to
+           the rate PID unless rate-mode-norm is 1 (channel "rate source"). -->
       <summer name="m100-roll-err-rad">
         <input> fcs/m100/roll-sp-rad </input>
         <input> -attitude/phi-rad </input>
@@ -193,7 +202,7 @@
            p = phi' - sin(theta) psi'
            q = cos(phi) theta' + sin(phi) cos(theta) psi'
            r = -sin(phi) theta' + cos(phi) cos(theta) psi' -->
-      <fcs_function name="m100-p-sp-radps">
+      <fcs_function name="m100-att-p-sp-radps">
         <function>
           <difference>
             <property> fcs/m100-roll-dot-sp-radps </property>
@@ -204,7 +213,7 @@
           </difference>
         </function>
       </fcs_function>
-      <fcs_function name="m100-q-sp-radps">
+      <fcs_function name="m100-att-q-sp-radps">
         <function>
           <sum>
             <product>
@@ -219,7 +228,7 @@
           </sum>
         </function>
       </fcs_function>
-      <fcs_function name="m100-r-sp-radps">
+      <fcs_function name="m100-att-r-sp-radps">
         <function>
           <difference>
             <product>
@@ -234,6 +243,26 @@
           </difference>
         </function>
       </fcs_function>
+    </channel>
+
+    <channel name="rate source">
+      <!-- The rate PID's setpoints: the attitude loop's body rates, or the direct
+           body-rate input while rate-mode-norm is 1 (PX4's offboard rate mode,
+           which feeds the rate controller directly). aircraft/controller.py
+           clips the direct rates (roll and pitch to 3.8 rad/s like the Euler
+           rates above, yaw to MC_YAWRATE_MAX) and keeps the tilt envelope. -->
+      <switch name="m100-p-sp-radps">
+        <default value="fcs/m100-att-p-sp-radps"/>
+        <test value="fcs/m100/rate-p-sp-radps"> fcs/m100/rate-mode-norm GT 0.5 </test>
+      </switch>
+      <switch name="m100-q-sp-radps">
+        <default value="fcs/m100-att-q-sp-radps"/>
+        <test value="fcs/m100/rate-q-sp-radps"> fcs/m100/rate-mode-norm GT 0.5 </test>
+      </switch>
+      <switch name="m100-r-sp-radps">
+        <default value="fcs/m100-att-r-sp-radps"/>
+        <test value="fcs/m100/rate-r-sp-radps"> fcs/m100/rate-mode-norm GT 0.5 </test>
+      </switch>
     </channel>
 
     <channel name="body rates">
