@@ -409,6 +409,12 @@ class OuterLoop:
         tilt-increasing part limited near ATTITUDE_TILT_MAX_DEG (`_tilt_rate_limited`).
         Zero rates hold the rates at zero (the attitude then stays where it is, drifting
         only with what the rate loop does not reject); no flips: the envelope bounds it.
+
+        The envelope is kept by this clamp, not by falling back to levelling past a
+        limit: inside it the rates are flown exactly, at it the tilt stops smoothly (a
+        P loop at MC_ROLL_P on the margin) while the rates that swing the tilt round
+        or yaw still pass, whereas a switch to levelling, decided only every 1/ctrl_hz, could
+        overshoot towards the 60 deg failure detector at the top rates.
         """
         yaw_rate_max = math.radians(self.cfg.yaw_rate_max_degps)
         p, q, r = sp.rate_frd_radps
