@@ -166,8 +166,8 @@ class BodyRatesThrust:
 
     rate_frd_radps: roll, pitch and yaw rates about the body axes (FRD, rad/s; positive
     roll right side down, pitch nose up, yaw nose right). thrust_norm: as AttitudeThrust.
-    The controller flies them through an attitude target it integrates from the rates
-    (see aircraft/controller.py): the model's inner loop takes attitudes, not rates.
+    The controller feeds them straight to the FCS body-rate PID (rate mode of the
+    JSBSim model), clamped so the tilt stays within a 55 deg envelope (aircraft/controller.py).
     """
 
     rate_frd_radps: Frd
