@@ -25,8 +25,7 @@ from aircraft.sitl.offboard import (
     decode_attitude_target,
     thrust_body_from_frame,
 )
-from tests.test_sitl_failsafes import fly_up, gcs_vehicle
-from tests.test_sitl_mavsdk import ned_position, sitl, take_off
+from tests.sitl_support import fly_up, gcs_vehicle, ned_position, sitl, take_off
 
 NAN = math.nan
 ACCEPTED, DENIED = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED

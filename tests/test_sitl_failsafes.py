@@ -2,25 +2,23 @@
 ground station (as MAVProxy or QGroundControl would), plus the CLI's clean shutdown."""
 
 import asyncio
-import contextlib
 import math
 import os
 import signal
 import sys
 import time
-from collections.abc import AsyncIterator
 from pathlib import Path
-from typing import Any
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.frames import Ned
 from aircraft.sitl.camera_component import CameraConfig
-from aircraft.sitl.clients import GcsMonitor, free_udp_port
+from aircraft.sitl.clients import GcsMonitor
 from aircraft.sitl.modes import FlightMode
 from aircraft.sitl.params import ParamType, encode_param_value
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+from tests.sitl_support import fly_up, gcs_vehicle
 
 NAN = math.nan
 ACCEPTED, DENIED, UNSUPPORTED = (
@@ -28,33 +26,6 @@ ACCEPTED, DENIED, UNSUPPORTED = (
     mavlink.MAV_RESULT_DENIED,
     mavlink.MAV_RESULT_UNSUPPORTED,
 )
-
-
-@contextlib.asynccontextmanager
-async def gcs_vehicle(
-    instance: int, *, speed: float = 5.0, **kwargs: Any
-) -> AsyncIterator[tuple[SitlVehicle, GcsMonitor]]:
-    collision_checker = kwargs.pop("collision_checker", None)
-    gcs_port = free_udp_port()
-    cfg = SitlConfig(
-        instance=instance, ports=SitlPorts(0, 0, 0, gcs_port), speed_factor=speed, **kwargs
-    )
-    async with (
-        GcsMonitor(gcs_port) as monitor,
-        SitlVehicle(cfg, collision_checker=collision_checker) as vehicle,
-    ):
-        await monitor.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5.0)
-        yield vehicle, monitor
-
-
-async def fly_up(vehicle: SitlVehicle, monitor: GcsMonitor, alt_m: float) -> None:
-    sys_id = vehicle.sys_id
-    assert await monitor.command(400, (1,), target_system=sys_id) == ACCEPTED
-    takeoff_amsl_m = vehicle.config.home.alt_amsl_m + alt_m  # PX4: param7 is AMSL
-    assert await monitor.command(22, (NAN,) * 6 + (takeoff_amsl_m,), target_system=sys_id) == (
-        ACCEPTED
-    )
-    await monitor.wait_mode(FlightMode.HOLD, 20)
 
 
 def _param_set(sys_id: int, name: str, value: float, ptype: ParamType = ParamType.REAL32):

@@ -6,12 +6,9 @@ end of each test (MAVSDK 4 is in-process: no mavsdk_server subprocess exists).
 """
 
 import asyncio
-import contextlib
 import math
 import time
-from collections.abc import AsyncIterator
 from pathlib import Path
-from typing import Any
 
 import pytest
 from mavsdk.asyncio.plugins.action import ActionAsync
@@ -40,50 +37,12 @@ from aircraft.sitl.clients import (
 from aircraft.sitl.modes import FlightMode
 from aircraft.sitl.tlog import read_tlog
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
-
-SPEED = 5.0
-
-
-@contextlib.asynccontextmanager
-async def sitl(
-    instance: int, speed: float = SPEED, **config: Any
-) -> AsyncIterator[tuple[SitlVehicle, Any, GcsMonitor, int]]:
-    """A vehicle, a pymavlink GCS on its GCS port, and a healthy MAVSDK system on its API port."""
-    api_port, gcs_port = free_udp_port(), free_udp_port()
-    cfg = SitlConfig(
-        instance=instance,
-        ports=SitlPorts(0, api_port, 0, gcs_port),
-        speed_factor=speed,
-        **config,
-    )
-    async with (
-        GcsMonitor(gcs_port) as monitor,
-        SitlVehicle(cfg) as vehicle,
-        mavsdk_system(api_port) as system,
-    ):
-        await wait_healthy(system)
-        yield vehicle, system, monitor, api_port
+from tests.sitl_support import SPEED, ned_position, sitl, take_off
 
 
 async def sim_sleep(vehicle: SitlVehicle, duration_s: float) -> None:
     """Wait until ``duration_s`` of simulated time has passed."""
     await vehicle.sleep_sim(duration_s)
-
-
-async def ned_position(telemetry: TelemetryAsync) -> tuple[float, float, float]:
-    pv = await first_match(telemetry.subscribe_position_velocity_ned(), lambda _: True, 5)
-    return pv.position.north_m, pv.position.east_m, pv.position.down_m
-
-
-async def take_off(system: Any, alt_m: float) -> None:
-    action, telemetry = ActionAsync(system), TelemetryAsync(system)
-    await action.set_takeoff_altitude(alt_m)
-    await action.arm()
-    await action.takeoff()
-    await first_match(
-        telemetry.subscribe_position(), lambda p: p.relative_altitude_m > alt_m - 0.4, 30
-    )
-    await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.HOLD, 15)
 
 
 async def test_takeoff_hold_land_autodisarm_with_gcs_watching(tmp_path: Path) -> None:

@@ -1,0 +1,269 @@
+"""MAVLink commands (COMMAND_LONG and COMMAND_INT) to the autopilot and the camera
+component: checked here, run against the commander in the physics thread, acked once
+to the sender by the component addressed.
+
+A command gets a MavResult at once (bad parameters, message intervals, requests) or is
+queued with the physics thread's future on ``acks``; the vehicle's ack loop sends the
+result when it comes. Event loop only.
+"""
+
+import asyncio
+import math
+import time
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from aircraft.frames import Ned
+from aircraft.sitl.camera_component import CAMERA_COMPONENT_ID, CameraComponent
+from aircraft.sitl.commander import MavResult, Severity
+from aircraft.sitl.geo import GeoPoint, LocalFrame
+from aircraft.sitl.links import Address, UdpLink
+from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.outbox import AUTOPILOT_COMPONENT_ID, Outbox
+from aircraft.sitl.physics_host import PhysicsHost
+from aircraft.sitl.streams import (
+    AUTOPILOT_VERSION,
+    PROTOCOL_VERSION,
+    MessageFactory,
+    StreamSchedule,
+    pack_protocol_version,
+    time_boot_ms,
+)
+
+FORCE_ARM_MAGIC = 21196  # ARM_DISARM param2 that forces (PX4, MAVSDK kill/arm_force)
+
+# MAV_CMD values handled by the autopilot.
+CMD_NAV_RETURN_TO_LAUNCH = 20
+CMD_NAV_LAND = 21
+CMD_NAV_TAKEOFF = 22
+CMD_DO_SET_MODE = 176
+CMD_DO_FLIGHTTERMINATION = 185
+CMD_DO_REPOSITION = 192
+CMD_COMPONENT_ARM_DISARM = 400
+CMD_GET_MESSAGE_INTERVAL = 510
+CMD_SET_MESSAGE_INTERVAL = 511
+CMD_REQUEST_MESSAGE = 512
+CMD_REQUEST_PROTOCOL_VERSION = 519
+CMD_REQUEST_AUTOPILOT_CAPABILITIES = 520
+
+# (future of a MavResult, link, sender, the command message, its MAV_CMD)
+PendingAck = tuple[Any, UdpLink, Address, mavlink.MAVLink_message, int]
+
+
+def _finite(value: float) -> bool:
+    return isinstance(value, int | float) and math.isfinite(value)
+
+
+class CommandHandler:
+    """``schedules`` maps id(link) to that link's stream schedule (per-link intervals)."""
+
+    def __init__(
+        self,
+        *,
+        sys_id: int,
+        home: GeoPoint,
+        local: LocalFrame,
+        physics: PhysicsHost,
+        outbox: Outbox,
+        factory: MessageFactory,
+        schedules: dict[int, StreamSchedule],
+        camera: CameraComponent | None,
+        acks: "asyncio.Queue[PendingAck]",
+    ) -> None:
+        self.sys_id = sys_id
+        self.home = home
+        self.local = local
+        self.physics = physics
+        self.outbox = outbox
+        self.factory = factory
+        self.schedules = schedules
+        self.camera = camera
+        self.acks = acks
+
+    def handle_command_long(
+        self, link: UdpLink, msg: mavlink.MAVLink_command_long_message, addr: Address
+    ) -> None:
+        params = (
+            msg.param1,
+            msg.param2,
+            msg.param3,
+            msg.param4,
+            msg.param5,
+            msg.param6,
+            msg.param7,
+        )
+        self._dispatch(link, msg, addr, msg.command, params, frame=None)
+
+    def handle_command_int(
+        self, link: UdpLink, msg: mavlink.MAVLink_command_int_message, addr: Address
+    ) -> None:
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
+        self._dispatch(link, msg, addr, msg.command, params, frame=msg.frame)
+
+    def _dispatch(
+        self,
+        link: UdpLink,
+        msg: mavlink.MAVLink_message,
+        addr: Address,
+        command: int,
+        p: tuple[float, ...],
+        frame: int | None,
+    ) -> None:
+        if msg.target_system not in (0, self.sys_id):
+            return
+        target = msg.target_component
+        if self.camera is not None and (
+            target == CAMERA_COMPONENT_ID or (target == 0 and self.camera.handles(command, p[0]))
+        ):
+            snap = self.physics.snapshot
+            result, replies = self.camera.answer(
+                command, p[0], 0 if snap is None else time_boot_ms(snap)
+            )
+            self.outbox.ack(link, addr, msg, command, result, encoder=self.outbox.camera)
+            for reply in replies:
+                self.outbox.send(link, reply, addr, encoder=self.outbox.camera)
+            return
+        if target not in (0, AUTOPILOT_COMPONENT_ID):
+            return
+        outcome = self._outcome(link, msg, addr, command, p, frame)
+        if outcome is None:
+            return  # already acked
+        if isinstance(outcome, MavResult):
+            self.outbox.ack(link, addr, msg, command, outcome)
+            return
+        self.acks.put_nowait((outcome, link, addr, msg, command))
+
+    def _outcome(
+        self,
+        link: UdpLink,
+        msg: mavlink.MAVLink_message,
+        addr: Address,
+        command: int,
+        p: tuple[float, ...],
+        frame: int | None,
+    ) -> Any:
+        """A MavResult now, a future of one from the physics thread, or None if acked here."""
+        call = self.physics.call
+        if command == CMD_COMPONENT_ARM_DISARM:
+            if not _finite(p[0]) or p[0] not in (0.0, 1.0):
+                return MavResult.DENIED
+            force = _finite(p[1]) and round(p[1]) == FORCE_ARM_MAGIC
+            if p[0] == 1.0:
+                return call(lambda c: c.request_arm(force))
+            return call(lambda c: c.request_disarm(force))
+        if command == CMD_DO_FLIGHTTERMINATION:
+            if not _finite(p[0]):
+                return MavResult.DENIED
+            if p[0] < 0.5:
+                return MavResult.ACCEPTED  # "terminate: off" is a no-op
+            return call(lambda c: c.request_disarm(force=True, reason="flight termination"))
+        if command == CMD_NAV_TAKEOFF:
+            alt_m = self._takeoff_altitude(p[6], frame)
+            return call(lambda c: c.request_takeoff(alt_m))
+        if command == CMD_NAV_LAND:
+            return call(lambda c: c.request_land())
+        if command == CMD_NAV_RETURN_TO_LAUNCH:
+            return call(lambda c: c.request_rtl())
+        if command == CMD_DO_SET_MODE:
+            if not all(_finite(v) for v in p[:3]) or not int(p[0]) & 1:
+                return MavResult.DENIED  # PX4 modes need MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            main_mode, sub_mode = int(p[1]), int(p[2])
+            mode = FlightMode.from_main_sub(main_mode, sub_mode)
+            if mode is None:
+                self.outbox.statustext(Severity.CRITICAL, f"Unknown mode {main_mode}/{sub_mode}")
+                return MavResult.DENIED
+            wall_s = time.monotonic()
+            return call(lambda c: c.request_mode(mode, wall_s))
+        if command == CMD_DO_REPOSITION:
+            target = self._reposition_target(p, frame)
+            if target is None:
+                return MavResult.DENIED
+            pos_ned_m, yaw_rad = target
+            return call(lambda c: c.request_reposition(pos_ned_m, yaw_rad))
+        if command == CMD_SET_MESSAGE_INTERVAL:
+            if not (_finite(p[0]) and _finite(p[1])) or not self.factory.can_build(int(p[0])):
+                return MavResult.DENIED
+            self.schedules[id(link)].set_interval_us(int(p[0]), p[1])
+            return MavResult.ACCEPTED
+        if command == CMD_GET_MESSAGE_INTERVAL:
+            if not _finite(p[0]):
+                return MavResult.DENIED
+            interval_s = self.schedules[id(link)].interval_s(int(p[0]))
+            interval_us = -1 if interval_s is None else round(interval_s * 1e6)
+            self.outbox.ack(link, addr, msg, command, MavResult.ACCEPTED)
+            reply = mavlink.MAVLink_message_interval_message(int(p[0]), interval_us)
+            self.outbox.send(link, reply, addr)
+            return None
+        if command in (
+            CMD_REQUEST_MESSAGE,
+            CMD_REQUEST_AUTOPILOT_CAPABILITIES,
+            CMD_REQUEST_PROTOCOL_VERSION,
+        ):
+            if command == CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+                wanted = AUTOPILOT_VERSION
+            elif command == CMD_REQUEST_PROTOCOL_VERSION:
+                wanted = PROTOCOL_VERSION
+            elif _finite(p[0]):
+                wanted = int(p[0])
+            else:
+                return MavResult.DENIED
+            return self._answer_request(link, msg, addr, command, wanted)
+        return MavResult.UNSUPPORTED
+
+    def _answer_request(
+        self, link: UdpLink, msg: mavlink.MAVLink_message, addr: Address, command: int, wanted: int
+    ) -> MavResult | None:
+        snap = self.physics.snapshot
+        if snap is None or not self.factory.can_build(wanted):
+            return MavResult.DENIED
+        self.outbox.ack(link, addr, msg, command, MavResult.ACCEPTED)
+        if wanted == PROTOCOL_VERSION:
+            packet = pack_protocol_version(self.sys_id, AUTOPILOT_COMPONENT_ID, 0)
+            self.outbox.log_packet(packet)
+            link.send(packet, addr)
+        else:
+            reply = self.factory.build(wanted, snap)
+            if reply is not None:
+                self.outbox.send(link, reply, addr)
+        return None
+
+    def _takeoff_altitude(self, param7: float, frame: int | None) -> float | None:
+        """Height above home for NAV_TAKEOFF: NaN -> None (MIS_TAKEOFF_ALT).
+
+        PX4 reads param7 as AMSL for COMMAND_LONG and for global COMMAND_INT frames;
+        the relative-altitude frames (3, 6) give the height directly.
+        """
+        if not _finite(param7):
+            return None
+        if frame in (3, 6):
+            return float(param7)
+        return float(param7) - self.home.alt_amsl_m
+
+    def _reposition_target(
+        self, p: tuple[float, ...], frame: int | None
+    ) -> tuple[Ned, float | None] | None:
+        """DO_REPOSITION: p4 yaw deg (NaN: keep), p5/p6 lat/lon (deg, or degE7 in
+        COMMAND_INT), p7 altitude (AMSL, or above home in frames 3/6); NaN keeps each."""
+        here = self.physics.pose().pos_ned_m
+        lat, lon, alt = p[4], p[5], p[6]
+        scale = 1e-7 if frame is not None else 1.0
+        lat_ok = _finite(lat) and (frame is None or lat != 0)
+        lon_ok = _finite(lon) and (frame is None or lon != 0)
+        if not _finite(alt):
+            alt_amsl_m = self.home.alt_amsl_m - here.down
+        elif frame in (3, 6):
+            alt_amsl_m = self.home.alt_amsl_m + alt
+        else:
+            alt_amsl_m = alt
+        if lat_ok and lon_ok:
+            lat_deg, lon_deg = lat * scale, lon * scale
+            if abs(lat_deg) > 90 or abs(lon_deg) > 180:
+                return None
+            target = self.local.to_ned(lat_deg, lon_deg, alt_amsl_m)
+        else:
+            target = Ned(here.north, here.east, self.home.alt_amsl_m - alt_amsl_m)
+        if any(abs(v) > 10_000.0 for v in target):
+            return None
+        yaw_rad = math.radians(p[3]) if _finite(p[3]) else None
+        return target, yaw_rad
