@@ -59,7 +59,8 @@ def fit_floor(
     if not np.any(floorlike):
         return None
     coef = coef[floorlike]
-    resid = np.abs(coef[:, :1] * x + coef[:, 1:2] * y + coef[:, 2:3] - d)
+    # k x n residuals as one (k x 3) @ (3 x n) product
+    resid = np.abs(coef @ np.stack([x, y, np.ones_like(x)]) - d)
     counts = np.count_nonzero(resid <= band, axis=1)
     best = int(np.argmax(counts))
     if counts[best] < inliers_min * n:

@@ -41,29 +41,62 @@ def _kernel(size_px: int) -> np.ndarray:
 
 def colour_mask(image_bgr: np.ndarray, colour: HsvRange, morph_kernel_px: int) -> np.ndarray:
     """The binarised (0/255) colour mask after one erosion and one dilation."""
+    k = _kernel(morph_kernel_px)
+    return cv2.dilate(cv2.erode(_in_colour(image_bgr, colour), k), k)
+
+
+def _in_colour(image_bgr: np.ndarray, colour: HsvRange) -> np.ndarray:
+    """The binarised (0/255) HSV threshold of ``image_bgr``, no morphology."""
     hsv = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2HSV)
     lo_sv = (colour.sat_min, colour.val_min)
     hi_sv = (colour.sat_max, colour.val_max)
     if colour.hue_min <= colour.hue_max:
-        mask = cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv))
-    else:  # the hue range wraps through 0
-        mask = cv2.bitwise_or(
-            cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
-            cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
-        )
-    k = _kernel(morph_kernel_px)
-    return cv2.dilate(cv2.erode(mask, k), k)
+        return cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv))
+    # the hue range wraps through 0
+    return cv2.bitwise_or(
+        cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
+        cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
+    )
 
 
-def _coarse_regions(mask: np.ndarray, cfg: FrameTargetConfig) -> list[tuple[int, int, int, int]]:
+def roi_colour_mask(
+    image_bgr: np.ndarray, roi: tuple[int, int, int, int], colour: HsvRange, morph_kernel_px: int
+) -> np.ndarray:
+    """``colour_mask(image_bgr)[y0:y1, x0:x1]``, computed on that region alone.
+
+    The region is widened by the erosion's and the dilation's reach (where the
+    image goes on) before the morphology and cropped after, so each pixel of it
+    is the full-image mask's: only the region of interest is thresholded at full
+    resolution.
+    """
+    x0, y0, x1, y1 = roi
+    h_px, w_px = image_bgr.shape[:2]
+    pad = 2 * (morph_kernel_px // 2)  # erosion then dilation: each reaches kernel // 2 px
+    px0, py0 = max(0, x0 - pad), max(0, y0 - pad)
+    px1, py1 = min(w_px, x1 + pad), min(h_px, y1 + pad)
+    mask = colour_mask(image_bgr[py0:py1, px0:px1], colour, morph_kernel_px)
+    return mask[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
+
+
+def _coarse_regions(
+    image_bgr: np.ndarray, cfg: FrameTargetConfig
+) -> list[tuple[int, int, int, int]]:
     """Full-resolution ROIs (x0, y0, x1, y1) of the largest connected regions of the block image.
 
-    Each ROI is its region's blocks grown by one block on every side, so that the
-    target's pixels in sparsely filled border blocks stay inside it.
+    The block image is the colour threshold's share per ``block_px`` block,
+    estimated on every ``coarse_step_px``-th pixel of every ``coarse_step_px``-th
+    row (without the morphology: the full-resolution stage erodes and dilates
+    inside the ROIs). Each ROI is its region's blocks grown by one block on every
+    side, so that the target's pixels in sparsely filled border blocks stay inside it.
     """
-    h_px, w_px = mask.shape
+    h_px, w_px = image_bgr.shape[:2]
+    step = cfg.coarse_step_px
+    if step > 1:  # nearest neighbour: pixel (step i, step j), as image_bgr[::step, ::step]
+        size = (math.ceil(w_px / step), math.ceil(h_px / step))
+        image_bgr = cv2.resize(image_bgr, size, interpolation=cv2.INTER_NEAREST)
+    sampled = _in_colour(image_bgr, cfg.colour)
     gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
-    coarse = cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA)
+    coarse = cv2.resize(sampled, (gw, gh), interpolation=cv2.INTER_AREA)
     lit = (coarse >= cfg.block_fill_min * 255.0).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(lit, connectivity=8)
     if n <= 1:
@@ -127,18 +160,30 @@ def _hough_edges(
     segs, dxy, lengths = segs[keep], dxy[keep], lengths[keep]
     unit = dxy / lengths[:, None]
     pts = inner[:: cfg.refine_stride].astype(np.float32)
-    rel = pts[None, :, :] - segs[:, None, :2]  # segments x points x 2
-    along = rel[..., 0] * unit[:, :1] + rel[..., 1] * unit[:, 1:]
-    across = np.abs(rel[..., 1] * unit[:, :1] - rel[..., 0] * unit[:, 1:])
+    # along / across each segment from its first end: unit . (p - s0) and unit x (p - s0),
+    # as (segments x 2) @ (2 x points) products
+    normal = np.column_stack([-unit[:, 1], unit[:, 0]])
+    pts_t = np.ascontiguousarray(pts.T)
+    along = unit @ pts_t - np.einsum("ij,ij->i", unit, segs[:, :2])[:, None]
+    across = np.abs(normal @ pts_t - np.einsum("ij,ij->i", normal, segs[:, :2])[:, None])
     gap = cfg.hough_gap_max_px
-    near_all = (across <= cfg.refine_band_px) & (along >= -gap) & (along <= lengths[:, None] + gap)
+    half = lengths[:, None] / 2
+    near_all = (across <= cfg.refine_band_px) & (np.abs(along - half) <= half + gap)
     need = cfg.hough_length_min_px / cfg.refine_stride
+    reach = np.count_nonzero(near_all, axis=1)  # points near each segment, claimed or not
     free = np.ones(len(pts), bool)
+    free_n = len(pts)
     edges = []
     for i in np.argsort(-lengths):
-        near = near_all[i] & free
-        if np.count_nonzero(near) < need:
+        if free_n < need:
+            break
+        if reach[i] < need:
             continue
+        near = near_all[i] & free
+        n_near = np.count_nonzero(near)
+        if n_near < need:
+            continue
+        free_n -= n_near
         free &= ~near
         p = pts[near]
         vx, vy, cx, cy = cv2.fitLine(p, cv2.DIST_L2, 0, 0.01, 0.01).ravel()
@@ -168,10 +213,13 @@ def scaled_config(cfg: FrameTargetConfig, image_w_px: int) -> FrameTargetConfig:
     return dataclasses.replace(
         cfg,
         block_px=max(2, round(cfg.block_px * k)),
+        coarse_step_px=max(1, round(cfg.coarse_step_px * k)),
         min_area_px=max(4, round(cfg.min_area_px * k * k)),
         hough_votes_min=max(4, round(cfg.hough_votes_min * k)),
         hough_length_min_px=max(4, round(cfg.hough_length_min_px * k)),
         hough_gap_max_px=max(1, round(cfg.hough_gap_max_px * k)),
+        # the Hough image's pixels may not grow beyond the refit band's reach
+        hough_downscale=max(1, round(cfg.hough_downscale * min(k, 1.0))),
         bar_width_max_px=cfg.bar_width_max_px * k,
         reference_width_px=image_w_px,
     )
@@ -181,12 +229,11 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
     """The target frame in ``image_bgr`` (already checked), or None when there is none."""
     h_px, w_px = image_bgr.shape[:2]
     cfg = scaled_config(cfg, w_px)
-    mask = colour_mask(image_bgr, cfg.colour, cfg.morph_kernel_px)
     candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
     seen: set[tuple[float, float, float, float]] = set()
-    for roi in _coarse_regions(mask, cfg):
-        x0, y0, x1, y1 = roi
-        sub = mask[y0:y1, x0:x1]
+    for roi in _coarse_regions(image_bgr, cfg):
+        x0, y0 = roi[:2]
+        sub = roi_colour_mask(image_bgr, roi, cfg.colour, cfg.morph_kernel_px)
         contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
         if not contours:
             continue

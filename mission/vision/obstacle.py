@@ -119,10 +119,15 @@ def _edge_line(
     w_px = grey.shape[1]
     offs = np.arange(lo_px, hi_px + 1)
     cols = np.clip(guess_px[:, None].astype(np.int64) + offs[None, :], band_px, w_px - band_px)
-    side = np.arange(band_px)
-    r = rows_px[:, None, None]
-    after = grey[r, cols[:, :, None] + side].astype(np.float32).mean(axis=2)
-    before = grey[r, cols[:, :, None] - 1 - side].astype(np.float32).mean(axis=2)
+    if band_px == 1:  # the one-pixel step: no means to take
+        r = rows_px[:, None]
+        after = grey[r, cols].astype(np.float32)
+        before = grey[r, cols - 1].astype(np.float32)
+    else:
+        side = np.arange(band_px)
+        r = rows_px[:, None, None]
+        after = grey[r, cols[:, :, None] + side].astype(np.float32).mean(axis=2)
+        before = grey[r, cols[:, :, None] - 1 - side].astype(np.float32).mean(axis=2)
     step = np.abs(after - before)  # step at the boundary x = col (between col - 1 and col)
     best = np.argmax(step, axis=1)
     strong = step[np.arange(len(rows_px)), best] >= _EDGE_CONTRAST_MIN
@@ -189,18 +194,27 @@ def recognise_obstacle(
             on_floor = np.abs(disp - plane.disparity(xx, yy)) <= config.floor_band_px
         near &= ~on_floor
     near_u8 = cv2.morphologyEx(near.astype(np.uint8), cv2.MORPH_OPEN, _OPEN_KERNEL)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(near_u8, connectivity=8)
+    # the labels alone, areas by counting: connectedComponentsWithStats costs several
+    # times more (it also sums every component's centroid)
+    n, labels = cv2.connectedComponents(near_u8, connectivity=8)
     measures = _no_obstacle(w_px, h_px)
     if n > 1:
-        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-        if stats[k, cv2.CC_STAT_AREA] * s * s >= config.blob_min_px:
-            measures = _blob_measures(
-                disp, labels == k, stats[k], left_grey, plane, calibration, config
-            )
+        areas_px = np.bincount(labels.ravel(), minlength=n)
+        k = 1 + int(np.argmax(areas_px[1:]))
+        if areas_px[k] * s * s >= config.blob_min_px:
+            blob = labels == k
+            measures = _blob_measures(disp, blob, _box(blob), left_grey, plane, calibration, config)
     state = classify_obstacle(measures)
     return VisionResult(
         task=Task.OBSTACLE, state=state, category=None, measures=measures, found=measures.found
     )
+
+
+def _box(blob: np.ndarray) -> tuple[int, int, int, int]:
+    """(x, y, w, h) of a mask's lit pixels (the downscaled grid), as cv2.CC_STAT_* give them."""
+    cols = np.flatnonzero(blob.any(axis=0))
+    rows = np.flatnonzero(blob.any(axis=1))
+    return int(cols[0]), int(rows[0]), int(cols[-1] - cols[0] + 1), int(rows[-1] - rows[0] + 1)
 
 
 def _refine_sides(
@@ -261,7 +275,7 @@ def _refine_foot(grey: np.ndarray, box: tuple[float, float, float, float], reach
     if len(cols) < 5 or lo > hi:
         return y1
     guess = np.full(len(cols), round(y1))
-    line = _edge_line(np.ascontiguousarray(grey.T), cols, guess, lo, hi, _FOOT_BAND_PX)
+    line = _edge_line(grey.T, cols, guess, lo, hi, _FOOT_BAND_PX)  # a view: no copy
     if line is None:
         # no edge between the object and what is below it: it goes on out of view
         return float(h_px) if h_px - y1 <= reach_px else y1
@@ -276,7 +290,7 @@ def _no_obstacle(w_px: int, h_px: int) -> ObstacleMeasures:
 def _blob_measures(
     disp: np.ndarray,
     blob: np.ndarray,
-    stat: np.ndarray,
+    stat: tuple[int, int, int, int],
     left_grey: np.ndarray,
     plane: FloorPlane | None,
     calibration: StereoCalibration,
@@ -284,7 +298,7 @@ def _blob_measures(
 ) -> ObstacleMeasures:
     h_px, w_px = left_grey.shape
     s = config.downscale
-    bx, by, bw, bh = (int(v) for v in stat[:4])
+    bx, by, bw, bh = stat
     x0, x1 = float(bx * s), float(min(w_px, (bx + bw) * s))
     y0, y1 = float(by * s), float(min(h_px, (by + bh) * s))
     blob_disp_px = float(np.median(disp[blob]))
