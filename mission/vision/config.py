@@ -73,7 +73,6 @@ class FrameTargetConfig:
     colour: HsvRange
     block_px: int = 20
     block_fill_min: float = 0.05
-    coarse_step_px: int = 2  # the block shares are estimated on every 2nd pixel and row
     morph_kernel_px: int = 3
     min_area_px: int = 60
     frame_fill_max: float = 0.75
@@ -101,7 +100,6 @@ class FrameTargetConfig:
         _positive(
             owner,
             block_px=self.block_px,
-            coarse_step_px=self.coarse_step_px,
             morph_kernel_px=self.morph_kernel_px,
             min_area_px=self.min_area_px,
             hough_rho_px=self.hough_rho_px,

@@ -41,62 +41,29 @@ def _kernel(size_px: int) -> np.ndarray:
 
 def colour_mask(image_bgr: np.ndarray, colour: HsvRange, morph_kernel_px: int) -> np.ndarray:
     """The binarised (0/255) colour mask after one erosion and one dilation."""
-    k = _kernel(morph_kernel_px)
-    return cv2.dilate(cv2.erode(_in_colour(image_bgr, colour), k), k)
-
-
-def _in_colour(image_bgr: np.ndarray, colour: HsvRange) -> np.ndarray:
-    """The binarised (0/255) HSV threshold of ``image_bgr``, no morphology."""
     hsv = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2HSV)
     lo_sv = (colour.sat_min, colour.val_min)
     hi_sv = (colour.sat_max, colour.val_max)
     if colour.hue_min <= colour.hue_max:
-        return cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv))
-    # the hue range wraps through 0
-    return cv2.bitwise_or(
-        cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
-        cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
-    )
+        mask = cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv))
+    else:  # the hue range wraps through 0
+        mask = cv2.bitwise_or(
+            cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
+            cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
+        )
+    k = _kernel(morph_kernel_px)
+    return cv2.dilate(cv2.erode(mask, k), k)
 
 
-def roi_colour_mask(
-    image_bgr: np.ndarray, roi: tuple[int, int, int, int], colour: HsvRange, morph_kernel_px: int
-) -> np.ndarray:
-    """``colour_mask(image_bgr)[y0:y1, x0:x1]``, computed on that region alone.
-
-    The region is widened by the erosion's and the dilation's reach (where the
-    image goes on) before the morphology and cropped after, so each pixel of it
-    is the full-image mask's: only the region of interest is thresholded at full
-    resolution.
-    """
-    x0, y0, x1, y1 = roi
-    h_px, w_px = image_bgr.shape[:2]
-    pad = 2 * (morph_kernel_px // 2)  # erosion then dilation: each reaches kernel // 2 px
-    px0, py0 = max(0, x0 - pad), max(0, y0 - pad)
-    px1, py1 = min(w_px, x1 + pad), min(h_px, y1 + pad)
-    mask = colour_mask(image_bgr[py0:py1, px0:px1], colour, morph_kernel_px)
-    return mask[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
-
-
-def _coarse_regions(
-    image_bgr: np.ndarray, cfg: FrameTargetConfig
-) -> list[tuple[int, int, int, int]]:
+def _coarse_regions(mask: np.ndarray, cfg: FrameTargetConfig) -> list[tuple[int, int, int, int]]:
     """Full-resolution ROIs (x0, y0, x1, y1) of the largest connected regions of the block image.
 
-    The block image is the colour threshold's share per ``block_px`` block,
-    estimated on every ``coarse_step_px``-th pixel of every ``coarse_step_px``-th
-    row (without the morphology: the full-resolution stage erodes and dilates
-    inside the ROIs). Each ROI is its region's blocks grown by one block on every
-    side, so that the target's pixels in sparsely filled border blocks stay inside it.
+    Each ROI is its region's blocks grown by one block on every side, so that the
+    target's pixels in sparsely filled border blocks stay inside it.
     """
-    h_px, w_px = image_bgr.shape[:2]
-    step = cfg.coarse_step_px
-    if step > 1:  # nearest neighbour: pixel (step i, step j), as image_bgr[::step, ::step]
-        size = (math.ceil(w_px / step), math.ceil(h_px / step))
-        image_bgr = cv2.resize(image_bgr, size, interpolation=cv2.INTER_NEAREST)
-    sampled = _in_colour(image_bgr, cfg.colour)
+    h_px, w_px = mask.shape
     gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
-    coarse = cv2.resize(sampled, (gw, gh), interpolation=cv2.INTER_AREA)
+    coarse = cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA)
     lit = (coarse >= cfg.block_fill_min * 255.0).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(lit, connectivity=8)
     if n <= 1:
@@ -213,7 +180,6 @@ def scaled_config(cfg: FrameTargetConfig, image_w_px: int) -> FrameTargetConfig:
     return dataclasses.replace(
         cfg,
         block_px=max(2, round(cfg.block_px * k)),
-        coarse_step_px=max(1, round(cfg.coarse_step_px * k)),
         min_area_px=max(4, round(cfg.min_area_px * k * k)),
         hough_votes_min=max(4, round(cfg.hough_votes_min * k)),
         hough_length_min_px=max(4, round(cfg.hough_length_min_px * k)),
@@ -229,11 +195,12 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
     """The target frame in ``image_bgr`` (already checked), or None when there is none."""
     h_px, w_px = image_bgr.shape[:2]
     cfg = scaled_config(cfg, w_px)
+    mask = colour_mask(image_bgr, cfg.colour, cfg.morph_kernel_px)
     candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
     seen: set[tuple[float, float, float, float]] = set()
-    for roi in _coarse_regions(image_bgr, cfg):
-        x0, y0 = roi[:2]
-        sub = roi_colour_mask(image_bgr, roi, cfg.colour, cfg.morph_kernel_px)
+    for roi in _coarse_regions(mask, cfg):
+        x0, y0, x1, y1 = roi
+        sub = mask[y0:y1, x0:x1]
         contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
         if not contours:
             continue
