@@ -3,7 +3,7 @@
 - ``mission.platform``: the ``Platform`` protocol (what the mission sees of a vehicle and
   its camera) and its small values; ``mission.inprocess``: the lockstep simulator and
   sim_camera in simulated time; ``mission.mavsdk_platform``: a PX4 vehicle over MAVSDK,
-  frames via ``mission.frame_source`` (``mission.sim_stereo_camera`` for a SITL stereo pair).
+  frames via ``mission.frame_source`` (a stereo pair discovered from the camera component).
 - ``mission.episode``: one episode, the same loop on both; ``mission.runs`` and
   ``mission.sweep``: many in-process episodes; ``mission.fly``: the scripts' body.
 - ``mission.vision``: the OpenCV state recognition (docs/vision.md).

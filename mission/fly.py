@@ -103,7 +103,8 @@ def parser(task: Task) -> argparse.ArgumentParser:
     p.add_argument(
         "--right-camera",
         default=None,
-        help="a stereo camera's right stream URL (--camera is then the left one)",
+        help="a stereo camera's right stream URL (--camera is then the left one; "
+        "default: the vehicle's own right stream, if its camera advertises one)",
     )
     p.add_argument(
         "--stereo-fx-px", type=float, default=None, help="the rectified pair's focal length, px"
@@ -214,11 +215,8 @@ async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) ->
                 "a stereo camera needs --camera (left), --right-camera and --stereo-fx-px"
             )
         stereo = StereoCalibration(args.stereo_fx_px, args.stereo_baseline_m)
-    if task is Task.OBSTACLE and stereo is None:
-        raise MissionError(
-            "the obstacle task needs a stereo camera (--camera, --right-camera, "
-            "--stereo-fx-px): the SITL streams mono only; or fly it --in-process"
-        )
+    # Without --right-camera the obstacle task uses the vehicle's own stereo pair, if its
+    # camera advertises one (m100-sitl --scene ... --stereo); else its first frame fails.
     if not (math.isfinite(args.speed_factor) and args.speed_factor > 0):
         raise MissionError("--speed-factor must be positive")
     alt_m = DEFAULT_ALT_M[task] if args.altitude is None else args.altitude

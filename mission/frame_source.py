@@ -69,7 +69,8 @@ class SimStreamSource:
         self._base = _base_url(url)
 
     def _fetch(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:
-        query = urllib.parse.urlencode({"at_or_after_s": repr(time_s), "timeout_s": timeout_s})
+        wanted = {"at_or_after_s": repr(time_s)} if math.isfinite(time_s) else {}  # -inf: newest
+        query = urllib.parse.urlencode({**wanted, "timeout_s": timeout_s})
         try:
             body, headers = _get(f"{self._base}/frame.jpg?{query}", timeout_s + 2.0)
         except urllib.error.HTTPError as exc:

@@ -19,9 +19,12 @@ camera's URL (``rtsp://...``, ``udp://...``; anything ``cv2.VideoCapture`` opens
 - Crash: the vehicle disarming by itself while flying (PX4 and the SITL disarm on a
   crash), or a "crash" STATUSTEXT; out of bounds: the optional ``bounds`` box.
 - Frames: ``mission.frame_source`` (the SITL's stream by simulated time, or a reader
-  thread on ``cv2.VideoCapture``). A stereo camera is two streams (``right_camera_url``
-  and its ``stereo`` calibration): the SITL streams one camera, so for the obstacle task
-  ``mission.sim_stereo_camera`` serves the pair beside it (docs/mission.md).
+  thread on ``cv2.VideoCapture``). A stereo camera is two streams: given
+  (``right_camera_url`` and its ``stereo`` calibration), or, when the task needs a pair
+  and none is given, discovered: the camera component's video streams named "left" and
+  "right" (VIDEO_STREAM_INFORMATION, stream ids 1 and 2), the baseline from the
+  parameter ``CAM_STEREO_B_M`` and fx from the streams' hfov and width, as the SITL
+  with a stereo scene camera advertises them (docs/mission.md).
 """
 
 import asyncio
@@ -51,6 +54,7 @@ from pfcbg.actions import Action
 MAV_CMD_REQUEST_MESSAGE = 512
 VIDEO_STREAM_INFORMATION_ID = 269
 CAMERA_COMPONENT_ID = 100
+STEREO_BASELINE_PARAM = "CAM_STEREO_B_M"  # metres; what a stereo vehicle publishes (docs)
 _ORIGIN = Ned(0.0, 0.0, 0.0)  # the takeoff point
 T = TypeVar("T")
 
@@ -160,6 +164,10 @@ class MavsdkPlatform:
         self._frame_after_s = -math.inf
         self.camera_url: str | None = None
         self.camera_hfov_deg: float | None = None  # as the camera announced it, if it did
+        # VIDEO_STREAM_INFORMATION fields by stream id, as the camera announced them
+        self.video_streams: dict[int, dict[str, Any]] = {}
+        self.right_camera_url: str | None = self.config.right_camera_url
+        self._stereo: StereoCalibration | None = self.config.stereo
         self.statustexts: list[str] = []
 
     # ---- lifecycle -------------------------------------------------------------------
@@ -218,6 +226,35 @@ class MavsdkPlatform:
                 cfg.right_camera_url, lambda: self._time_s or 0.0, cfg.camera_latency_s
             )
 
+    async def discover_stereo(self) -> None:
+        """Open the vehicle's own right stream: the camera's stream named "right" beside the
+        "left" one we read, its baseline from CAM_STEREO_B_M, fx from hfov and width."""
+        from mavsdk.asyncio.plugins.param import ParamAsync
+
+        if not self.video_streams:
+            with contextlib.suppress(TimeoutError):
+                await self._request_stream_uri(min(self.config.connect_timeout_s, 3.0))
+        by_name = {str(f.get("name", "")): f for f in self.video_streams.values()}
+        left, right = by_name.get("left"), by_name.get("right")
+        if left is None or right is None or left.get("uri") != self.camera_url:
+            raise PlatformError("this camera is mono: the obstacle task needs a stereo pair")
+        width_px, hfov_deg = float(right.get("resolution_h", 0)), float(right.get("hfov", 0))
+        if not (width_px > 0 and 0 < hfov_deg < 180):
+            raise PlatformError("the right stream announces no width or field of view")
+        try:
+            async with asyncio.timeout(self.config.command_timeout_s):
+                baseline_m = await ParamAsync(self._system).get_param_float(STEREO_BASELINE_PARAM)
+        except Exception as exc:  # MAVSDK's ParamError or a timeout: no baseline published
+            raise PlatformError(f"stereo camera without {STEREO_BASELINE_PARAM}: {exc}") from exc
+        # The pinhole relation of a rectified pair: fx = (W / 2) / tan(hfov / 2).
+        fx_px = (width_px / 2.0) / math.tan(math.radians(hfov_deg) / 2.0)
+        url = str(right["uri"])
+        self._right_source = await open_frame_source(
+            url, lambda: self._time_s or 0.0, self.config.camera_latency_s
+        )
+        self.right_camera_url = url
+        self._stereo = StereoCalibration(fx_px, float(baseline_m))
+
     async def _wait_armable(self, timeout_s: float) -> None:
         health = self.telemetry.subscribe_health()
         try:
@@ -267,7 +304,8 @@ class MavsdkPlatform:
             raise PlatformTimeout("no camera announced a video stream: pass its URL") from exc
 
     async def _request_stream_uri(self, timeout_s: float) -> str:
-        """REQUEST_MESSAGE(VIDEO_STREAM_INFORMATION) to the camera component; its URI."""
+        """REQUEST_MESSAGE(VIDEO_STREAM_INFORMATION, all streams) to the camera component;
+        the first stream's URI. Every stream's fields land in ``video_streams``."""
         from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync, MavlinkMessage
 
         direct = MavlinkDirectAsync(self._system)
@@ -277,7 +315,7 @@ class MavsdkPlatform:
             "command": MAV_CMD_REQUEST_MESSAGE,
             "confirmation": 0,
             "param1": VIDEO_STREAM_INFORMATION_ID,
-            **{f"param{i}": 0 for i in range(2, 8)},
+            **{f"param{i}": 0 for i in range(2, 8)},  # param2 0: every stream
         }
         cmd = MavlinkMessage(
             message_name="COMMAND_LONG",
@@ -286,21 +324,31 @@ class MavsdkPlatform:
             fields_json=json.dumps(fields),
         )
         stream = direct.subscribe_message("VIDEO_STREAM_INFORMATION")
-        async with contextlib.aclosing(stream), asyncio.timeout(timeout_s):
-            sender = asyncio.create_task(direct.send_command(cmd))
-            try:
-                async for msg in stream:
-                    fields = json.loads(msg.fields_json)
-                    uri = fields.get("uri", "")
-                    if uri:
-                        hfov = fields.get("hfov", 0)
-                        self.camera_hfov_deg = float(hfov) if hfov else None
-                        return str(uri)
-            finally:
-                sender.cancel()
-                with contextlib.suppress(asyncio.CancelledError, Exception):
-                    await sender
-        raise PlatformError("the camera's stream information ended")
+        try:
+            async with contextlib.aclosing(stream), asyncio.timeout(timeout_s):
+                sender = asyncio.create_task(direct.send_command(cmd))
+                try:
+                    async for msg in stream:
+                        fields = json.loads(msg.fields_json)
+                        if not fields.get("uri", ""):
+                            continue
+                        self.video_streams[int(fields.get("stream_id", 1))] = fields
+                        if len(self.video_streams) >= int(fields.get("count", 1)):
+                            break  # else the other streams' messages follow
+                finally:
+                    sender.cancel()
+                    with contextlib.suppress(asyncio.CancelledError, Exception):
+                        await sender
+        except TimeoutError:
+            if not self.video_streams:
+                raise
+            # Fewer streams than announced arrived: use what did.
+        if not self.video_streams:
+            raise PlatformError("the camera's stream information ended")
+        first = self.video_streams[min(self.video_streams)]
+        hfov = first.get("hfov", 0)
+        self.camera_hfov_deg = float(hfov) if hfov else None
+        return str(first["uri"])
 
     # ---- telemetry -------------------------------------------------------------------
     def _notify(self) -> None:
@@ -380,7 +428,8 @@ class MavsdkPlatform:
     # ---- the Platform protocol ---------------------------------------------------------
     @property
     def stereo_calibration(self) -> StereoCalibration | None:
-        return self.config.stereo
+        """Given in the config, or discovered with the right stream (after a stereo frame)."""
+        return self._stereo
 
     def _stopped(self) -> bool:
         cfg = self.config
@@ -493,12 +542,15 @@ class MavsdkPlatform:
             image, stamp = await self._source.frame_at_or_after(self._frame_after_s, timeout_s)
             return Frames(image, stamp)
         if self._right_source is None:
-            raise PlatformError("this camera is mono: the obstacle task needs a stereo pair")
+            await self.discover_stereo()  # opens it, or raises PlatformError
+        right_source = self._right_source
+        if right_source is None:
+            raise PlatformError("the right stream could not be opened")
         # The left frame at or after the settle, then the right one of the same moment.
         after_s = self._frame_after_s
         for _ in range(5):
             left, left_s = await self._source.frame_at_or_after(after_s, timeout_s)
-            right, right_s = await self._right_source.frame_at_or_after(left_s, timeout_s)
+            right, right_s = await right_source.frame_at_or_after(left_s, timeout_s)
             if abs(right_s - left_s) <= self.config.stereo_pair_tolerance_s:
                 return Frames(left, left_s, right)
             after_s = right_s

@@ -12,12 +12,12 @@ from aircraft.sitl.clients import free_udp_port
 from aircraft.sitl.scene_camera import SceneCameraConfig
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 from mission.episode import EpisodeConfig, Outcome, run_episode
+from mission.errors import PlatformError
 from mission.fly import fly_task
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
-from mission.sim_stereo_camera import SimStereoCamera
 from pfcbg.registry import make_learner
 from pfcbg.states import Task, is_goal
-from sim_camera.scene import default_scene, default_scene_text, load_scene
+from sim_camera.scene import default_scene_text, load_scene
 
 REPO = Path(__file__).resolve().parent.parent
 SPEED = 5.0
@@ -76,46 +76,70 @@ async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
                 assert not vehicle.snapshot.armed
 
 
-async def test_obstacle_episode_over_mavsdk_with_a_stereo_camera() -> None:
-    """The obstacle task over MAVSDK: the SITL streams mono only, so a simulated stereo
-    camera (mission.sim_stereo_camera) serves the pair beside it as two streams."""
+async def test_obstacle_episode_over_mavsdk_with_the_sitls_stereo_camera() -> None:
+    """The obstacle task over MAVSDK with the SITL's own stereo pair: the platform is
+    given no camera at all and discovers the left and right streams and the baseline."""
     seed = 1
-    scene = default_scene(Task.OBSTACLE, seed=seed)
+    scene_path = REPO / "sim_camera" / "scenes" / "obstacle.toml"
+    scene = load_scene(scene_path, seed=seed)
     api_port = free_udp_port()
     sitl_config = SitlConfig(
-        instance=41, ports=SitlPorts(0, api_port, 0, 0), speed_factor=SPEED, seed=seed
+        instance=41,
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=SPEED,
+        seed=seed,
+        scene_camera=SceneCameraConfig(scene_path, seed=seed, stereo=True, baseline_m=0.15),
     )
-
-    def collision(pos, yaw):
-        return scene.first_collision(pos, yaw, include_floor=False)
-
     async with asyncio.timeout(120):
-        async with (
-            SitlVehicle(sitl_config, collision_checker=collision) as vehicle,
-            SimStereoCamera(vehicle, scene) as stereo,
-        ):
+        async with SitlVehicle(sitl_config) as vehicle:
             config = MavsdkConfig(
                 f"udpin://127.0.0.1:{api_port}",
-                camera_url=stereo.left_url,
-                right_camera_url=stereo.right_url,
-                stereo=stereo.calibration,
                 telemetry_hz=100.0,
                 wall_per_vehicle_s=1.0 / SPEED,
                 bounds=scene.bounds,
             )
             async with MavsdkPlatform(config) as platform:
+                cam = vehicle.scene_camera
+                assert cam is not None and cam.rig is not None
+                assert platform.camera_url == cam.url
                 oracle = make_learner("oracle", task=Task.OBSTACLE, seed=0)
                 result = await run_episode(
                     platform, oracle, EpisodeConfig(Task.OBSTACLE, scene.decision_alt_m)
                 )
                 assert result.outcome is Outcome.SUCCESS, (result, platform.statustexts)
                 assert result.decisions >= 2
+                # discovered: the SITL's right stream and its calibration
+                assert platform.right_camera_url == cam.right_url
+                calibration = platform.stereo_calibration
+                assert calibration is not None
+                assert calibration.baseline_m == pytest.approx(0.15, abs=1e-6)
+                assert calibration.fx_px == pytest.approx(cam.fx_px, rel=1e-6)
                 truth = vehicle.snapshot
                 assert not truth.crashed
                 pole = scene.object("pole").boxes[0]
                 assert truth.state.pos_ned_m.north > pole.hi_ned_m.north + 0.5  # past it
                 await platform.land()
-            assert stereo.pairs_published > result.decisions
+            assert cam.frames_published > result.decisions
+
+
+async def test_mono_sitl_refuses_the_obstacle_task_frame() -> None:
+    """A mono SITL camera: a stereo frame is refused with a clear error, not a hang."""
+    scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
+    api_port = free_udp_port()
+    sitl_config = SitlConfig(
+        instance=44,
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=SPEED,
+        scene_camera=SceneCameraConfig(scene_path),
+    )
+    async with asyncio.timeout(60), SitlVehicle(sitl_config):
+        config = MavsdkConfig(f"udpin://127.0.0.1:{api_port}", wall_per_vehicle_s=1.0 / SPEED)
+        async with MavsdkPlatform(config) as platform:
+            with pytest.raises(PlatformError, match="mono"):
+                await platform.frame(stereo=True)
+            assert platform.stereo_calibration is None
+            frames = await platform.frame()
+            assert frames.right_bgr is None
 
 
 async def test_crash_over_mavsdk_is_detected(tmp_path: Path) -> None:

@@ -95,6 +95,8 @@ async def test_fly_script_in_process_saves_and_continues_a_learner(
     assert await fly_task(Task.WINDOW, args) == 0
     second = capsys.readouterr().out
     assert "dec " not in second and "SUCCESS" in second
-    # Over MAVSDK the obstacle task is refused (mono camera) with a clear message.
-    assert await fly_task(Task.OBSTACLE, ["--connect", "udpin://127.0.0.1:9"]) == 1
-    assert "stereo" in capsys.readouterr().out
+    # Over MAVSDK a right camera without its calibration is refused with a clear message
+    # (without --right-camera the vehicle's own stereo pair is discovered: test_mission_mavsdk).
+    args = ["--connect", "udpin://127.0.0.1:9", "--right-camera", "http://127.0.0.1:9/r"]
+    assert await fly_task(Task.OBSTACLE, args) == 1
+    assert "--stereo-fx-px" in capsys.readouterr().out

@@ -341,6 +341,31 @@ def test_camera_component_answers() -> None:
         CameraConfig("udp://x", (0, 10))
 
 
+def test_stereo_camera_component_advertises_two_streams() -> None:
+    left, right = "http://127.0.0.1:1/stream.mjpg", "http://127.0.0.1:2/stream.mjpg"
+    cam = CameraComponent(CameraConfig(left, right_stream_uri=right))
+    # REQUEST_MESSAGE param2: the stream id, 0 (or unused, NaN) for every stream
+    for every in (0.0, math.nan):
+        result, msgs = cam.answer(512, 269.0, 0, every)
+        assert result == mavlink.MAV_RESULT_ACCEPTED
+        assert [(m.stream_id, m.count, m.name, m.uri) for m in msgs] == [
+            (1, 2, "left", left),
+            (2, 2, "right", right),
+        ]
+    assert [m.uri for m in cam.answer(512, 269.0, 0, 2.0)[1]] == [right]
+    assert [m.uri for m in cam.answer(2504, 1.0, 0)[1]] == [left]  # old command: param1
+    _, msgs = cam.answer(512, 270.0, 0, 2.0)
+    assert [(m.get_type(), m.stream_id) for m in msgs] == [
+        ("VIDEO_STREAM_STATUS", 2),
+        ("VIDEO_STREAM_INFORMATION", 2),
+    ]
+    for bad in (3.0, -1.0, 1.5, math.inf):
+        assert cam.answer(512, 269.0, 0, bad) == (mavlink.MAV_RESULT_DENIED, [])
+    mono = CameraComponent(CameraConfig(left))
+    assert mono.answer(512, 269.0, 0, 2.0) == (mavlink.MAV_RESULT_DENIED, [])
+    assert [(m.count, m.name) for m in mono.answer(512, 269.0, 0, 1.0)[1]] == [(1, "m100-fpv")]
+
+
 def test_tlog_is_read_by_mavlogdump(tmp_path: Path) -> None:
     path = tmp_path / "t.tlog"
     writer = TlogWriter(path)

@@ -5,6 +5,13 @@ VIDEO_STREAM_INFORMATION (269) / VIDEO_STREAM_STATUS (270), and the older
 REQUEST_CAMERA_INFORMATION (521) / REQUEST_VIDEO_STREAM_INFORMATION (2504) commands.
 The stream itself is served elsewhere (sim_camera.stream); this component only tells
 clients its URI.
+
+A stereo camera (``right_stream_uri`` set) advertises two streams of one component:
+VIDEO_STREAM_INFORMATION with count 2, stream_id 1 = "left" (``stream_uri``) and
+stream_id 2 = "right". MAV_CMD_REQUEST_MESSAGE(269) picks the stream by param2 (0: all
+streams, one message each; 1: left; 2: right), as the MAVLink message definition says;
+the deprecated MAV_CMD_REQUEST_VIDEO_STREAM_INFORMATION picks it by param1. The baseline
+is not in these messages: the vehicle publishes it as the parameter CAM_STEREO_B_M.
 """
 
 import math
@@ -61,11 +68,13 @@ class CameraConfig:
     framerate_hz: float = 30.0
     hfov_deg: float = 60.0  # the spec's default camera (tasks.md)
     bitrate_bps: int = 2_000_000
-    name: str = "m100-fpv"
+    name: str = "m100-fpv"  # a mono camera's stream name (a stereo pair's: "left", "right")
+    right_stream_uri: str | None = None  # a stereo camera's right stream (stream id 2)
 
     def __post_init__(self) -> None:
-        if len(self.stream_uri) > 160 or not self.stream_uri.isascii():
-            raise SitlConfigError("camera stream URI must be ASCII, at most 160 characters")
+        for uri in (self.stream_uri, self.right_stream_uri or ""):
+            if len(uri) > 160 or not uri.isascii():
+                raise SitlConfigError("camera stream URI must be ASCII, at most 160 characters")
         w, h = self.resolution_px
         if not (0 < w <= 65535 and 0 < h <= 65535):
             raise SitlConfigError(f"camera resolution out of range: {self.resolution_px}")
@@ -86,6 +95,13 @@ class CameraConfig:
     def stream_type(self) -> int:
         scheme = self.stream_uri.split(":", 1)[0].lower()
         return _STREAM_TYPES.get(scheme, mavlink.VIDEO_STREAM_TYPE_RTPUDP)
+
+    @property
+    def streams(self) -> tuple[tuple[str, str], ...]:
+        """(name, URI) by stream id - 1: one stream, or a stereo pair's left and right."""
+        if self.right_stream_uri is None:
+            return ((self.name, self.stream_uri),)
+        return (("left", self.stream_uri), ("right", self.right_stream_uri))
 
 
 def _bytes32(text: str) -> list[int]:
@@ -121,14 +137,19 @@ class CameraComponent:
         )
 
     def answer(
-        self, command: int, param1: float, time_boot_ms: int
+        self, command: int, param1: float, time_boot_ms: int, param2: float = 0.0
     ) -> tuple[int, list[mavlink.MAVLink_message]]:
-        """(MAV_RESULT, messages to send after the ack) for a command addressed to the camera."""
+        """(MAV_RESULT, messages to send after the ack) for a command addressed to the camera.
+
+        ``param2`` of REQUEST_MESSAGE (``param1`` of the old per-message requests) is the
+        stream id for the video stream messages: 0 for all streams."""
+        stream_param = param2
         if command == CMD_REQUEST_MESSAGE:
             if not math.isfinite(param1):
                 return mavlink.MAV_RESULT_DENIED, []
             wanted = int(param1)
         else:
+            stream_param = param1
             wanted = {
                 CMD_REQUEST_CAMERA_INFORMATION: CAMERA_INFORMATION,
                 CMD_REQUEST_CAMERA_SETTINGS: CAMERA_SETTINGS,
@@ -170,16 +191,29 @@ class CameraComponent:
                     time_boot_ms, 0, 0, 0.0, 0, math.nan, 0, 0
                 )
             ]
-        if wanted == VIDEO_STREAM_INFORMATION:
-            return mavlink.MAV_RESULT_ACCEPTED, [self.video_stream_information()]
-        if wanted == VIDEO_STREAM_STATUS:
+        if wanted in (VIDEO_STREAM_INFORMATION, VIDEO_STREAM_STATUS):
+            ids = self._stream_ids(stream_param)
+            if not ids:
+                return mavlink.MAV_RESULT_DENIED, []  # no such stream
+            infos = [self.video_stream_information(i) for i in ids]
+            if wanted == VIDEO_STREAM_INFORMATION:
+                return mavlink.MAV_RESULT_ACCEPTED, infos
             # The information rides along: MAVSDK 4 polls the status but never asks for
             # the information itself (seen on the wire), so this is how it learns the URI.
-            return mavlink.MAV_RESULT_ACCEPTED, [
-                self.video_stream_status(),
-                self.video_stream_information(),
-            ]
+            return mavlink.MAV_RESULT_ACCEPTED, [self.video_stream_status(i) for i in ids] + infos
         return mavlink.MAV_RESULT_UNSUPPORTED, []
+
+    def _stream_ids(self, stream_param: float) -> list[int]:
+        """The stream ids (1-based) a request's stream parameter names; [] for none."""
+        count = len(self.config.streams)
+        if math.isnan(stream_param):
+            stream_param = 0.0  # an unused parameter sent as NaN: all streams
+        if not math.isfinite(stream_param) or stream_param != int(stream_param):
+            return []
+        wanted = int(stream_param)
+        if wanted == 0:
+            return list(range(1, count + 1))
+        return [wanted] if 1 <= wanted <= count else []
 
     def camera_information(self, time_boot_ms: int) -> mavlink.MAVLink_camera_information_message:
         w, h = self.config.resolution_px
@@ -202,12 +236,15 @@ class CameraComponent:
             0,
         )
 
-    def video_stream_information(self) -> mavlink.MAVLink_video_stream_information_message:
+    def video_stream_information(
+        self, stream_id: int = 1
+    ) -> mavlink.MAVLink_video_stream_information_message:
         c = self.config
         w, h = c.resolution_px
+        name, uri = c.streams[stream_id - 1]
         return mavlink.MAVLink_video_stream_information_message(
-            1,  # stream id
-            1,  # count
+            stream_id,
+            len(c.streams),
             c.stream_type,
             mavlink.VIDEO_STREAM_STATUS_FLAGS_RUNNING,
             c.framerate_hz,
@@ -216,17 +253,19 @@ class CameraComponent:
             c.bitrate_bps,
             0,
             round(c.hfov_deg),
-            c.name.encode("ascii", errors="replace")[:32],
-            c.stream_uri.encode("ascii"),
+            name.encode("ascii", errors="replace")[:32],
+            uri.encode("ascii"),
             c.encoding,
             0,
         )
 
-    def video_stream_status(self) -> mavlink.MAVLink_video_stream_status_message:
+    def video_stream_status(
+        self, stream_id: int = 1
+    ) -> mavlink.MAVLink_video_stream_status_message:
         c = self.config
         w, h = c.resolution_px
         return mavlink.MAVLink_video_stream_status_message(
-            1,
+            stream_id,
             mavlink.VIDEO_STREAM_STATUS_FLAGS_RUNNING,
             c.framerate_hz,
             w,

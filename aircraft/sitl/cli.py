@@ -10,6 +10,7 @@ from pathlib import Path
 from aircraft.errors import AircraftError
 from aircraft.sitl.camera_component import CameraConfig
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint
+from aircraft.sitl.scene_camera import SceneCameraConfig
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 
 log = logging.getLogger("m100-sitl")
@@ -44,6 +45,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--scene", type=Path, default=None, help="sim_camera scene file (.toml)")
     p.add_argument(
+        "--stereo",
+        action="store_true",
+        help="with --scene: a rectified stereo pair on two streams (left, right)",
+    )
+    p.add_argument(
+        "--stereo-baseline-m",
+        type=float,
+        default=0.15,
+        help="stereo baseline, m (default %(default)s; published as CAM_STEREO_B_M)",
+    )
+    p.add_argument(
         "--camera-uri",
         default=None,
         help="video stream URI the camera component advertises (enables it)",
@@ -72,6 +84,13 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
     # With --scene the camera component advertises the rendered MJPEG stream's URL;
     # --camera-uri advertises another stream (e.g. one served elsewhere) instead.
     camera = CameraConfig(stream_uri=args.camera_uri) if args.camera_uri else None
+    scene_camera = None
+    if args.stereo:
+        if args.scene is None:
+            raise AircraftError("--stereo needs --scene (the pair is rendered from the scene)")
+        scene_camera = SceneCameraConfig(
+            args.scene, seed=args.seed, stereo=True, baseline_m=args.stereo_baseline_m
+        )
     return SitlConfig(
         instance=args.instance,
         ports=SitlPorts.for_instance(args.instance),
@@ -82,6 +101,7 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         speed_factor=args.speed_factor,
         log_dir=args.log_dir,
         scene_path=args.scene,
+        scene_camera=scene_camera,
         camera=camera,
         param_overrides=overrides,
     )
@@ -97,8 +117,11 @@ async def run(config: SitlConfig) -> None:
     try:
         ports = config.resolved_ports
         if vehicle.scene_camera is not None:
+            right = vehicle.scene_camera.right_url
             print(
-                f"m100-sitl {config.sys_id}: camera stream {vehicle.scene_camera.url}", flush=True
+                f"m100-sitl {config.sys_id}: camera stream {vehicle.scene_camera.url}"
+                + (f", right stream {right}" if right else ""),
+                flush=True,
             )
         print(
             f"m100-sitl {config.sys_id}: API udp {vehicle.api_address[1]} -> "

@@ -118,7 +118,7 @@ class CommandHandler:
         ):
             snap = self.physics.snapshot
             result, replies = self.camera.answer(
-                command, p[0], 0 if snap is None else time_boot_ms(snap)
+                command, p[0], 0 if snap is None else time_boot_ms(snap), p[1]
             )
             self.outbox.ack(link, addr, msg, command, result, encoder=self.outbox.camera)
             for reply in replies:

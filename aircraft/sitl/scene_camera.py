@@ -6,6 +6,12 @@ time, on a sim_camera.stream.CameraStream (MJPEG over HTTP on loopback); (2) adv
 that stream's URL in the MAVLink camera component; (3) uses the scene's
 ``first_collision`` as the crash checker (the floor is left to the simulator's own
 ground contact). Rendering runs in a worker thread, never on the event loop.
+
+With ``stereo=True`` the camera is a rectified stereo pair (sim_camera ``StereoRig``:
+left = the forward camera at the body origin, right = ``baseline_m`` to its right, same
+K and orientation). Both images of a pair are rendered from the same pose and published
+with the same stamp on two streams (``url`` = left, ``right_url`` = right), so a client
+asking both for the frame at or after T gets the two images of one moment.
 """
 
 import asyncio
@@ -22,6 +28,9 @@ from aircraft.sitl.streams import Snapshot
 
 log = logging.getLogger(__name__)
 
+# The read-only parameter (REAL32, metres) in which a stereo SITL publishes its baseline.
+STEREO_BASELINE_PARAM = "CAM_STEREO_B_M"
+
 
 @dataclass(frozen=True, slots=True)
 class SceneCameraConfig:
@@ -31,20 +40,30 @@ class SceneCameraConfig:
     width_px: int = 640
     height_px: int = 480
     hfov_deg: float = 60.0  # the spec's default camera (tasks.md)
-    stream_port: int = 0  # 0: ephemeral
+    stream_port: int = 0  # 0: ephemeral (the right stream of a stereo pair: always ephemeral)
+    stereo: bool = False  # a rectified pair on two streams instead of one camera
+    baseline_m: float = 0.15  # stereo: right camera this far to the left one's right (body y)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.frame_rate_hz) and 0.1 <= self.frame_rate_hz <= 120.0):
             raise SitlConfigError(
                 f"camera frame rate must be in [0.1, 120] Hz: {self.frame_rate_hz}"
             )
+        if not isinstance(self.stereo, bool):
+            raise SitlConfigError(f"stereo must be True or False, got {self.stereo!r}")
+        if not (
+            isinstance(self.baseline_m, int | float)
+            and math.isfinite(self.baseline_m)
+            and 0.01 <= self.baseline_m <= 2.0
+        ):
+            raise SitlConfigError(f"stereo baseline must be in [0.01, 2] m: {self.baseline_m}")
 
 
 class SceneCamera:
     """Owns the scene, its renderer and the MJPEG stream. Start and stop on the event loop."""
 
     def __init__(self, config: SceneCameraConfig) -> None:
-        from sim_camera.camera import PinholeCamera
+        from sim_camera.camera import PinholeCamera, StereoRig
         from sim_camera.render import Renderer
         from sim_camera.scene import load_scene
 
@@ -52,10 +71,12 @@ class SceneCamera:
         try:
             self.scene = load_scene(config.scene_path, seed=config.seed)
             self.camera = PinholeCamera(config.width_px, config.height_px, config.hfov_deg)
+            self.rig = StereoRig(self.camera, config.baseline_m) if config.stereo else None
             self._renderer = Renderer(self.scene, self.camera)
         except Exception as exc:  # sim_camera's SceneError/CameraError: a config problem here
             raise SitlConfigError(f"scene {config.scene_path}: {exc}") from exc
         self._stream: Any = None
+        self._right_stream: Any = None  # stereo only
         self.frames_published = 0
         self.render_errors = 0
 
@@ -65,6 +86,20 @@ class SceneCamera:
             raise SitlConfigError("scene camera not started")
         return self._stream.url
 
+    @property
+    def right_url(self) -> str | None:
+        """The right stream's URL of a stereo camera; None for a mono one."""
+        if self.rig is None:
+            return None
+        if self._right_stream is None:
+            raise SitlConfigError("scene camera not started")
+        return self._right_stream.url
+
+    @property
+    def fx_px(self) -> float:
+        """Focal length in pixels (both cameras of a stereo pair share it)."""
+        return float(self.camera.fx_px)
+
     def collision(self, pos_ned_m: Ned, yaw_rad: float) -> str | None:
         """The crash checker: the scene object the vehicle's box touches (floor excluded)."""
         return self.scene.first_collision(pos_ned_m, yaw_rad, include_floor=False)
@@ -73,21 +108,33 @@ class SceneCamera:
         from sim_camera.stream import CameraStream
 
         self._stream = CameraStream(port=self.config.stream_port)
+        if self.rig is not None:
+            self._right_stream = CameraStream()
         try:
             await self._stream.start()
+            if self._right_stream is not None:
+                await self._right_stream.start()
         except Exception as exc:
+            await self.stop()
             raise SitlConfigError(f"camera stream: {exc}") from exc
 
     async def stop(self) -> None:
-        if self._stream is not None:
-            await self._stream.stop()
+        for stream in (self._stream, self._right_stream):
+            if stream is not None:
+                await stream.stop()
 
-    def _render(self, snap: Snapshot) -> Any:
+    def _render(self, snap: Snapshot) -> tuple[Any, Any]:
+        """(left or only image, right image or None), both from the snapshot's pose."""
         s = snap.state
-        frame = self._renderer.render(
-            s.pos_ned_m, s.euler_rad, ground_truth=False, sim_time_s=s.time_s
+        if self.rig is None:
+            frame = self._renderer.render(
+                s.pos_ned_m, s.euler_rad, ground_truth=False, sim_time_s=s.time_s
+            )
+            return frame.image_bgr, None
+        pair = self._renderer.render_stereo(
+            self.rig, s.pos_ned_m, s.euler_rad, ground_truth=False, sim_time_s=s.time_s
         )
-        return frame.image_bgr
+        return pair.left.image_bgr, pair.right.image_bgr
 
     async def run(self, snapshot: Any) -> None:
         """Render and publish frames until cancelled; ``snapshot()`` gives the latest state."""
@@ -100,8 +147,11 @@ class SceneCamera:
                 continue
             stamp_s = snap.state.time_s
             try:
-                image = await asyncio.to_thread(self._render, snap)
+                image, right = await asyncio.to_thread(self._render, snap)
+                # One stamp for both images of a pair: the moment they were taken.
                 await self._stream.publish(stamp_s, image)
+                if right is not None:
+                    await self._right_stream.publish(stamp_s, right)
                 self.frames_published += 1
             except asyncio.CancelledError:
                 raise

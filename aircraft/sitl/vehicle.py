@@ -33,13 +33,13 @@ from aircraft.sitl.links import Address, LinkConfig, UdpLink
 from aircraft.sitl.offboard_messages import OffboardMessages
 from aircraft.sitl.outbox import AUTOPILOT_COMPONENT_ID, Outbox, addressed_to
 from aircraft.sitl.param_protocol import ParamProtocol
-from aircraft.sitl.params import ParamStore, commander_param_specs
+from aircraft.sitl.params import ParamSpec, ParamStore, ParamType, commander_param_specs
 
 # aircraft.sitl.physics_host imports aircraft.simulator (jsbsim) in this, the importing
 # (main) thread: a first import of the extension in a worker thread crashed at exit.
 from aircraft.sitl.physics_host import PhysicsHost
 from aircraft.sitl.runner import PhysicsRunner
-from aircraft.sitl.scene_camera import SceneCamera, SceneCameraConfig
+from aircraft.sitl.scene_camera import STEREO_BASELINE_PARAM, SceneCamera, SceneCameraConfig
 from aircraft.sitl.streams import MessageFactory, Snapshot, StreamSchedule
 from aircraft.sitl.tlog import TlogWriter
 
@@ -191,6 +191,21 @@ class SitlVehicle:
                     resolution_px=(scfg.width_px, scfg.height_px),
                     framerate_hz=scfg.frame_rate_hz,
                     hfov_deg=scfg.hfov_deg,
+                    right_stream_uri=camera.right_url,
+                )
+            )
+        if camera.rig is not None:
+            # Where a client reads the pair's baseline (the stream messages have no field
+            # for it); the focal length follows from the streams' hfov and width.
+            self.params.add(
+                ParamSpec(
+                    STEREO_BASELINE_PARAM,
+                    ParamType.REAL32,
+                    camera.rig.baseline_m,
+                    0.0,
+                    10.0,
+                    "stereo camera baseline (left to right camera, body y), m",
+                    read_only=True,
                 )
             )
 
