@@ -13,6 +13,7 @@ from mission.errors import MissionError, VisionError
 from mission.vision.agreement import Harness, Pose
 from mission.vision.boundary import near_state_boundary
 from mission.vision.config import (
+    DoorConfig,
     FrameTargetConfig,
     HsvRange,
     ObstacleConfig,
@@ -20,6 +21,7 @@ from mission.vision.config import (
     WindowConfig,
 )
 from mission.vision.door import recognise_door
+from mission.vision.frame_target import colour_mask, sparse_colour_mask
 from mission.vision.obstacle import recognise_obstacle
 from mission.vision.window import recognise_window
 from pfcbg.measures import BoundingBox, ImageMeasures
@@ -217,3 +219,21 @@ def test_any_image_gives_a_valid_result_never_a_crash() -> None:
             assert result.found == m.found
             if m.found:
                 assert 0.0 <= m.w_px <= 640.0 and 0.0 <= m.h_px <= 480.0
+
+
+def test_sparse_colour_mask_is_the_full_images_mask() -> None:
+    """Thresholding only near the sampled colour pixels gives the full image's mask exactly."""
+    rng = np.random.default_rng(7)
+    images = [_random_scene_image(rng) for _ in range(30)]
+    slivers = np.empty((480, 640, 3), np.uint8)
+    slivers[:] = WALL_BGR
+    for x in (0, 3, 7, 12):  # 1..4 px wide lines at odd and even columns, and on the border
+        slivers[:, x : x + 1 + x % 4] = GREEN_BGR
+    slivers[479, :] = GREEN_BGR  # a one-row line on the bottom border
+    slivers[200:203, 300:640] = GREEN_BGR  # a 3-row bar reaching the right border
+    images.append(slivers)
+    images.append(drawn_frame(150, 100, 451, 371, 24))
+    for cfg in (WindowConfig().target, DoorConfig().target):
+        for img in images:
+            full = colour_mask(img, cfg.colour, cfg.morph_kernel_px)
+            assert np.array_equal(sparse_colour_mask(img, cfg), full)

@@ -39,20 +39,79 @@ def _kernel(size_px: int) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_RECT, (size_px, size_px))
 
 
-def colour_mask(image_bgr: np.ndarray, colour: HsvRange, morph_kernel_px: int) -> np.ndarray:
-    """The binarised (0/255) colour mask after one erosion and one dilation."""
+def _in_colour(image_bgr: np.ndarray, colour: HsvRange) -> np.ndarray:
+    """The binarised (0/255) HSV threshold of ``image_bgr``, before any morphology."""
     hsv = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2HSV)
     lo_sv = (colour.sat_min, colour.val_min)
     hi_sv = (colour.sat_max, colour.val_max)
     if colour.hue_min <= colour.hue_max:
-        mask = cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv))
-    else:  # the hue range wraps through 0
-        mask = cv2.bitwise_or(
-            cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
-            cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
-        )
+        return cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv))
+    # the hue range wraps through 0
+    return cv2.bitwise_or(
+        cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
+        cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
+    )
+
+
+def colour_mask(image_bgr: np.ndarray, colour: HsvRange, morph_kernel_px: int) -> np.ndarray:
+    """The binarised (0/255) colour mask after one erosion and one dilation."""
     k = _kernel(morph_kernel_px)
-    return cv2.dilate(cv2.erode(mask, k), k)
+    return cv2.dilate(cv2.erode(_in_colour(image_bgr, colour), k), k)
+
+
+_SPARSE_AREA_MAX = 0.6  # above this share of the image, the whole image is thresholded at once
+
+
+def sparse_colour_mask(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> np.ndarray:
+    """``colour_mask(image_bgr, ...)``, pixel for pixel, thresholding only where colour can be.
+
+    Every pixel that survives the opening by an r x r square (r = 2 h + 1 >= 3)
+    lies within h px of a square of colour pixels (clipped to the image), and every
+    such square holds a pixel of even column and row. So the threshold of every 2nd
+    pixel of every 2nd row finds all the colour there can be: the opened mask is
+    zero further than 2 h px from those samples. The blocks (``block_px``) with a
+    sample of colour, each connected group's box grown by one block (at least 2 h
+    px), are thresholded and opened at full resolution (widened by 2 h px where
+    the image goes on, so that the opening there is the full image's); the rest
+    is zero. Falls back to the whole image when the boxes cover most of it, or when
+    the argument does not hold (an even square, odd image sizes, tiny blocks).
+    """
+    h_px, w_px = image_bgr.shape[:2]
+    size = cfg.morph_kernel_px
+    reach = 2 * (size // 2)  # the opening's reach: erosion then dilation, size // 2 px each
+    if size < 3 or size % 2 == 0 or h_px % 2 or w_px % 2 or cfg.block_px < reach:
+        return colour_mask(image_bgr, cfg.colour, size)
+    # nearest neighbour at exactly half size: pixel (2 i, 2 j), as image_bgr[::2, ::2]
+    half = cv2.resize(image_bgr, (w_px // 2, h_px // 2), interpolation=cv2.INTER_NEAREST)
+    gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
+    blocks = cv2.resize(_in_colour(half, cfg.colour), (gw, gh), interpolation=cv2.INTER_AREA)
+    n, _, stats, _ = cv2.connectedComponentsWithStats((blocks > 0).astype(np.uint8), connectivity=8)
+    boxes = [_grown_box(stats[i], (w_px, h_px), (gw, gh)) for i in range(1, n)]
+    if sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in boxes) > _SPARSE_AREA_MAX * w_px * h_px:
+        return colour_mask(image_bgr, cfg.colour, size)
+    mask = np.zeros((h_px, w_px), np.uint8)
+    k = _kernel(size)
+    for x0, y0, x1, y1 in boxes:
+        px0, py0 = max(0, x0 - reach), max(0, y0 - reach)
+        px1, py1 = min(w_px, x1 + reach), min(h_px, y1 + reach)
+        opened = cv2.dilate(cv2.erode(_in_colour(image_bgr[py0:py1, px0:px1], cfg.colour), k), k)
+        # boxes may overlap: each is exact inside, so uniting them keeps it exact
+        mask[y0:y1, x0:x1] |= opened[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
+    return mask
+
+
+def _grown_box(
+    stat: np.ndarray, image_wh: tuple[int, int], grid_wh: tuple[int, int]
+) -> tuple[int, int, int, int]:
+    """Full-resolution (x0, y0, x1, y1) of a block component's box grown by one block."""
+    (w_px, h_px), (gw, gh) = image_wh, grid_wh
+    sx, sy = w_px / gw, h_px / gh
+    bx, by, bw, bh = (int(v) for v in stat[:4])
+    x0 = max(0, int((bx - 1) * sx))
+    y0 = max(0, int((by - 1) * sy))
+    x1 = min(w_px, math.ceil((bx + bw + 1) * sx))
+    y1 = min(h_px, math.ceil((by + bh + 1) * sy))
+    return x0, y0, x1, y1
 
 
 def _coarse_regions(mask: np.ndarray, cfg: FrameTargetConfig) -> list[tuple[int, int, int, int]]:
@@ -70,16 +129,7 @@ def _coarse_regions(mask: np.ndarray, cfg: FrameTargetConfig) -> list[tuple[int,
         return []
     weight = np.bincount(labels.ravel(), weights=coarse.ravel().astype(np.float64), minlength=n)
     order = sorted(range(1, n), key=lambda i: -weight[i])[: cfg.max_candidates]
-    sx, sy = w_px / gw, h_px / gh
-    rois = []
-    for i in order:
-        bx, by, bw, bh = (int(v) for v in stats[i, :4])
-        x0 = max(0, int((bx - 1) * sx))
-        y0 = max(0, int((by - 1) * sy))
-        x1 = min(w_px, math.ceil((bx + bw + 1) * sx))
-        y1 = min(h_px, math.ceil((by + bh + 1) * sy))
-        rois.append((x0, y0, x1, y1))
-    return rois
+    return [_grown_box(stats[i], (w_px, h_px), (gw, gh)) for i in order]
 
 
 def _hough_edges(
@@ -195,7 +245,7 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
     """The target frame in ``image_bgr`` (already checked), or None when there is none."""
     h_px, w_px = image_bgr.shape[:2]
     cfg = scaled_config(cfg, w_px)
-    mask = colour_mask(image_bgr, cfg.colour, cfg.morph_kernel_px)
+    mask = sparse_colour_mask(image_bgr, cfg)
     candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
     seen: set[tuple[float, float, float, float]] = set()
     for roi in _coarse_regions(mask, cfg):
