@@ -2,7 +2,8 @@
 
 Frames are rendered first (sim_camera, seeded hovering poses as in the tests),
 then each pipeline is timed on them alone: median and p99 in milliseconds, of
-wall-clock time and of the thread's CPU time (the machine may be shared).
+wall-clock time and of the thread's CPU time per run (the machine may be
+shared), and of each frame's best CPU time over the repeated runs.
 Targets: window and door at most 2 ms, obstacle (stereo) at most 10 ms.
 
     .venv/bin/python scripts/bench_vision.py                 # latency
@@ -10,6 +11,7 @@ Targets: window and door at most 2 ms, obstacle (stereo) at most 10 ms.
 """
 
 import argparse
+import math
 import statistics
 import sys
 import time
@@ -39,8 +41,14 @@ def frames(task: Task, n: int, seed: int) -> tuple[Harness, list]:
 
 def time_pipeline(
     task: Task, h: Harness, images: list, repeats: int
-) -> tuple[list[float], list[float]]:
-    """Per-frame wall-clock and CPU (this thread) milliseconds."""
+) -> tuple[list[float], list[float], list[float]]:
+    """Per-run wall-clock and CPU (this thread) milliseconds, and each frame's best CPU time.
+
+    The first two have one entry per run (frames x repeats); the third one per
+    frame: the least CPU time of its runs, which leaves out what a shared or
+    virtual machine adds to one run (preemption, a neighbour's cache traffic)
+    but keeps what makes a frame itself slow.
+    """
 
     def run(imgs):
         if task is Task.WINDOW:
@@ -52,13 +60,15 @@ def time_pipeline(
     for imgs in images[:10]:
         run(imgs)  # warm caches (matcher, kernels)
     wall_ms, cpu_ms = [], []
+    best_ms = [math.inf] * len(images)
     for _ in range(repeats):
-        for imgs in images:
+        for i, imgs in enumerate(images):
             c0, t0 = time.thread_time(), time.perf_counter()
             run(imgs)
             wall_ms.append((time.perf_counter() - t0) * 1e3)
             cpu_ms.append((time.thread_time() - c0) * 1e3)
-    return wall_ms, cpu_ms
+            best_ms[i] = min(best_ms[i], cpu_ms[-1])
+    return wall_ms, cpu_ms, best_ms
 
 
 def _p99(values: list[float]) -> float:
@@ -74,17 +84,18 @@ def main() -> None:
     args = ap.parse_args()
     cv2.setNumThreads(1)
     print(f"vision latency, 640x480, cv2.setNumThreads(1), OpenCV {cv2.__version__}")
-    print("wall: elapsed time per frame; cpu: this thread's CPU time (not counting preemption)")
-    head = ("pipeline", "wall med", "wall p99", "cpu med", "cpu p99", "target", "frames")
-    print("{:10s} {:>9s} {:>9s} {:>9s} {:>9s} {:>7s} {:>7s}".format(*head))
+    print("wall: elapsed time per run; cpu: this thread's CPU time per run (milliseconds)")
+    print(f"best: each frame's least CPU time of its {args.repeats} runs, then over the frames")
+    head = ("pipeline", "wall med", "wall p99", "cpu med", "cpu p99", "best med", "best p99")
+    print("{:10s} {:>9s} {:>9s} {:>9s} {:>9s} {:>9s} {:>9s}  target  frames".format(*head))
     for task in (Task.WINDOW, Task.DOOR, Task.OBSTACLE):
         h, images = frames(task, args.frames, seed=99)
-        wall, cpu = time_pipeline(task, h, images, args.repeats)
-        figures = [f(x) for x in (wall, cpu) for f in (statistics.median, _p99)]
+        wall, cpu, best = time_pipeline(task, h, images, args.repeats)
+        figures = [f(x) for x in (wall, cpu, best) for f in (statistics.median, _p99)]
         print(
             f"{task.value:10s} "
             + " ".join(f"{v:9.3f}" for v in figures)
-            + f" {TARGET_MS[task]:7.1f} {len(wall):7d}"
+            + f" {TARGET_MS[task]:7.1f} {len(images):4d}x{args.repeats}"
         )
     if args.agreement:
         effects = (

@@ -81,9 +81,9 @@ class FrameTargetConfig:
     hough_votes_min: int = 20
     hough_length_min_px: int = 20
     hough_gap_max_px: int = 4
-    hough_downscale: int = 3
+    hough_downscale: int = 4
     refine_band_px: float = 2.0
-    refine_stride: int = 2
+    refine_stride: int = 4
     max_edges: int = 8
     border_band_px: float = 1.5
     max_candidates: int = 4
