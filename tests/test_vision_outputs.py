@@ -21,7 +21,12 @@ from mission.vision.config import (
     WindowConfig,
 )
 from mission.vision.door import recognise_door
-from mission.vision.frame_target import colour_mask, sparse_colour_mask
+from mission.vision.frame_target import (
+    _block_fill,
+    _sparse_colour_mask,
+    colour_mask,
+    sparse_colour_mask,
+)
 from mission.vision.obstacle import recognise_obstacle
 from mission.vision.window import recognise_window
 from pfcbg.measures import BoundingBox, ImageMeasures
@@ -237,3 +242,7 @@ def test_sparse_colour_mask_is_the_full_images_mask() -> None:
         for img in images:
             full = colour_mask(img, cfg.colour, cfg.morph_kernel_px)
             assert np.array_equal(sparse_colour_mask(img, cfg), full)
+            # and the coarse search's block shares, averaged over those boxes only
+            mask, boxes = _sparse_colour_mask(img, cfg)
+            blocks = cv2.resize(full, (32, 24), interpolation=cv2.INTER_AREA)
+            assert np.array_equal(_block_fill(mask, (32, 24), boxes), blocks)

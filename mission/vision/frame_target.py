@@ -65,6 +65,16 @@ _SPARSE_AREA_MAX = 0.6  # above this share of the image, the whole image is thre
 def sparse_colour_mask(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> np.ndarray:
     """``colour_mask(image_bgr, ...)``, pixel for pixel, thresholding only where colour can be.
 
+    See _sparse_colour_mask.
+    """
+    return _sparse_colour_mask(image_bgr, cfg)[0]
+
+
+def _sparse_colour_mask(
+    image_bgr: np.ndarray, cfg: FrameTargetConfig
+) -> tuple[np.ndarray, list[tuple[int, int, int, int]] | None]:
+    """The colour mask, and the boxes (x0, y0, x1, y1) outside which it is zero (None: anywhere).
+
     Every pixel that survives the opening by an r x r square (r = 2 h + 1 >= 3)
     lies within h px of a square of colour pixels (clipped to the image), and every
     such square holds a pixel of even column and row. So the threshold of every 2nd
@@ -80,7 +90,7 @@ def sparse_colour_mask(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> np.ndar
     size = cfg.morph_kernel_px
     reach = 2 * (size // 2)  # the opening's reach: erosion then dilation, size // 2 px each
     if size < 3 or size % 2 == 0 or h_px % 2 or w_px % 2 or cfg.block_px < reach:
-        return colour_mask(image_bgr, cfg.colour, size)
+        return colour_mask(image_bgr, cfg.colour, size), None
     # nearest neighbour at exactly half size: pixel (2 i, 2 j), as image_bgr[::2, ::2]
     half = cv2.resize(image_bgr, (w_px // 2, h_px // 2), interpolation=cv2.INTER_NEAREST)
     gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
@@ -88,7 +98,7 @@ def sparse_colour_mask(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> np.ndar
     n, _, stats, _ = cv2.connectedComponentsWithStats((blocks > 0).astype(np.uint8), connectivity=8)
     boxes = [_grown_box(stats[i], (w_px, h_px), (gw, gh)) for i in range(1, n)]
     if sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in boxes) > _SPARSE_AREA_MAX * w_px * h_px:
-        return colour_mask(image_bgr, cfg.colour, size)
+        return colour_mask(image_bgr, cfg.colour, size), None
     mask = np.zeros((h_px, w_px), np.uint8)
     k = _kernel(size)
     for x0, y0, x1, y1 in boxes:
@@ -97,7 +107,7 @@ def sparse_colour_mask(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> np.ndar
         opened = cv2.dilate(cv2.erode(_in_colour(image_bgr[py0:py1, px0:px1], cfg.colour), k), k)
         # boxes may overlap: each is exact inside, so uniting them keeps it exact
         mask[y0:y1, x0:x1] |= opened[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
-    return mask
+    return mask, boxes
 
 
 def _grown_box(
@@ -114,7 +124,33 @@ def _grown_box(
     return x0, y0, x1, y1
 
 
-def _coarse_regions(mask: np.ndarray, cfg: FrameTargetConfig) -> list[tuple[int, int, int, int]]:
+def _block_fill(
+    mask: np.ndarray, grid_wh: tuple[int, int], boxes: list[tuple[int, int, int, int]] | None
+) -> np.ndarray:
+    """Each block's mean of ``mask`` (0..255), a ``grid_wh`` image.
+
+    With whole blocks (the image a whole number of blocks wide and tall, so the
+    boxes from _grown_box are whole blocks too), only the boxes outside which the
+    mask is zero are averaged: area averaging by a whole factor is per block.
+    """
+    h_px, w_px = mask.shape
+    gw, gh = grid_wh
+    if boxes is None or w_px % gw or h_px % gh or w_px // gw != h_px // gh:
+        return cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA)
+    b = w_px // gw
+    fill = np.zeros((gh, gw), np.uint8)
+    for x0, y0, x1, y1 in boxes:
+        fill[y0 // b : y1 // b, x0 // b : x1 // b] = cv2.resize(
+            mask[y0:y1, x0:x1], ((x1 - x0) // b, (y1 - y0) // b), interpolation=cv2.INTER_AREA
+        )
+    return fill
+
+
+def _coarse_regions(
+    mask: np.ndarray,
+    cfg: FrameTargetConfig,
+    boxes: list[tuple[int, int, int, int]] | None = None,
+) -> list[tuple[int, int, int, int]]:
     """Full-resolution ROIs (x0, y0, x1, y1) of the largest connected regions of the block image.
 
     Each ROI is its region's blocks grown by one block on every side, so that the
@@ -122,7 +158,7 @@ def _coarse_regions(mask: np.ndarray, cfg: FrameTargetConfig) -> list[tuple[int,
     """
     h_px, w_px = mask.shape
     gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
-    coarse = cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA)
+    coarse = _block_fill(mask, (gw, gh), boxes)
     lit = (coarse >= cfg.block_fill_min * 255.0).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(lit, connectivity=8)
     if n <= 1:
@@ -201,11 +237,13 @@ def _hough_edges(
         if n_near < need:
             continue
         free_n -= n_near
-        free &= ~near
+        free ^= near  # near is within free: clears its points
         p = pts[near]
-        vx, vy, cx, cy = cv2.fitLine(p, cv2.DIST_L2, 0, 0.01, 0.01).ravel()
-        t = (p[:, 0] - cx) * vx + (p[:, 1] - cy) * vy
-        t0, t1 = float(t.min()), float(t.max())
+        line = cv2.fitLine(p, cv2.DIST_L2, 0, 0.01, 0.01).ravel()
+        vx, vy, cx, cy = (float(v) for v in line)
+        t = p @ line[:2]  # positions along the line, from the origin
+        c = cx * vx + cy * vy
+        t0, t1 = float(t.min()) - c, float(t.max()) - c
         edges.append(
             EdgeSegment(
                 float(cx + vx * t0), float(cy + vy * t0), float(cx + vx * t1), float(cy + vy * t1)
@@ -245,10 +283,10 @@ def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTar
     """The target frame in ``image_bgr`` (already checked), or None when there is none."""
     h_px, w_px = image_bgr.shape[:2]
     cfg = scaled_config(cfg, w_px)
-    mask = sparse_colour_mask(image_bgr, cfg)
+    mask, boxes = _sparse_colour_mask(image_bgr, cfg)
     candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
     seen: set[tuple[float, float, float, float]] = set()
-    for roi in _coarse_regions(mask, cfg):
+    for roi in _coarse_regions(mask, cfg, boxes):
         x0, y0, x1, y1 = roi
         sub = mask[y0:y1, x0:x1]
         contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
