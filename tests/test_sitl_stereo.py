@@ -124,9 +124,7 @@ async def test_stereo_streams_are_advertised_and_pair_up_with_the_rigs_disparity
         assert 10.0 < expected_px < 40.0  # a pole 3-5 m ahead
         measured_px = _disparity_px(left, right, face)
         assert abs(measured_px - expected_px) < 1.0, (measured_px, expected_px)
-        # Left and right differ by that shift, not by time: the right image shifted back
-        # matches the left one over the pole face.
-        assert not np.array_equal(left, right)
+        assert not np.array_equal(left, right)  # two viewpoints, not one image twice
 
 
 def test_stereo_config_refuses_bad_values() -> None:

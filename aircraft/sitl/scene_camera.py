@@ -140,9 +140,13 @@ class SceneCamera:
         """Render and publish frames until cancelled; ``snapshot()`` gives the latest state."""
         period_s = 1.0 / self.config.frame_rate_hz
         last_stamp_s = -math.inf
+        # Frames are due on a grid of simulated time (not ``period_s`` after the last
+        # stamp: snapshots come every physics chunk, so that would round every interval
+        # up to whole chunks, 12.5 instead of 15 Hz at 0.02 s chunks).
+        due_s = -math.inf
         while True:
             snap: Snapshot | None = snapshot()
-            if snap is None or snap.state.time_s < last_stamp_s + period_s:
+            if snap is None or snap.state.time_s < due_s or snap.state.time_s <= last_stamp_s:
                 await asyncio.sleep(0.005)
                 continue
             stamp_s = snap.state.time_s
@@ -162,3 +166,5 @@ class SceneCamera:
                 with contextlib.suppress(Exception):
                     await asyncio.sleep(0.1)
             last_stamp_s = stamp_s
+            # Behind the grid (slow rendering at a high speed factor): restart it here.
+            due_s = due_s + period_s if stamp_s < due_s + period_s else stamp_s + period_s
