@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Fly the obstacle task: frames -> OpenCV vision -> state and reward -> learner -> offboard step.
 
-In the style of MAVSDK's async examples. Over MAVSDK (a PX4 vehicle or the m100-sitl)::
+In the style of MAVSDK's async examples. Over MAVSDK (a PX4 vehicle or the m100-sitl; the
+SITL's own stereo pair is discovered, a real stereo camera is given by --camera,
+--right-camera and --stereo-fx-px)::
 
+    .venv/bin/m100-sitl --scene sim_camera/scenes/obstacle.toml --stereo &
     .venv/bin/python scripts/fly_obstacle.py --connect udpin://0.0.0.0:14540 --episodes 3
 
 In-process, in simulated time (the spec's default scenes)::
