@@ -104,12 +104,11 @@ def test_bad_or_unsupported_attitude_targets_are_refused(bad):
 
 
 def test_decode_errors_are_not_leaked_setpoint_errors():
-    try:
+    # A quaternion with no rotation fails in AttitudeThrust; the decoder must say so with
+    # its own error (the SITL's handlers catch SetpointDecodeError), not leak SetpointError.
+    with pytest.raises(SetpointDecodeError) as caught:
         decode_attitude_target(fields(0x07, q=(1e-9, 0.0, 0.0, 0.0)), HOVER)
-    except SetpointDecodeError:
-        pass
-    except SetpointError as exc:  # pragma: no cover - the failure this test catches
-        pytest.fail(f"leaked {exc!r}")
+    assert not isinstance(caught.value, SetpointError)
 
 
 def attitude_frame(
