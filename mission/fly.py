@@ -1,7 +1,7 @@
 """The mission scripts' shared body (scripts/fly_window.py, fly_door.py, fly_obstacle.py).
 
     fly_window.py --connect udpin://0.0.0.0:14540 --episodes 3          # a PX4 vehicle / the SITL
-    fly_window.py --connect udpin://0.0.0.0:14540 --camera rtsp://10.0.0.5:8554/cam
+    fly_window.py --connect udpin://0.0.0.0:14540 --camera rtsp://CAMERA_HOST:8554/cam
     fly_window.py --in-process --episodes 50 --learner q-learning        # simulated time
 
 Over MAVSDK the vehicle must start on the ground at the task's start point, facing the
