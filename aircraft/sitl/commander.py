@@ -11,12 +11,22 @@ import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from enum import Enum, IntEnum
-from typing import Protocol
+from enum import Enum
 
 from aircraft.errors import AircraftError
 from aircraft.frames import Ned
 from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityNed
+from aircraft.sitl.commander_types import (
+    CollisionChecker,
+    Event,
+    LandedState,
+    MavResult,
+    Severity,
+    SimControl,
+    StatusEvent,
+    VehicleChanged,
+)
+from aircraft.sitl.failsafes import Latches, check_crash, check_failsafes, check_ground
 from aircraft.sitl.modes import FlightMode
 from aircraft.sitl.params import ParamStore
 from aircraft.state import VehicleState
@@ -32,79 +42,10 @@ OFFBOARD_FRESH_MIN_S = 0.5
 HOLD_BRAKE_DONE_MPS = 0.3
 
 
-class MavResult(IntEnum):
-    """MAV_RESULT values for COMMAND_ACK."""
-
-    ACCEPTED = 0
-    TEMPORARILY_REJECTED = 1
-    DENIED = 2
-    UNSUPPORTED = 3
-    FAILED = 4
-    IN_PROGRESS = 5
-
-
-class Severity(IntEnum):
-    """MAV_SEVERITY values for STATUSTEXT."""
-
-    EMERGENCY = 0
-    ALERT = 1
-    CRITICAL = 2
-    ERROR = 3
-    WARNING = 4
-    NOTICE = 5
-    INFO = 6
-
-
-class LandedState(IntEnum):
-    """MAV_LANDED_STATE values for EXTENDED_SYS_STATE."""
-
-    UNDEFINED = 0
-    ON_GROUND = 1
-    IN_AIR = 2
-    TAKEOFF = 3
-    LANDING = 4
-
-
 class RtlPhase(Enum):
     CLIMB = "climb"
     RETURN = "return"
     LAND = "land"
-
-
-@dataclass(frozen=True, slots=True)
-class StatusEvent:
-    severity: Severity
-    text: str
-
-
-@dataclass(frozen=True, slots=True)
-class VehicleChanged:
-    """Mode or arming changed: send a HEARTBEAT at once."""
-
-
-Event = StatusEvent | VehicleChanged
-
-
-class SimControl(Protocol):
-    """The part of aircraft.simulator.Simulator the commander drives."""
-
-    def arm(self) -> None: ...
-    def disarm(self) -> None: ...
-    def set_setpoint(self, sp: Setpoint) -> None: ...
-    def crash(self, reason: str) -> None: ...
-
-
-CollisionChecker = Callable[[Ned, float], str | None]
-
-
-@dataclass
-class _Latches:
-    """Failsafes already acted on (reset when the cause goes away or on arming)."""
-
-    battery_low: bool = False
-    battery_critical: bool = False
-    gcs_lost: bool = False
-    offboard_lost_wall_s: float | None = None  # when the offboard-loss HOLD began
 
 
 @dataclass
@@ -130,7 +71,7 @@ class Commander:
     _offboard_sp: Setpoint | None = None
     _offboard_sp_wall_s: float = -math.inf
     _last_gcs_heartbeat_wall_s: float | None = None
-    _latches: _Latches = field(default_factory=_Latches)
+    _latches: Latches = field(default_factory=Latches)
 
     # ----- helpers -------------------------------------------------------------------
 
@@ -243,7 +184,7 @@ class Commander:
         self._armed_sim_s = 0.0 if self.state is None else self.state.time_s
         self._taken_off = False
         self._ground_since_sim_s = None
-        self._latches = _Latches()
+        self._latches = Latches()
         self._setpoint = None
         if self.mode == FlightMode.OFFBOARD and self._offboard_sp is not None:
             self._apply(self._offboard_sp)
@@ -387,63 +328,15 @@ class Commander:
             self.armed = False
             self._setpoint = None
             self.emit(VehicleChanged())
-        self._check_crash(state)
+        check_crash(self, state)
         if self.armed:
             if not state.on_ground:
                 self._taken_off = True
-            self._check_ground(state)
+            check_ground(self, state)
         if self.armed:
             self._progress_mode(state)
-            self._check_failsafes(state, wall_s)
+            check_failsafes(self, state, wall_s)
         self.landed_state = self._landed_state(state)
-
-    def _check_crash(self, state: VehicleState) -> None:
-        if self.crashed:
-            return
-        reason = None
-        roll_deg = abs(math.degrees(state.euler_rad.roll))
-        pitch_deg = abs(math.degrees(state.euler_rad.pitch))
-        if state.crashed:
-            reason = "impact"
-        elif roll_deg > self.params.get_float("FD_FAIL_R") or pitch_deg > self.params.get_float(
-            "FD_FAIL_P"
-        ):
-            reason = f"attitude failure (roll {roll_deg:.0f}, pitch {pitch_deg:.0f} deg)"
-        elif self.collision_checker is not None and self.armed and not state.on_ground:
-            try:
-                reason = self.collision_checker(state.pos_ned_m, state.euler_rad.yaw)
-            except Exception:  # a broken checker must not stop the physics thread
-                log.exception("collision checker failed")
-                reason = None
-            if reason:
-                reason = f"collision: {reason}"
-        if reason is None:
-            return
-        self.crashed = True
-        if not state.crashed:
-            try:
-                self.sim.crash(reason)
-            except AircraftError:
-                log.exception("sim.crash failed")
-        self._say(Severity.EMERGENCY, f"Crash detected: {reason}")
-        if self.armed:
-            self._disarm("crash detection")
-
-    def _check_ground(self, state: VehicleState) -> None:
-        if state.on_ground and self._taken_off:
-            if self._ground_since_sim_s is None:
-                self._ground_since_sim_s = state.time_s
-                self._say(Severity.INFO, "Landing detected")
-            delay_s = self.params.get_float("COM_DISARM_LAND")
-            if delay_s >= 0 and state.time_s - self._ground_since_sim_s >= delay_s:
-                self._disarm("auto disarm on land")
-            return
-        if not state.on_ground:
-            self._ground_since_sim_s = None
-            return
-        delay_s = self.params.get_float("COM_DISARM_PRFLT")
-        if not self._taken_off and delay_s >= 0 and state.time_s - self._armed_sim_s >= delay_s:
-            self._disarm(f"auto disarm: no takeoff within {delay_s:g} s")
 
     def _progress_mode(self, state: VehicleState) -> None:
         pos, yaw = state.pos_ned_m, state.euler_rad.yaw
@@ -471,65 +364,6 @@ class Commander:
                 self._rtl_phase = RtlPhase.LAND
                 self._say(Severity.INFO, "RTL: landing at home")
                 self._apply(Land())
-
-    def _check_failsafes(self, state: VehicleState, wall_s: float) -> None:
-        flying = not state.on_ground
-        latches = self._latches
-        # Offboard setpoint loss -> HOLD, then LAND if nobody takes over.
-        if self.mode == FlightMode.OFFBOARD:
-            lost_after_s = self.params.get_float("COM_OF_LOSS_T")
-            if wall_s - self._offboard_sp_wall_s > lost_after_s:
-                self._enter_hold("Failsafe: offboard setpoints lost")
-                latches.offboard_lost_wall_s = wall_s
-        elif (
-            self.mode == FlightMode.HOLD
-            and latches.offboard_lost_wall_s is not None
-            and wall_s - latches.offboard_lost_wall_s > self.params.get_float("SIM_OBL_LAND_T")
-        ):
-            latches.offboard_lost_wall_s = None
-            if flying:
-                self._enter_land("Failsafe: no offboard control")
-        # Ground-station link loss.
-        last_hb_s = self._last_gcs_heartbeat_wall_s
-        if last_hb_s is not None:
-            lost = wall_s - last_hb_s > self.params.get("COM_DL_LOSS_T")
-            if lost and not latches.gcs_lost:
-                latches.gcs_lost = True
-                self._act_on_link_loss(flying)
-            elif not lost and latches.gcs_lost:
-                latches.gcs_lost = False
-                self._say(Severity.INFO, "Data link regained")
-        # Battery.
-        remaining = state.battery.remaining_frac
-        if self.params.get("COM_LOW_BAT_ACT") == 0:
-            if remaining <= self.params.get_float("BAT_LOW_THR") and not latches.battery_low:
-                latches.battery_low = True
-                self._say(Severity.WARNING, f"Low battery: {remaining:.0%}")
-            return
-        if remaining <= self.params.get_float("BAT_CRIT_THR") and not latches.battery_critical:
-            latches.battery_critical = latches.battery_low = True
-            if flying and self.mode != FlightMode.LAND:
-                self._enter_land(f"Failsafe: battery critical ({remaining:.0%})")
-            else:
-                self._say(Severity.CRITICAL, f"Battery critical: {remaining:.0%}")
-        elif remaining <= self.params.get_float("BAT_LOW_THR") and not latches.battery_low:
-            latches.battery_low = True
-            if flying and self.mode not in (FlightMode.RTL, FlightMode.LAND):
-                self._enter_rtl(f"Failsafe: battery low ({remaining:.0%})")
-            else:
-                self._say(Severity.WARNING, f"Low battery: {remaining:.0%}")
-
-    def _act_on_link_loss(self, flying: bool) -> None:
-        action = self.params.get("NAV_DLL_ACT")
-        if not flying or action == 0 or self.mode in (FlightMode.LAND, FlightMode.RTL):
-            self._say(Severity.WARNING, "Data link lost")
-            return
-        if action == 1:
-            self._enter_hold("Failsafe: data link lost")
-        elif action == 2:
-            self._enter_rtl("Failsafe: data link lost")
-        else:
-            self._enter_land("Failsafe: data link lost")
 
     def _landed_state(self, state: VehicleState) -> LandedState:
         if not self.armed or state.on_ground:
