@@ -17,10 +17,33 @@ from mission.fly import fly_task
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from pfcbg.registry import make_learner
 from pfcbg.states import Task, is_goal
-from sim_camera.scene import default_scene_text, load_scene
+from sim_camera.scene import Scene, default_scene_text, load_scene
 
 REPO = Path(__file__).resolve().parent.parent
 SPEED = 5.0
+
+
+def _sitl_config(
+    scene_path: Path, seed: int, instance: int, api_port: int, **camera: object
+) -> SitlConfig:
+    """A SITL at SPEED with the scene's camera (by default the spec's 60 deg mono camera)
+    on the API port ``api_port``; ``camera`` adds SceneCameraConfig fields (stereo=True)."""
+    return SitlConfig(
+        instance=instance,
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=SPEED,
+        seed=seed,
+        scene_camera=SceneCameraConfig(scene_path, seed=seed, **camera),
+    )
+
+
+def _mavsdk_config(api_port: int, scene: Scene) -> MavsdkConfig:
+    return MavsdkConfig(
+        f"udpin://127.0.0.1:{api_port}",
+        telemetry_hz=100.0,
+        wall_per_vehicle_s=1.0 / SPEED,
+        bounds=scene.bounds,
+    )
 
 
 async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
@@ -28,22 +51,10 @@ async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
     seed = 2  # the window is off to the left: several decisions before the goal
     scene = load_scene(scene_path, seed=seed)
     api_port = free_udp_port()
-    sitl_config = SitlConfig(
-        instance=40,
-        ports=SitlPorts(0, api_port, 0, 0),
-        speed_factor=SPEED,
-        seed=seed,
-        # the spec's camera (60 deg), which the vision pipelines are tuned for
-        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
-    )
+    sitl_config = _sitl_config(scene_path, seed, 40, api_port)
     async with asyncio.timeout(120):
         async with SitlVehicle(sitl_config) as vehicle:
-            config = MavsdkConfig(
-                f"udpin://127.0.0.1:{api_port}",
-                telemetry_hz=100.0,
-                wall_per_vehicle_s=1.0 / SPEED,
-                bounds=scene.bounds,
-            )
+            config = _mavsdk_config(api_port, scene)
             async with MavsdkPlatform(config) as platform:
                 assert vehicle.scene_camera is not None
                 assert platform.camera_url == vehicle.scene_camera.url  # discovered
@@ -83,21 +94,10 @@ async def test_obstacle_episode_over_mavsdk_with_the_sitls_stereo_camera() -> No
     scene_path = REPO / "sim_camera" / "scenes" / "obstacle.toml"
     scene = load_scene(scene_path, seed=seed)
     api_port = free_udp_port()
-    sitl_config = SitlConfig(
-        instance=41,
-        ports=SitlPorts(0, api_port, 0, 0),
-        speed_factor=SPEED,
-        seed=seed,
-        scene_camera=SceneCameraConfig(scene_path, seed=seed, stereo=True, baseline_m=0.15),
-    )
+    sitl_config = _sitl_config(scene_path, seed, 41, api_port, stereo=True, baseline_m=0.15)
     async with asyncio.timeout(120):
         async with SitlVehicle(sitl_config) as vehicle:
-            config = MavsdkConfig(
-                f"udpin://127.0.0.1:{api_port}",
-                telemetry_hz=100.0,
-                wall_per_vehicle_s=1.0 / SPEED,
-                bounds=scene.bounds,
-            )
+            config = _mavsdk_config(api_port, scene)
             async with MavsdkPlatform(config) as platform:
                 cam = vehicle.scene_camera
                 assert cam is not None and cam.rig is not None
@@ -151,21 +151,10 @@ async def test_crash_over_mavsdk_is_detected(tmp_path: Path) -> None:
     seed = 2
     scene = load_scene(scene_path, seed=seed)
     api_port = free_udp_port()
-    sitl_config = SitlConfig(
-        instance=42,
-        ports=SitlPorts(0, api_port, 0, 0),
-        speed_factor=SPEED,
-        seed=seed,
-        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
-    )
+    sitl_config = _sitl_config(scene_path, seed, 42, api_port)
     async with asyncio.timeout(120):
         async with SitlVehicle(sitl_config) as vehicle:
-            config = MavsdkConfig(
-                f"udpin://127.0.0.1:{api_port}",
-                telemetry_hz=100.0,
-                wall_per_vehicle_s=1.0 / SPEED,
-                bounds=scene.bounds,
-            )
+            config = _mavsdk_config(api_port, scene)
             async with MavsdkPlatform(config) as platform:
                 oracle = make_learner("oracle", task=Task.WINDOW, seed=0)
                 result = await run_episode(
@@ -188,13 +177,7 @@ async def test_fly_script_over_mavsdk_flies_back_between_episodes(
     scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
     seed = 2  # few decisions: the test is about the return between episodes
     api_port = free_udp_port()
-    sitl_config = SitlConfig(
-        instance=43,
-        ports=SitlPorts(0, api_port, 0, 0),
-        speed_factor=SPEED,
-        seed=seed,
-        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
-    )
+    sitl_config = _sitl_config(scene_path, seed, 43, api_port)
     args = ["--connect", f"udpin://127.0.0.1:{api_port}", "--speed-factor", str(SPEED)]
     args += ["--episodes", "2", "--learner", "oracle", "--quiet"]
     async with asyncio.timeout(120), SitlVehicle(sitl_config) as vehicle:
