@@ -17,8 +17,8 @@ class PersistenceError(PfcbgError):
     """A learner file was corrupt, of another schema version, or of another learner."""
 
 
-class ConfigError(PfcbgError, ValueError):
-    """A learner's configuration was invalid."""
+class LearnerConfigError(PfcbgError, ValueError):
+    """A learner's, reward's or toy problem's configuration (or a learner name) was invalid."""
 
 
 class LearnerError(PfcbgError, ValueError):

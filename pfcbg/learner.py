@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from pfcbg.actions import Action
-from pfcbg.errors import ConfigError, LearnerError, RewardError
+from pfcbg.errors import LearnerConfigError, LearnerError, RewardError
 from pfcbg.measures import ImageMeasures, ObstacleMeasures
 from pfcbg.rewards import Reward, RewardSignal
 from pfcbg.states import Task, allowed_actions
@@ -86,23 +86,23 @@ class Transition:
 
 
 def check_real(owner: str, name: str, value: Any, lo: float, hi: float, lo_open=False) -> None:
-    """Refuse a config number outside [lo, hi] (or (lo, hi] when ``lo_open``) with ConfigError."""
+    """Refuse a config number outside [lo, hi] (or (lo, hi] when ``lo_open``) with LearnerConfigError."""
     ok = not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
     if ok:
         ok = (value > lo if lo_open else value >= lo) and value <= hi
     if not ok:
         bracket = "(" if lo_open else "["
-        raise ConfigError(f"{owner}.{name} must be in {bracket}{lo}, {hi}], got {value!r}")
+        raise LearnerConfigError(f"{owner}.{name} must be in {bracket}{lo}, {hi}], got {value!r}")
 
 
 def check_signal(owner: str, value: Any) -> None:
     if not isinstance(value, RewardSignal):
-        raise ConfigError(f"{owner}.signal must be a RewardSignal, got {value!r}")
+        raise LearnerConfigError(f"{owner}.signal must be a RewardSignal, got {value!r}")
 
 
 def check_bool(owner: str, name: str, value: Any) -> None:
     if not isinstance(value, bool):
-        raise ConfigError(f"{owner}.{name} must be a bool, got {value!r}")
+        raise LearnerConfigError(f"{owner}.{name} must be a bool, got {value!r}")
 
 
 # ---- choice helpers (plain floats: cheaper than numpy for 2-4 actions) -------------
@@ -169,13 +169,13 @@ class Learner(ABC):
 
     def __init__(self, name: str, task: Task | None, seed: int, config: Any) -> None:
         if not isinstance(config, self.config_type):
-            raise ConfigError(
+            raise LearnerConfigError(
                 f"{name} needs a {self.config_type.__name__}, got {type(config).__name__}"
             )
         if task is not None and not isinstance(task, Task):
-            raise ConfigError(f"task must be a Task or None, got {task!r}")
+            raise LearnerConfigError(f"task must be a Task or None, got {task!r}")
         if isinstance(seed, bool) or not isinstance(seed, int):
-            raise ConfigError(f"seed must be an int, got {seed!r}")
+            raise LearnerConfigError(f"seed must be an int, got {seed!r}")
         self.name = name
         self.task = task
         self.seed = seed

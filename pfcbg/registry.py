@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from pfcbg.baselines import ActorCriticConfig, ActorCriticLearner, QLearner, QLearningConfig
-from pfcbg.errors import ConfigError
+from pfcbg.errors import LearnerConfigError
 from pfcbg.learner import Learner
 from pfcbg.pfc_bg import PfcbgConfig, PfcbgLearner
 from pfcbg.policies import (
@@ -80,7 +80,9 @@ def _entry(name: str) -> _Entry:
     try:
         return _REGISTRY[name]
     except KeyError:
-        raise ConfigError(f"unknown learner {name!r}; available: {', '.join(_REGISTRY)}") from None
+        raise LearnerConfigError(
+            f"unknown learner {name!r}; available: {', '.join(_REGISTRY)}"
+        ) from None
 
 
 def make_learner(name: str, task: Task | None = None, seed: int = 0, config: Any = None) -> Learner:
@@ -88,5 +90,7 @@ def make_learner(name: str, task: Task | None = None, seed: int = 0, config: Any
     entry = _entry(name)
     cfg = entry.config if config is None else config
     if not isinstance(cfg, type(entry.config)):
-        raise ConfigError(f"{name} takes a {type(entry.config).__name__}, got {type(cfg).__name__}")
+        raise LearnerConfigError(
+            f"{name} takes a {type(entry.config).__name__}, got {type(cfg).__name__}"
+        )
     return entry.cls(name, task, seed, cfg)

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-from pfcbg.errors import ConfigError, MeasureError, RewardError
+from pfcbg.errors import LearnerConfigError, MeasureError, RewardError
 from pfcbg.measures import ImageMeasures, ObstacleMeasures
 from pfcbg.states import (
     DOOR_CATEGORY,
@@ -101,13 +101,13 @@ class RewardConfig:
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise ConfigError(f"RewardConfig.{name} must be a finite number, got {v!r}")
+                raise LearnerConfigError(f"RewardConfig.{name} must be a finite number, got {v!r}")
         for name in ("image_w_px", "image_h_px"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
-                raise ConfigError(f"RewardConfig.{name} must be a positive int, got {v!r}")
+                raise LearnerConfigError(f"RewardConfig.{name} must be a positive int, got {v!r}")
         if not 0.0 < self.tau < 0.5:
-            raise ConfigError(f"RewardConfig.tau must be in (0, 0.5), got {self.tau}")
+            raise LearnerConfigError(f"RewardConfig.tau must be in (0, 0.5), got {self.tau}")
 
     def rb(self, category: Category) -> float:
         return {

@@ -23,7 +23,7 @@ from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 
 from pfcbg.actions import Action
-from pfcbg.errors import ConfigError
+from pfcbg.errors import LearnerConfigError
 from pfcbg.learner import Learner, Transition
 from pfcbg.measures import BoundingBox, ImageMeasures
 from pfcbg.rewards import RewardConfig, task_reward
@@ -53,13 +53,13 @@ class ToyConfig:
 
     def __post_init__(self) -> None:
         if self.task is Task.OBSTACLE:
-            raise ConfigError("the toy problem models the window and door tasks only")
+            raise LearnerConfigError("the toy problem models the window and door tasks only")
         if not 0.0 < self.step_px < 2 * self.reward.tau * self.image_w_px:
-            raise ConfigError("step_px must be positive and smaller than the goal region")
+            raise LearnerConfigError("step_px must be positive and smaller than the goal region")
         if not 0.0 <= self.step_jitter_px < self.step_px:
-            raise ConfigError("step_jitter_px must be in [0, step_px)")
+            raise LearnerConfigError("step_jitter_px must be in [0, step_px)")
         if self.max_decisions < 1:
-            raise ConfigError("max_decisions must be at least 1")
+            raise LearnerConfigError("max_decisions must be at least 1")
 
 
 @dataclass(frozen=True, slots=True)

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from pfcbg.errors import ConfigError, MeasureError, RewardError
+from pfcbg.errors import LearnerConfigError, MeasureError, RewardError
 from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures
 from pfcbg.rewards import (
     Reward,
@@ -108,7 +108,7 @@ def test_non_finite_or_absurd_rewards_are_refused(bad):
     [{"alpha": math.nan}, {"rb_c1": math.inf}, {"image_w_px": 0}, {"image_h_px": 4.5}, {"tau": 0}],
 )
 def test_invalid_reward_config_is_refused(kwargs):
-    with pytest.raises(ConfigError):
+    with pytest.raises(LearnerConfigError):
         RewardConfig(**kwargs)
 
 

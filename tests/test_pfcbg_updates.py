@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from pfcbg.actions import Action
 from pfcbg.baselines import ActorCriticConfig, QLearningConfig
-from pfcbg.errors import ConfigError, LearnerError, RewardError
+from pfcbg.errors import LearnerConfigError, LearnerError, RewardError
 from pfcbg.learner import Transition
 from pfcbg.measures import BoundingBox, ImageMeasures
 from pfcbg.pfc_bg import PfcbgConfig
@@ -214,7 +214,7 @@ def test_bad_inputs_are_refused():
     ],
 )
 def test_registry_refuses_bad_names_and_configs(name, config):
-    with pytest.raises(ConfigError):
+    with pytest.raises(LearnerConfigError):
         make_learner(name, Task.WINDOW, config=config)
 
 
@@ -231,7 +231,7 @@ def test_registry_refuses_bad_names_and_configs(name, config):
     ],
 )
 def test_invalid_configs_are_refused(make):
-    with pytest.raises(ConfigError):
+    with pytest.raises(LearnerConfigError):
         make()
 
 
