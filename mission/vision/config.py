@@ -8,6 +8,7 @@ the name says otherwise. docs/vision.md explains each default.
 from dataclasses import dataclass, field
 
 from mission.errors import VisionError
+from pfcbg.states import TAU
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,7 +136,7 @@ WINDOW_GREEN = HsvRange(hue_min=40, hue_max=85, sat_min=90, val_min=40)
 @dataclass(frozen=True, slots=True)
 class WindowConfig:
     target: FrameTargetConfig = field(default_factory=lambda: FrameTargetConfig(WINDOW_GREEN))
-    tau: float = 0.06  # goal tolerance on e_x, e_y (spec)
+    tau: float = TAU  # goal tolerance on e_x, e_y (spec)
     cut_margin_px: float = 2.0  # a side is cut within this of the border (spec)
 
 
@@ -148,7 +149,7 @@ class DoorConfig:
     target: FrameTargetConfig = field(
         default_factory=lambda: FrameTargetConfig(DOOR_COLOUR, merge_bars=True)
     )
-    tau: float = 0.06
+    tau: float = TAU  # goal tolerance on e_x, e_y (spec)
     cut_margin_px: float = 2.0
 
 
