@@ -30,6 +30,15 @@ import cv2
 import numpy as np
 
 from mission.errors import MissionConfigError, PlatformError, PlatformTimeout
+from sim_camera.protocol import (
+    AT_OR_AFTER_QUERY,
+    FRAME_PATH,
+    INFO_LATEST_SIM_TIME_KEY,
+    INFO_PATH,
+    INFO_STREAM_URL_KEY,
+    SIM_TIME_HEADER,
+    TIMEOUT_QUERY,
+)
 
 
 class FrameSource(Protocol):
@@ -54,11 +63,13 @@ def probe_sim_stream(url: str, timeout_s: float = 2.0) -> bool:
     if urllib.parse.urlsplit(url).scheme not in ("http", "https"):
         return False
     try:
-        body, _ = _get(_base_url(url) + "/info", timeout_s)
+        body, _ = _get(_base_url(url) + INFO_PATH, timeout_s)
         info = json.loads(body)
     except (OSError, ValueError, urllib.error.URLError):
         return False
-    return isinstance(info, dict) and "latest_sim_time_s" in info and "stream_url" in info
+    return (
+        isinstance(info, dict) and INFO_LATEST_SIM_TIME_KEY in info and INFO_STREAM_URL_KEY in info
+    )
 
 
 class SimStreamSource:
@@ -69,10 +80,10 @@ class SimStreamSource:
         self._base = _base_url(url)
 
     def _fetch(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:
-        wanted = {"at_or_after_s": repr(time_s)} if math.isfinite(time_s) else {}  # -inf: newest
-        query = urllib.parse.urlencode({**wanted, "timeout_s": timeout_s})
+        wanted = {AT_OR_AFTER_QUERY: repr(time_s)} if math.isfinite(time_s) else {}  # -inf: newest
+        query = urllib.parse.urlencode({**wanted, TIMEOUT_QUERY: timeout_s})
         try:
-            body, headers = _get(f"{self._base}/frame.jpg?{query}", timeout_s + 2.0)
+            body, headers = _get(f"{self._base}{FRAME_PATH}?{query}", timeout_s + 2.0)
         except urllib.error.HTTPError as exc:
             if exc.code == 504:
                 raise PlatformTimeout(f"camera: no frame at or after {time_s} s") from exc
@@ -82,7 +93,7 @@ class SimStreamSource:
         image = cv2.imdecode(np.frombuffer(body, np.uint8), cv2.IMREAD_COLOR)
         if image is None:
             raise PlatformError(f"camera {self._base}: a frame that is not a JPEG")
-        stamp = float(headers.get("x-sim-time-s", "nan"))
+        stamp = float(headers.get(SIM_TIME_HEADER.lower(), "nan"))  # _get lower-cases names
         if not math.isfinite(stamp):
             raise PlatformError(f"camera {self._base}: frame without a time stamp")
         return image, stamp

@@ -50,11 +50,15 @@ from mission.platform import (
 )
 from mission.vision import StereoCalibration
 from pfcbg.actions import Action
+from sim_camera.protocol import (
+    CAMERA_COMPONENT_ID,
+    LEFT_STREAM_NAME,
+    RIGHT_STREAM_NAME,
+    STEREO_BASELINE_PARAM,
+)
 
 MAV_CMD_REQUEST_MESSAGE = 512
 VIDEO_STREAM_INFORMATION_ID = 269
-CAMERA_COMPONENT_ID = 100
-STEREO_BASELINE_PARAM = "CAM_STEREO_B_M"  # metres; what a stereo vehicle publishes (docs)
 _ORIGIN = Ned(0.0, 0.0, 0.0)  # the takeoff point
 T = TypeVar("T")
 
@@ -235,7 +239,7 @@ class MavsdkPlatform:
             with contextlib.suppress(TimeoutError):
                 await self._request_stream_uri(min(self.config.connect_timeout_s, 3.0))
         by_name = {str(f.get("name", "")): f for f in self.video_streams.values()}
-        left, right = by_name.get("left"), by_name.get("right")
+        left, right = by_name.get(LEFT_STREAM_NAME), by_name.get(RIGHT_STREAM_NAME)
         if left is None or right is None or left.get("uri") != self.camera_url:
             raise PlatformError("this camera is mono: the obstacle task needs a stereo pair")
         width_px, hfov_deg = float(right.get("resolution_h", 0)), float(right.get("hfov", 0))

@@ -31,6 +31,17 @@ import cv2
 import numpy as np
 
 from sim_camera.errors import StreamError
+from sim_camera.protocol import (
+    AT_OR_AFTER_QUERY,
+    FRAME_INDEX_HEADER,
+    FRAME_PATH,
+    INFO_LATEST_SIM_TIME_KEY,
+    INFO_PATH,
+    INFO_STREAM_URL_KEY,
+    MJPEG_PATH,
+    SIM_TIME_HEADER,
+    TIMEOUT_QUERY,
+)
 
 BOUNDARY = "simcamframe"
 MAX_REQUEST_BYTES = 8192
@@ -136,11 +147,11 @@ class CameraStream:
     @property
     def url(self) -> str:
         """The MJPEG stream URL (what the MAVLink camera component advertises)."""
-        return f"http://127.0.0.1:{self.port}/stream.mjpg"
+        return f"http://127.0.0.1:{self.port}{MJPEG_PATH}"
 
     @property
     def frame_url(self) -> str:
-        return f"http://127.0.0.1:{self.port}/frame.jpg"
+        return f"http://127.0.0.1:{self.port}{FRAME_PATH}"
 
     @property
     def latest(self) -> EncodedFrame | None:
@@ -248,18 +259,18 @@ class CameraStream:
                 await self._respond(writer, 405, "text/plain", b"only GET\n")
                 return
             url = urlsplit(target)
-            if url.path == "/stream.mjpg":
+            if url.path == MJPEG_PATH:
                 await self._serve_mjpeg(writer)
-            elif url.path == "/frame.jpg":
+            elif url.path == FRAME_PATH:
                 await self._serve_frame(writer, url.query)
-            elif url.path == "/info":
+            elif url.path == INFO_PATH:
                 latest = self.latest
                 info = {
-                    "latest_sim_time_s": latest.sim_time_s if latest else None,
+                    INFO_LATEST_SIM_TIME_KEY: latest.sim_time_s if latest else None,
                     "frames": self._next_index,
                     "width_px": latest.width_px if latest else None,
                     "height_px": latest.height_px if latest else None,
-                    "stream_url": self.url,
+                    INFO_STREAM_URL_KEY: self.url,
                 }
                 await self._respond(writer, 200, "application/json", json.dumps(info).encode())
             else:
@@ -299,13 +310,13 @@ class CameraStream:
     async def _serve_frame(self, writer, query: str) -> None:
         q = parse_qs(query)
         try:
-            wait_s = float(q.get("timeout_s", [DEFAULT_WAIT_S])[0])
-            at = q.get("at_or_after_s")
+            wait_s = float(q.get(TIMEOUT_QUERY, [DEFAULT_WAIT_S])[0])
+            at = q.get(AT_OR_AFTER_QUERY)
             t = float(at[0]) if at else None
             if not math.isfinite(wait_s) or not 0.0 <= wait_s <= MAX_WAIT_S:
-                raise ValueError("timeout_s")
+                raise ValueError(TIMEOUT_QUERY)
             if t is not None and not math.isfinite(t):
-                raise ValueError("at_or_after_s")
+                raise ValueError(AT_OR_AFTER_QUERY)
         except ValueError:
             await self._respond(writer, 400, "text/plain", b"bad at_or_after_s or timeout_s\n")
             return
@@ -336,7 +347,7 @@ class CameraStream:
             200,
             "image/jpeg",
             frame.jpeg,
-            {"X-Sim-Time-S": repr(frame.sim_time_s), "X-Frame-Index": str(frame.index)},
+            {SIM_TIME_HEADER: repr(frame.sim_time_s), FRAME_INDEX_HEADER: str(frame.index)},
         )
 
     async def _serve_mjpeg(self, writer) -> None:
@@ -361,7 +372,7 @@ class CameraStream:
             part = (
                 f"--{BOUNDARY}\r\nContent-Type: image/jpeg\r\n"
                 f"Content-Length: {len(frame.jpeg)}\r\n"
-                f"X-Sim-Time-S: {frame.sim_time_s!r}\r\nX-Frame-Index: {frame.index}\r\n\r\n"
+                f"{SIM_TIME_HEADER}: {frame.sim_time_s!r}\r\n{FRAME_INDEX_HEADER}: {frame.index}\r\n\r\n"
             ).encode("latin-1")
             writer.write(part + frame.jpeg + b"\r\n")
             await writer.drain()

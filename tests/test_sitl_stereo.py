@@ -14,7 +14,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.errors import SitlConfigError
-from aircraft.sitl.scene_camera import STEREO_BASELINE_PARAM, SceneCameraConfig
+from aircraft.sitl.scene_camera import SceneCameraConfig
+from sim_camera.protocol import STEREO_BASELINE_PARAM
 from sim_camera.render import Renderer
 from tests.sitl_support import gcs_vehicle
 

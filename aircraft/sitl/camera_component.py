@@ -20,8 +20,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.errors import SitlConfigError
-
-CAMERA_COMPONENT_ID = mavlink.MAV_COMP_ID_CAMERA
+from sim_camera.protocol import LEFT_STREAM_NAME, RIGHT_STREAM_NAME
 
 CAMERA_INFORMATION = 259
 CAMERA_SETTINGS = 260
@@ -101,7 +100,7 @@ class CameraConfig:
         """(name, URI) by stream id - 1: one stream, or a stereo pair's left and right."""
         if self.right_stream_uri is None:
             return ((self.name, self.stream_uri),)
-        return (("left", self.stream_uri), ("right", self.right_stream_uri))
+        return ((LEFT_STREAM_NAME, self.stream_uri), (RIGHT_STREAM_NAME, self.right_stream_uri))
 
 
 def _bytes32(text: str) -> list[int]:

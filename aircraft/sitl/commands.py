@@ -15,7 +15,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.frames import Ned
-from aircraft.sitl.camera_component import CAMERA_COMPONENT_ID, CameraComponent
+from aircraft.sitl.camera_component import CameraComponent
 from aircraft.sitl.commander import MavResult, Severity
 from aircraft.sitl.geo import GeoPoint, LocalFrame
 from aircraft.sitl.links import Address, UdpLink
@@ -30,6 +30,7 @@ from aircraft.sitl.streams import (
     pack_protocol_version,
     time_boot_ms,
 )
+from sim_camera.protocol import CAMERA_COMPONENT_ID
 
 FORCE_ARM_MAGIC = 21196  # ARM_DISARM param2 that forces (PX4, MAVSDK kill/arm_force)
 

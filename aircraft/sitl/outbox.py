@@ -10,10 +10,10 @@ from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from aircraft.sitl.camera_component import CAMERA_COMPONENT_ID
 from aircraft.sitl.commander import MavResult, Severity
 from aircraft.sitl.links import Address, Encoder, UdpLink
 from aircraft.sitl.tlog import TlogWriter
+from sim_camera.protocol import CAMERA_COMPONENT_ID
 
 AUTOPILOT_COMPONENT_ID = 1
 STATUSTEXT_LEN = 50

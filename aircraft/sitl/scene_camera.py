@@ -28,9 +28,6 @@ from aircraft.sitl.streams import Snapshot
 
 log = logging.getLogger(__name__)
 
-# The read-only parameter (REAL32, metres) in which a stereo SITL publishes its baseline.
-STEREO_BASELINE_PARAM = "CAM_STEREO_B_M"
-
 
 @dataclass(frozen=True, slots=True)
 class SceneCameraConfig:

@@ -39,9 +39,10 @@ from aircraft.sitl.params import ParamSpec, ParamStore, ParamType, commander_par
 # (main) thread: a first import of the extension in a worker thread crashed at exit.
 from aircraft.sitl.physics_host import PhysicsHost
 from aircraft.sitl.runner import PhysicsRunner
-from aircraft.sitl.scene_camera import STEREO_BASELINE_PARAM, SceneCamera, SceneCameraConfig
+from aircraft.sitl.scene_camera import SceneCamera, SceneCameraConfig
 from aircraft.sitl.streams import MessageFactory, Snapshot, StreamSchedule
 from aircraft.sitl.tlog import TlogWriter
+from sim_camera.protocol import STEREO_BASELINE_PARAM
 
 __all__ = [
     "AUTOPILOT_COMPONENT_ID",
