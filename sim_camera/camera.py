@@ -16,6 +16,7 @@ camera x axis is body right, y body down and z body forward.
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -68,6 +69,15 @@ class CameraPose:
         return points_ned_m @ self.r_cw.T + self.t_cw
 
 
+class Intrinsics(NamedTuple):
+    """A camera's resolved pinhole intrinsics (OpenCV convention, pixels)."""
+
+    fx_px: float
+    fy_px: float
+    cx_px: float
+    cy_px: float
+
+
 _MOUNT_AT_ORIGIN = Frd(0.0, 0.0, 0.0)
 _MOUNT_FORWARD = Euler(0.0, 0.0, 0.0)
 
@@ -87,6 +97,8 @@ class PinholeCamera:
     mount_euler_rad: Euler = _MOUNT_FORWARD
     near_m: float = 0.05  # near clipping plane (camera z)
     _r_frd_cam: np.ndarray = field(init=False, repr=False, compare=False)
+    # fx_px..cy_px as floats: the fields say None for "derive", typed code reads these
+    _intrinsics: Intrinsics = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("width_px", "height_px"):
@@ -109,6 +121,7 @@ class PinholeCamera:
         object.__setattr__(self, "fy_px", fy)
         object.__setattr__(self, "cx_px", cx)
         object.__setattr__(self, "cy_px", cy)
+        object.__setattr__(self, "_intrinsics", Intrinsics(fx, fy, cx, cy))
         object.__setattr__(self, "hfov_deg", math.degrees(2.0 * math.atan(self.width_px / 2 / fx)))
         object.__setattr__(self, "k1", _finite("k1", self.k1))
         object.__setattr__(self, "k2", _finite("k2", self.k2))
@@ -130,6 +143,11 @@ class PinholeCamera:
         return np.array(
             [[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]]
         )
+
+    @property
+    def intrinsics(self) -> Intrinsics:
+        """fx_px, fy_px, cx_px, cy_px as resolved at construction (never None)."""
+        return self._intrinsics
 
     @property
     def dist_coeffs(self) -> np.ndarray:

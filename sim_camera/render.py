@@ -17,25 +17,29 @@ and remapped (colour bilinear, ids nearest).
 
 import math
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TypeVar, cast
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from aircraft.frames import Euler, Ned
 from sim_camera.camera import CameraPose, PinholeCamera, StereoRig, as_euler, as_ned
 from sim_camera.errors import CameraError
 from sim_camera.geometry import clip_quads_near, inset_polygons
 from sim_camera.scene import FLOOR_LABEL, SKY_LABEL, Scene, stripe_seed
-from sim_camera.solids import solids_of
+from sim_camera.solids import SceneSolids, solids_of
 
 SHIFT = 4  # sub-pixel bits for OpenCV's drawing functions
 _SCALE = float(1 << SHIFT)
 SKY_ID = 0
 FLOOR_ID = 1
 FIRST_FACE_ID = 2
+
+_Scalar = TypeVar("_Scalar", bound=np.generic)
 
 
 @dataclass(frozen=True)
@@ -65,20 +69,20 @@ class Frame:
     ``depth_m`` and ``labels`` are None when rendered with ``ground_truth=False``.
     """
 
-    image_bgr: np.ndarray
+    image_bgr: NDArray[np.uint8]
     pos_ned_m: Ned
     euler_rad: Euler
     camera: PinholeCamera
     label_names: Mapping[int, str]
     sim_time_s: float | None = None
     camera_pose: CameraPose | None = None  # where the camera was: X_cam = r_cw X_ned + t_cw
-    _ids: np.ndarray | None = field(default=None, repr=False)
-    _inv_depth: np.ndarray | None = field(default=None, repr=False)  # (n_ids, 3): a, b, c
-    _uv: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
-    _label_of_id: np.ndarray | None = field(default=None, repr=False)
+    _ids: NDArray[np.uint16] | None = field(default=None, repr=False)
+    _inv_depth: NDArray[np.float64] | None = field(default=None, repr=False)  # (n_ids, 3): a, b, c
+    _uv: tuple[NDArray[np.float32], NDArray[np.float32]] | None = field(default=None, repr=False)
+    _label_of_id: NDArray[np.int16] | None = field(default=None, repr=False)
 
     @cached_property
-    def depth_m(self) -> np.ndarray | None:
+    def depth_m(self) -> NDArray[np.float32] | None:
         if self._ids is None or self._inv_depth is None or self._uv is None:
             return None
         coef = self._inv_depth.astype(np.float32)
@@ -91,21 +95,22 @@ class Frame:
         return depth
 
     @cached_property
-    def labels(self) -> np.ndarray | None:
+    def labels(self) -> NDArray[np.int16] | None:
         if self._ids is None or self._label_of_id is None:
             return None
-        lab = self._label_of_id[self._ids]
+        lab: NDArray[np.int16] = self._label_of_id[self._ids]
         lab.flags.writeable = False
         return lab
 
-    def mask_of(self, name: str) -> np.ndarray:
+    def mask_of(self, name: str) -> NDArray[np.bool_]:
         """Boolean mask of the pixels showing the object ``name``."""
         if self.labels is None:
             raise CameraError("this frame was rendered without ground truth")
         ids = [k for k, v in self.label_names.items() if v == name]
         if not ids:
             raise CameraError(f"no object named {name!r} in this frame's scene")
-        return self.labels == ids[0]
+        mask: NDArray[np.bool_] = self.labels == ids[0]
+        return mask
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,9 +126,10 @@ class _Raster:
     def __init__(self, cam: PinholeCamera) -> None:
         self.cam = cam
         w, h = cam.width_px, cam.height_px
-        self.maps = None
+        self.maps: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None
+        self.uv: tuple[NDArray[np.float32], NDArray[np.float32]]
         if not cam.distorted:
-            self.fx, self.fy, self.cx, self.cy = cam.fx_px, cam.fy_px, cam.cx_px, cam.cy_px
+            self.fx, self.fy, self.cx, self.cy = cam.intrinsics
             self.w, self.h = w, h
             uu, vv = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
             self.uv = (uu, vv)
@@ -137,7 +143,7 @@ class _Raster:
             cam.dist_coeffs,
             criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-10),
         ).reshape(h, w, 2)
-        self.fx, self.fy = cam.fx_px, cam.fy_px
+        self.fx, self.fy = cam.intrinsics.fx_px, cam.intrinsics.fy_px
         xu = und[..., 0] * self.fx
         yv = und[..., 1] * self.fy
         pad = 2.0
@@ -150,13 +156,22 @@ class _Raster:
         self.maps = (mapx, mapy)
         self.uv = (mapx, mapy)
 
-    def finish(self, img: np.ndarray, ids: np.ndarray | None):
+    def finish(
+        self, img: NDArray[np.uint8], ids: NDArray[np.uint16] | None
+    ) -> tuple[NDArray[np.uint8], NDArray[np.uint16] | None]:
         if self.maps is None:
             return img, ids
         mx, my = self.maps
-        img = cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        # cv2.remap keeps the source dtype; its stubs only say "some numeric array"
+        img = cast(
+            NDArray[np.uint8],
+            cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE),
+        )
         if ids is not None:
-            ids = cv2.remap(ids, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+            ids = cast(
+                NDArray[np.uint16],
+                cv2.remap(ids, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE),
+            )
         return img, ids
 
 
@@ -171,25 +186,31 @@ class _BufferPool:
 
     def __init__(self, size: int = 6) -> None:
         self._size = size
-        self._buffers: dict[tuple, list[np.ndarray]] = {}
+        self._buffers: dict[tuple[tuple[int, ...], str], list[NDArray[np.generic]]] = {}
 
-    def take(self, shape: tuple[int, ...], dtype) -> np.ndarray:
+    def take(self, shape: tuple[int, ...], dtype: type[_Scalar]) -> NDArray[_Scalar]:
         key = (shape, np.dtype(dtype).str)
         bufs = self._buffers.setdefault(key, [])
         for b in bufs:
             if sys.getrefcount(b) <= 3:  # the list, the loop variable, the call's argument
                 b.flags.writeable = True
-                return b
-        b = np.empty(shape, dtype=dtype)
+                return cast(NDArray[_Scalar], b)  # the key holds the dtype
+        new = np.empty(shape, dtype=dtype)
         if len(bufs) < self._size:
-            bufs.append(b)
-        return b
+            bufs.append(new)
+        return new
 
 
-def _shade(colour, normal, light, ambient) -> tuple[int, int, int]:
+def _shade(
+    colour: tuple[int, int, int],
+    normal: NDArray[np.float64],
+    light: NDArray[np.float64],
+    ambient: float,
+) -> tuple[int, int, int]:
     lam = max(0.0, float(np.dot(normal, light)))
     k = ambient + (1.0 - ambient) * lam
-    return tuple(round(min(255.0, c * k)) for c in colour)
+    b, g, r = (round(min(255.0, c * k)) for c in colour)
+    return b, g, r
 
 
 class Renderer:
@@ -295,8 +316,8 @@ class Renderer:
 
     def render(
         self,
-        pos_ned_m,
-        euler_rad,
+        pos_ned_m: Iterable[float],
+        euler_rad: Iterable[float],
         effects: SensorEffects | None = None,
         ground_truth: bool = True,
         sim_time_s: float | None = None,
@@ -315,7 +336,7 @@ class Renderer:
         r_cw, t_cw, centre = pose.r_cw, pose.t_cw, pose.centre_ned_m
         img = self._pool.take((ras.h, ras.w, 3), np.uint8)
         np.copyto(img, self._sky_image(ras.w, ras.h))
-        ids = None
+        ids: NDArray[np.uint16] | None = None
         if ground_truth:
             ids = self._pool.take((ras.h, ras.w), np.uint16)
             ids.fill(SKY_ID)
@@ -323,7 +344,9 @@ class Renderer:
         inv_depth = np.zeros((n_ids, 3)) if ground_truth else None
         fx, fy, cx, cy = ras.fx, ras.fy, ras.cx, ras.cy
 
-        def plane_coefficients(axis_idx, coord_arr):
+        def plane_coefficients(
+            axis_idx: NDArray[np.int_], coord_arr: ArrayLike
+        ) -> NDArray[np.float64]:
             # world plane x[axis] = coord -> camera n_c . X = d_c; 1/z = a u + b v + c
             n_c = r_cw[:, axis_idx].T.reshape(-1, 3)
             d_c = np.asarray(coord_arr, dtype=float) - centre[axis_idx]
@@ -344,7 +367,7 @@ class Renderer:
             if poly is not None:
                 pts = np.round(poly * _SCALE).astype(np.int32)
                 cv2.fillConvexPoly(img, pts, self._floor_colour, cv2.LINE_8, SHIFT)
-                if ids is not None:
+                if ids is not None and inv_depth is not None:
                     cv2.fillConvexPoly(ids, pts, FLOOR_ID, cv2.LINE_8, SHIFT)
                     inv_depth[FLOOR_ID] = plane_coefficients(np.array([2]), [0.0])[0]
                 self._draw_floor_grid(img, r_cw, t_cw, centre, cam, ras)
@@ -384,7 +407,7 @@ class Renderer:
                 stripe_pts: dict[int, list[np.ndarray]] = {}
                 for k in np.nonzero(ok_in[n_vis:])[0]:
                     stripe_pts.setdefault(int(s_faces[k]), []).append(pts_in[n_vis + k])
-                if ids is not None:
+                if inv_depth is not None:
                     inv_depth[FIRST_FACE_ID + vis_idx] = plane_coefficients(
                         geo.face_axis[vis_idx], geo.face_coord[vis_idx]
                     )
@@ -424,8 +447,8 @@ class Renderer:
     def render_stereo(
         self,
         rig: StereoRig,
-        pos_ned_m,
-        euler_rad,
+        pos_ned_m: Iterable[float],
+        euler_rad: Iterable[float],
         effects: SensorEffects | None = None,
         ground_truth: bool = True,
         sim_time_s: float | None = None,
@@ -437,7 +460,14 @@ class Renderer:
         right = self.render(pos_ned_m, euler_rad, effects, ground_truth, sim_time_s, rig.right)
         return StereoFrame(left=left, right=right, rig=rig)
 
-    def _stripe_polygons(self, r_cw, t_cw, near, ras, visible):
+    def _stripe_polygons(
+        self,
+        r_cw: NDArray[np.float64],
+        t_cw: NDArray[np.float64],
+        near: float,
+        ras: _Raster,
+        visible: NDArray[np.bool_],
+    ) -> tuple[NDArray[np.float64], NDArray[np.int_], NDArray[np.int_]]:
         """Projected stripe polygons of the visible faces: (pix (S, 5, 2), counts, faces)."""
         empty = (np.zeros((0, 5, 2)), np.zeros(0, dtype=int), np.zeros(0, dtype=int))
         if len(self._stripe_face) == 0:
@@ -459,7 +489,7 @@ class Renderer:
         keep = (counts >= 3) & _on_canvas(pix, ras.w, ras.h)
         return pix[keep], counts[keep], self._stripe_face[sel][keep]
 
-    def _grid_segments(self, north_m: float, east_m: float) -> tuple[np.ndarray, int]:
+    def _grid_segments(self, north_m: float, east_m: float) -> tuple[NDArray[np.float64], int]:
         """World segments (S, 2, 3) of the floor grid around the camera's tile (cached per
         tile), north-south lines first, and how many of those there are."""
         fl = self.scene.floor
@@ -483,7 +513,15 @@ class Renderer:
         self._grid_cache[key] = (seg, len(ks))
         return seg, len(ks)
 
-    def _draw_floor_grid(self, img, r_cw, t_cw, centre, cam, ras) -> None:
+    def _draw_floor_grid(
+        self,
+        img: NDArray[np.uint8],
+        r_cw: NDArray[np.float64],
+        t_cw: NDArray[np.float64],
+        centre: NDArray[np.float64],
+        cam: PinholeCamera,
+        ras: _Raster,
+    ) -> None:
         seg, _n_ns = self._grid_segments(centre[0], centre[1])
         sc = seg @ r_cw.T + t_cw  # (S, 2, 3) camera frame
         near = cam.near_m
@@ -503,22 +541,31 @@ class Renderer:
         if lines:
             cv2.polylines(img, lines, False, self._floor_line_colour, 1, cv2.LINE_8, SHIFT)
 
-    def _apply_effects(self, img: np.ndarray, fx: SensorEffects) -> np.ndarray:
+    def _apply_effects(self, img: NDArray[np.uint8], fx: SensorEffects) -> NDArray[np.uint8]:
+        # casts: OpenCV's stubs type every result as "some numeric array"; convertScaleAbs
+        # makes uint8 and GaussianBlur keeps the dtype
         out = img
         if fx.exposure_gain != 1.0:
-            out = cv2.convertScaleAbs(out, alpha=fx.exposure_gain)
+            out = cast(NDArray[np.uint8], cv2.convertScaleAbs(out, alpha=fx.exposure_gain))
         if fx.blur_sigma_px > 0.0:
-            out = cv2.GaussianBlur(out, (0, 0), fx.blur_sigma_px)
+            out = cast(NDArray[np.uint8], cv2.GaussianBlur(out, (0, 0), fx.blur_sigma_px))
         if fx.noise_sigma > 0.0:
             rng = np.random.default_rng([fx.seed, self._noise_count])
             self._noise_count += 1
             noise = rng.normal(0.0, fx.noise_sigma, size=out.shape).astype(np.float32)
-            out = cv2.add(out.astype(np.float32), noise)
-            out = np.clip(np.rint(out), 0, 255).astype(np.uint8)
+            noisy = cv2.add(out.astype(np.float32), noise)
+            out = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+
         return out if out is not img else img.copy()
 
 
-def face_polygons_camera(geo, r_cw, t_cw, near_m, wanted) -> tuple[np.ndarray, np.ndarray]:
+def face_polygons_camera(
+    geo: SceneSolids,
+    r_cw: NDArray[np.float64],
+    t_cw: NDArray[np.float64],
+    near_m: float,
+    wanted: NDArray[np.bool_],
+) -> tuple[NDArray[np.float64], NDArray[np.int_], NDArray[np.bool_]]:
     """Camera-frame polygons (F, 5, 3) of all faces, the ``wanted`` ones clipped to z >= near.
 
     ``counts`` are the polygons' real vertex numbers (the last vertex repeats up to 5);
@@ -540,17 +587,20 @@ def face_polygons_camera(geo, r_cw, t_cw, near_m, wanted) -> tuple[np.ndarray, n
     return polys, counts, ok
 
 
-def _on_canvas(pix: np.ndarray, w: int, h: int) -> np.ndarray:
+def _on_canvas(pix: NDArray[np.float64], w: int, h: int) -> NDArray[np.bool_]:
     """Polygons (N, k, 2) not wholly outside the canvas [0, w] x [0, h]."""
-    return (
+    on: NDArray[np.bool_] = (
         (pix[..., 0].max(axis=1) >= 0)
         & (pix[..., 0].min(axis=1) <= w)
         & (pix[..., 1].max(axis=1) >= 0)
         & (pix[..., 1].min(axis=1) <= h)
     )
+    return on
 
 
-def _project(points_c: np.ndarray, fx, fy, cx, cy) -> np.ndarray:
+def _project(
+    points_c: NDArray[np.float64], fx: float, fy: float, cx: float, cy: float
+) -> NDArray[np.float64]:
     """Pinhole projection (no distortion) of camera points (..., 3) to canvas pixels (..., 2)."""
     z = points_c[..., 2]
     out = np.empty((*points_c.shape[:-1], 2))
@@ -560,7 +610,9 @@ def _project(points_c: np.ndarray, fx, fy, cx, cy) -> np.ndarray:
     return out
 
 
-def _clip_halfplane_rect(rect: np.ndarray, a: float, b: float, c: float) -> np.ndarray | None:
+def _clip_halfplane_rect(
+    rect: NDArray[np.float64], a: float, b: float, c: float
+) -> NDArray[np.float64] | None:
     from sim_camera.geometry import clip_polygon_halfplane
 
     poly = clip_polygon_halfplane(rect, a, b, c)
