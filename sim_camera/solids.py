@@ -9,6 +9,7 @@ same faces in the same order. Face f of box b is ``6 * b + 2 * axis + side``
 import functools
 
 import numpy as np
+from numpy.typing import NDArray
 
 from sim_camera.scene import Scene
 
@@ -59,12 +60,12 @@ class SceneSolids:
         self._pair_ilow = np.array([p[4] for p in self._pairs], dtype=bool)
         self._order_cache: dict[bytes, list[int]] = {}
 
-    def face_normal(self, f: int) -> np.ndarray:
+    def face_normal(self, f: int) -> NDArray[np.float64]:
         n = np.zeros(3)
         n[self.face_axis[f]] = self.face_sign[f]
         return n
 
-    def _hidden_faces(self) -> np.ndarray:
+    def _hidden_faces(self) -> NDArray[np.bool_]:
         """Faces wholly covered by touching faces of other boxes can never be seen."""
         nf = self.n_faces
         hidden = np.zeros(nf, dtype=bool)
@@ -87,7 +88,9 @@ class SceneSolids:
             hidden[f] = area > 0.0 and covered >= area * (1.0 - 1e-9)
         return hidden
 
-    def _edge_neighbours(self):
+    def _edge_neighbours(
+        self,
+    ) -> tuple[NDArray[np.int_], NDArray[np.int_], NDArray[np.bool_]]:
         """What continues each face's surface across each of its four edges.
 
         Edge k of a face runs from quad vertex k to k + 1. ``edge_adjacent`` (F, 4): the
@@ -134,7 +137,9 @@ class SceneSolids:
                 coplanar[f, k, : len(lists[f][k])] = lists[f][k]
         return adjacent, coplanar, full
 
-    def shared_edges(self, front: np.ndarray, position: np.ndarray) -> np.ndarray:
+    def shared_edges(
+        self, front: NDArray[np.bool_], position: NDArray[np.int_]
+    ) -> NDArray[np.bool_]:
         """(F, 4) True where a face's edge is continued by surfaces all drawn after it.
 
         ``front``: faces facing the camera (``front_faces``); ``position``: each face's
@@ -149,7 +154,8 @@ class SceneSolids:
         cop = self.edge_coplanar
         later = np.where(cop >= 0, position[np.maximum(cop, 0)] > own[..., None], True)
         in_plane = self.edge_coplanar_full & np.all(later, axis=-1)
-        return around_corner | in_plane
+        shared: NDArray[np.bool_] = around_corner | in_plane
+        return shared
 
     def _separating_planes(self) -> list[tuple[int, int, int, float, bool]]:
         """For each pair of boxes (i, j): an axis-aligned plane x[axis] = s between them."""
@@ -168,14 +174,17 @@ class SceneSolids:
                     pairs.append((i, j, best[1], best[2], best[3]))
         return pairs
 
-    def front_faces(self, centre_ned_m: np.ndarray) -> np.ndarray:
+    def front_faces(self, centre_ned_m: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Mask of the faces that face a camera at ``centre_ned_m`` and can be seen at all."""
         if self.n_faces == 0:
             return np.zeros(0, dtype=bool)
         cam_coord = centre_ned_m[self.face_axis]
-        return (self.face_sign * (cam_coord - self.face_coord) > 0.0) & ~self.face_hidden
+        front: NDArray[np.bool_] = (
+            self.face_sign * (cam_coord - self.face_coord) > 0.0
+        ) & ~self.face_hidden
+        return front
 
-    def order(self, centre_ned_m: np.ndarray) -> list[int]:
+    def order(self, centre_ned_m: NDArray[np.float64]) -> list[int]:
         """Box indices back to front for a camera at ``centre_ned_m`` (painter's order).
 
         For each pair, the box on the far side of its separating plane cannot hide
