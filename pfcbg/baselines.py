@@ -11,6 +11,7 @@ from collections.abc import Hashable
 from dataclasses import dataclass
 
 from pfcbg.actions import Action
+from pfcbg.critic_actor import CriticActorLearner
 from pfcbg.learner import (
     TableLearner,
     Transition,
@@ -21,7 +22,6 @@ from pfcbg.learner import (
     finite_or_raise,
     greedy_choice,
     sample_index,
-    softmax,
 )
 from pfcbg.rewards import Reward, RewardSignal
 from pfcbg.states import allowed_actions
@@ -104,43 +104,24 @@ class ActorCriticConfig:
         check_bool("ActorCriticConfig", "relative", self.relative)
 
 
-class ActorCriticLearner(TableLearner):
+class ActorCriticLearner(CriticActorLearner):
     """delta = r + gamma V(s') - V(s) (Eq. 1); P(s, a) += beta delta (Eq. 3);
     V(s) += alpha delta (Eq. 4); the action is drawn from the Gibbs softmax of
     P(s, .) / temperature (Eq. 2), one ``rng.random()`` per choice."""
 
     config_type = ActorCriticConfig
-    state_table_names = ("V",)
-    action_table_names = ("P",)
 
-    def __init__(self, name, task, seed, config: ActorCriticConfig) -> None:
-        super().__init__(name, task, seed, config)
-        self.V = self._state_tables["V"]
-        self.P = self._action_tables["P"]
-
-    def action_probabilities(self, state: Hashable, allowed=None) -> dict[Action, float]:
-        acts = self.allowed(state, allowed)
-        row = self.P.get(state, {})
-        probs = softmax([row.get(a, 0.0) for a in acts], self.config.temperature)
-        return dict(zip(acts, probs, strict=True))
+    @property
+    def temperature(self) -> float:
+        return self.config.temperature
 
     def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
-        row = self.P.get(state, {})
-        probs = softmax([row.get(a, 0.0) for a in allowed], self.config.temperature)
-        return allowed[sample_index(probs, self.rng)]
-
-    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset:
-        return argmax_set(self.P.get(state, {}), allowed)
+        return allowed[sample_index(self.gibbs(state, allowed), self.rng)]
 
     def _update(self, t: Transition, prev: Reward) -> None:
         c = self.config
         r_next, dr = self.signal_pair(t, prev, c.signal)
         r = dr if c.relative else r_next
-        v_s = self.V.get(t.state, 0.0)
-        v_next = 0.0 if t.done else self.V.get(t.next_state, 0.0)
+        v_s, v_next = self.values(t)
         delta = r + c.gamma * v_next - v_s  # Eq. 1
-        row = self.row("P", t.state)
-        p_new = finite_or_raise(row.get(t.action, 0.0) + c.beta * delta, "P(s, a)")
-        v_new = finite_or_raise(v_s + c.alpha * delta, "V(s)")
-        row[t.action] = p_new  # Eq. 3
-        self.V[t.state] = v_new  # Eq. 4
+        self.write(t, c.beta * delta, c.alpha * delta)  # Eqs. 3 and 4

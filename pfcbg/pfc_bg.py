@@ -20,17 +20,8 @@ from collections.abc import Hashable
 from dataclasses import dataclass
 
 from pfcbg.actions import Action
-from pfcbg.learner import (
-    TableLearner,
-    Transition,
-    argmax_set,
-    check_bool,
-    check_real,
-    check_signal,
-    finite_or_raise,
-    greedy_choice,
-    softmax,
-)
+from pfcbg.critic_actor import CriticActorLearner
+from pfcbg.learner import Transition, check_bool, check_real, check_signal, greedy_choice
 from pfcbg.rewards import Reward, RewardSignal
 
 
@@ -55,41 +46,23 @@ class PfcbgConfig:
         check_bool("PfcbgConfig", "working_memory", self.working_memory)
 
 
-class PfcbgLearner(TableLearner):
+class PfcbgLearner(CriticActorLearner):
     config_type = PfcbgConfig
-    state_table_names = ("V",)
-    action_table_names = ("P",)
 
     def __init__(self, name, task, seed, config: PfcbgConfig) -> None:
         super().__init__(name, task, seed, config)
-        self.V = self._state_tables["V"]
-        self.P = self._action_tables["P"]
         self.last_delta_v = 0.0  # of the latest learn(), for inspection
         self.last_delta_p = 0.0
 
     def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
         return greedy_choice(self.P.get(state, {}), allowed, self.rng)
 
-    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset:
-        return argmax_set(self.P.get(state, {}), allowed)
-
-    def action_probabilities(self, state: Hashable, allowed=None) -> dict[Action, float]:
-        """The Gibbs softmax of P over ``allowed`` (Eq. 2, temperature 1)."""
-        acts = self.allowed(state, allowed)
-        row = self.P.get(state, {})
-        return dict(zip(acts, softmax([row.get(a, 0.0) for a in acts]), strict=True))
-
     def _update(self, t: Transition, prev: Reward) -> None:
         c = self.config
         r_next, dr = self.signal_pair(t, prev, c.signal)
-        v_s = self.V.get(t.state, 0.0)
-        v_next = 0.0 if t.done else self.V.get(t.next_state, 0.0)
+        v_s, v_next = self.values(t)
         boot = c.gamma * v_next - v_s
         delta_v = r_next + boot  # Eq. 6
         delta_p = (dr + boot) if c.working_memory else delta_v  # Eq. 7 (or the ablation)
-        row = self.row("P", t.state)
-        p_new = finite_or_raise(row.get(t.action, 0.0) + c.beta * delta_p, "P(s, a)")
-        v_new = finite_or_raise(v_s + c.alpha * delta_v, "V(s)")
-        row[t.action] = p_new  # Eq. 8
-        self.V[t.state] = v_new  # Eq. 9
+        self.write(t, c.beta * delta_p, c.alpha * delta_v)  # Eqs. 8 and 9
         self.last_delta_v, self.last_delta_p = delta_v, delta_p
