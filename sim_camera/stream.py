@@ -23,12 +23,13 @@ import json
 import math
 import threading
 from collections import deque
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Mapping
 from dataclasses import dataclass
 from urllib.parse import parse_qs, urlsplit
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from sim_camera.errors import StreamError
 from sim_camera.protocol import (
@@ -49,6 +50,9 @@ REQUEST_TIMEOUT_S = 5.0
 DEFAULT_WAIT_S = 5.0
 MAX_WAIT_S = 60.0
 
+# what a feed yields: (sim_time_s, image_bgr), or None to stop
+FeedItem = tuple[float, NDArray[np.uint8]] | None
+
 
 @dataclass(frozen=True)
 class EncodedFrame:
@@ -59,7 +63,7 @@ class EncodedFrame:
     height_px: int
 
 
-def encode_jpeg(image_bgr: np.ndarray, quality: int) -> bytes:
+def encode_jpeg(image_bgr: NDArray[np.uint8], quality: int) -> bytes:
     if not isinstance(image_bgr, np.ndarray) or image_bgr.dtype != np.uint8:
         raise StreamError("image_bgr: must be a uint8 numpy array")
     if image_bgr.ndim not in (2, 3) or (image_bgr.ndim == 3 and image_bgr.shape[2] != 3):
@@ -98,7 +102,7 @@ class CameraStream:
         self._new_frame: asyncio.Condition | None = None
         self._server: asyncio.Server | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
-        self._clients: set[asyncio.Task] = set()
+        self._clients: set[asyncio.Task[None]] = set()
         self._publish_lock = threading.Lock()
         self._closing = False
 
@@ -135,7 +139,7 @@ class CameraStream:
         await self.start()
         return self
 
-    async def __aexit__(self, *exc) -> None:
+    async def __aexit__(self, *exc: object) -> None:
         await self.stop()
 
     @property
@@ -159,13 +163,15 @@ class CameraStream:
 
     # ------------------------------------------------------------- producing
 
-    async def publish(self, sim_time_s: float, image_bgr: np.ndarray) -> EncodedFrame:
+    async def publish(self, sim_time_s: float, image_bgr: NDArray[np.uint8]) -> EncodedFrame:
         """Encode (in a worker thread) and publish one frame taken at ``sim_time_s``."""
         t = self._check_time(sim_time_s)
         jpeg = await asyncio.to_thread(encode_jpeg, image_bgr, self._quality)
         return await self._add(t, jpeg, image_bgr.shape[1], image_bgr.shape[0])
 
-    def publish_threadsafe(self, sim_time_s: float, image_bgr: np.ndarray, timeout_s=5.0):
+    def publish_threadsafe(
+        self, sim_time_s: float, image_bgr: NDArray[np.uint8], timeout_s: float = 5.0
+    ) -> EncodedFrame:
         """Publish from a thread other than the event loop's (encodes in the caller's thread)."""
         if self._loop is None:
             raise StreamError("the stream is not started")
@@ -178,7 +184,7 @@ class CameraStream:
 
     async def feed(
         self,
-        source: "asyncio.Queue | Callable[[], Awaitable[tuple[float, np.ndarray] | None]]",
+        source: asyncio.Queue[FeedItem] | Callable[[], Awaitable[FeedItem]],
     ) -> None:
         """Publish (sim_time_s, image_bgr) items from a queue or an async callable until it
         yields None (or the task is cancelled)."""
@@ -285,7 +291,14 @@ class CameraStream:
                 async with asyncio.timeout(1.0):
                     await writer.wait_closed()
 
-    async def _respond(self, writer, status: int, ctype: str, body: bytes, extra=None) -> None:
+    async def _respond(
+        self,
+        writer: asyncio.StreamWriter,
+        status: int,
+        ctype: str,
+        body: bytes,
+        extra: Mapping[str, str] | None = None,
+    ) -> None:
         reason = {
             200: "OK",
             400: "Bad Request",
@@ -307,7 +320,7 @@ class CameraStream:
         writer.write(("\r\n".join(lines) + "\r\n\r\n").encode("latin-1") + body)
         await writer.drain()
 
-    async def _serve_frame(self, writer, query: str) -> None:
+    async def _serve_frame(self, writer: asyncio.StreamWriter, query: str) -> None:
         q = parse_qs(query)
         try:
             wait_s = float(q.get(TIMEOUT_QUERY, [DEFAULT_WAIT_S])[0])
@@ -350,7 +363,8 @@ class CameraStream:
             {SIM_TIME_HEADER: repr(frame.sim_time_s), FRAME_INDEX_HEADER: str(frame.index)},
         )
 
-    async def _serve_mjpeg(self, writer) -> None:
+    async def _serve_mjpeg(self, writer: asyncio.StreamWriter) -> None:
+
         writer.write(
             (
                 "HTTP/1.1 200 OK\r\n"
