@@ -18,7 +18,7 @@ from aircraft.sitl.clients import (
     mavsdk_system,
     wait_healthy,
 )
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 
 SPEED = 5.0  # the speed factor the SITL tests fly at unless they say otherwise
@@ -89,4 +89,4 @@ async def fly_up(vehicle: SitlVehicle, monitor: GcsMonitor, alt_m: float) -> Non
     assert await monitor.command(22, (math.nan,) * 6 + (takeoff_amsl_m,), target_system=sys_id) == (
         accepted
     )
-    await monitor.wait_mode(FlightMode.HOLD, 20)
+    await monitor.wait_mode(Px4Mode.HOLD, 20)

@@ -19,7 +19,7 @@ from aircraft.errors import SetpointError
 from aircraft.setpoints import BodyRatesThrust
 from aircraft.sitl.clients import GcsMonitor, first_match
 from aircraft.sitl.errors import SetpointDecodeError
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.offboard import (
     AttitudeFields,
     decode_attitude_target,
@@ -182,7 +182,7 @@ async def test_mavsdk_set_attitude_level_holds_pitch_moves_forward_stop_holds() 
         await vehicle.sleep_sim(2.0)
         later = await ned_position(telemetry)
         assert math.dist(held, later) < 0.3
-        assert FlightMode.OFFBOARD in {h.mode for h in monitor.heartbeats}
+        assert Px4Mode.OFFBOARD in {h.mode for h in monitor.heartbeats}
         assert vehicle.handler_errors == 0
 
 
@@ -260,9 +260,9 @@ async def test_pymavlink_targets_nan_thrust_body_and_setpoint_loss() -> None:
             tg.create_task(stream(monitor, lambda: frame(0, 0x27, LEVEL_Q, 0.0, climb), 1.5))
             assert await monitor.command(176, OFFBOARD_MODE, target_system=sys_id) == ACCEPTED
         assert vehicle.snapshot.state.pos_ned_m.down < d0 - 0.5
-        assert FlightMode.OFFBOARD in {h.mode for h in monitor.heartbeats}
+        assert Px4Mode.OFFBOARD in {h.mode for h in monitor.heartbeats}
 
         # Streaming stops: the offboard-loss failsafe holds.
-        await monitor.wait_mode(FlightMode.HOLD, 5)
+        await monitor.wait_mode(Px4Mode.HOLD, 5)
         assert any("offboard setpoints lost" in t for t in monitor.statustexts)
         assert vehicle.handler_errors == 0

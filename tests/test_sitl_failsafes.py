@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from aircraft.frames import Ned
 from aircraft.sitl.camera_component import CameraConfig
 from aircraft.sitl.clients import GcsMonitor
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.params import ParamType, encode_param_value
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 from tests.sitl_support import fly_up, gcs_vehicle
@@ -38,9 +38,9 @@ async def test_low_battery_returns_then_critical_lands() -> None:
     async with gcs_vehicle(20) as (vehicle, monitor):
         await fly_up(vehicle, monitor, 3.0)
         monitor.send(_param_set(vehicle.sys_id, "BAT_LOW_THR", 1.0))
-        await monitor.wait_mode(FlightMode.RTL, 5)
+        await monitor.wait_mode(Px4Mode.RTL, 5)
         monitor.send(_param_set(vehicle.sys_id, "BAT_CRIT_THR", 1.0))
-        await monitor.wait_mode(FlightMode.LAND, 5)
+        await monitor.wait_mode(Px4Mode.LAND, 5)
         await monitor.wait_armed(False, 30)
         texts = " | ".join(monitor.statustexts)
         assert "battery low" in texts and "battery critical" in texts
@@ -63,7 +63,7 @@ async def test_gcs_link_loss_returns_and_regain_is_announced() -> None:
         finally:
             beater.cancel()
         lost_s = time.monotonic()
-        await monitor.wait_mode(FlightMode.RTL, 5)
+        await monitor.wait_mode(Px4Mode.RTL, 5)
         assert (
             time.monotonic() - lost_s > 0.5
         )  # not before COM_DL_LOSS_T (last beat <= 0.3 s earlier)
@@ -194,7 +194,7 @@ async def test_commands_acks_requests_and_targets() -> None:
             mavlink.MAVLink_command_int_message(sid, 1, 6, 22, 0, 0, NAN, 0, 0, NAN, 0, 0, 3.0)
         )
         assert (await ack).result == ACCEPTED
-        await monitor.wait_mode(FlightMode.HOLD, 20)
+        await monitor.wait_mode(Px4Mode.HOLD, 20)
         assert -vehicle.snapshot.state.pos_ned_m.down == pytest.approx(3.0, abs=0.4)
         assert await monitor.command(400, (0,), target_system=sid) == DENIED  # in the air
         assert await monitor.command(185, (0,), target_system=sid) == ACCEPTED  # "off": no-op

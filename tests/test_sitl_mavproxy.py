@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from aircraft.sitl.clients import free_udp_port
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 
 MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
@@ -69,13 +69,13 @@ async def test_mavproxy_arms_takes_off_and_lands(tmp_path: Path) -> None:
             )  # ArduPilot-style relative altitude: PX4 raises it to MIS_TAKEOFF_ALT
             await _until(
                 lambda: (
-                    vehicle.snapshot.mode == FlightMode.HOLD
+                    vehicle.snapshot.mode == Px4Mode.HOLD
                     and -vehicle.snapshot.state.pos_ned_m.down > 2.6
                 ),
                 20,
             )
             await say("long DO_SET_MODE 1 4 6")  # PX4 AUTO.LAND (main 4, sub 6)
-            await _until(lambda: vehicle.snapshot.mode != FlightMode.HOLD, 10)
+            await _until(lambda: vehicle.snapshot.mode != Px4Mode.HOLD, 10)
             await _until(lambda: not vehicle.snapshot.armed, 30)
             assert vehicle.snapshot.state.on_ground
         finally:

@@ -34,7 +34,7 @@ from aircraft.sitl.clients import (
     mavsdk_system,
     wait_healthy,
 )
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.tlog import read_tlog
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 from tests.sitl_support import SPEED, ned_position, sitl, take_off
@@ -70,7 +70,7 @@ async def test_takeoff_hold_land_autodisarm_with_gcs_watching(tmp_path: Path) ->
 
         # The plain pymavlink GCS saw it all on the other port.
         modes = {h.mode for h in monitor.heartbeats}
-        assert {FlightMode.HOLD, FlightMode.TAKEOFF, FlightMode.LAND} <= modes
+        assert {Px4Mode.HOLD, Px4Mode.TAKEOFF, Px4Mode.LAND} <= modes
         assert any(h.armed for h in monitor.heartbeats)
         assert {h.system_id for h in monitor.heartbeats} == {2}
         for kind in (
@@ -139,7 +139,7 @@ async def test_offboard_velocity_ned_and_body_then_hold() -> None:
         await sim_sleep(vehicle, 2.0)
         later = await ned_position(telemetry)
         assert math.dist(held, later) < 0.3
-        assert FlightMode.OFFBOARD in {h.mode for h in monitor.heartbeats}
+        assert Px4Mode.OFFBOARD in {h.mode for h in monitor.heartbeats}
 
 
 async def test_rtl_returns_lands_at_home_and_disarms() -> None:
@@ -169,7 +169,7 @@ async def test_rtl_returns_lands_at_home_and_disarms() -> None:
         await first_match(telemetry.subscribe_armed(), lambda a: not a, 60)
         watcher.cancel()
         assert 5.5 < highest_m < 7.0  # climbed to RTL_RETURN_ALT first
-        assert FlightMode.RTL in {h.mode for h in monitor.heartbeats}
+        assert Px4Mode.RTL in {h.mode for h in monitor.heartbeats}
         home = await ned_position(telemetry)
         assert math.hypot(home[0], home[1]) < 1.5
         assert home[2] == pytest.approx(0.0, abs=0.3)
@@ -260,12 +260,12 @@ async def test_offboard_setpoint_loss_holds_then_lands() -> None:
             offboard = OffboardAsync(system)
             await offboard.set_velocity_ned(VelocityNedYaw(0.5, 0.0, 0.0, 0.0))
             await offboard.start()
-            await monitor.wait_mode(FlightMode.OFFBOARD, 5)
+            await monitor.wait_mode(Px4Mode.OFFBOARD, 5)
         # MAVSDK destroyed: the setpoints stop without an offboard stop.
         lost_s = time.monotonic()
-        await monitor.wait_mode(FlightMode.HOLD, 5)
+        await monitor.wait_mode(Px4Mode.HOLD, 5)
         assert time.monotonic() - lost_s < 3.0
-        await monitor.wait_mode(FlightMode.LAND, 5)
+        await monitor.wait_mode(Px4Mode.LAND, 5)
         await monitor.wait_armed(False, 30)
         assert any("offboard setpoints lost" in t for t in monitor.statustexts)
         assert any("no offboard control" in t for t in monitor.statustexts)

@@ -18,7 +18,7 @@ from aircraft.sitl.camera_component import CameraComponent, CameraConfig
 from aircraft.sitl.errors import ParamError, SetpointDecodeError, SitlConfigError
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
 from aircraft.sitl.links import DatagramDecoder, Encoder
-from aircraft.sitl.modes import FlightMode, base_mode, decode_custom_mode
+from aircraft.sitl.modes import Px4Mode, base_mode, decode_custom_mode
 from aircraft.sitl.offboard import (
     FRAME_BODY_NED,
     FRAME_BODY_OFFSET_NED,
@@ -48,30 +48,30 @@ from aircraft.sitl.tlog import TlogWriter, read_tlog
 @pytest.mark.parametrize(
     ("mode", "custom_mode"),
     [
-        (FlightMode.HOLD, 0x03040000),
-        (FlightMode.TAKEOFF, 0x02040000),
-        (FlightMode.RTL, 0x05040000),
-        (FlightMode.LAND, 0x06040000),
-        (FlightMode.MISSION, 0x04040000),
-        (FlightMode.READY, 0x01040000),
-        (FlightMode.OFFBOARD, 0x00060000),
-        (FlightMode.POSCTL, 0x00030000),
-        (FlightMode.ALTCTL, 0x00020000),
-        (FlightMode.MANUAL, 0x00010000),
+        (Px4Mode.HOLD, 0x03040000),
+        (Px4Mode.TAKEOFF, 0x02040000),
+        (Px4Mode.RTL, 0x05040000),
+        (Px4Mode.LAND, 0x06040000),
+        (Px4Mode.MISSION, 0x04040000),
+        (Px4Mode.READY, 0x01040000),
+        (Px4Mode.OFFBOARD, 0x00060000),
+        (Px4Mode.POSCTL, 0x00030000),
+        (Px4Mode.ALTCTL, 0x00020000),
+        (Px4Mode.MANUAL, 0x00010000),
     ],
 )
-def test_px4_custom_mode_encoding(mode: FlightMode, custom_mode: int) -> None:
+def test_px4_custom_mode_encoding(mode: Px4Mode, custom_mode: int) -> None:
     assert mode.custom_mode == custom_mode
-    assert FlightMode.from_custom_mode(custom_mode) is mode
-    assert FlightMode.from_main_sub(*decode_custom_mode(custom_mode)) is mode
+    assert Px4Mode.from_custom_mode(custom_mode) is mode
+    assert Px4Mode.from_main_sub(*decode_custom_mode(custom_mode)) is mode
 
 
 def test_do_set_mode_pairs_from_mavsdk() -> None:
-    assert FlightMode.from_main_sub(6, 0) is FlightMode.OFFBOARD
-    assert FlightMode.from_main_sub(4, 3) is FlightMode.HOLD
-    assert FlightMode.from_main_sub(4, 5) is FlightMode.RTL
-    assert FlightMode.from_main_sub(4, 99) is None
-    assert FlightMode.from_main_sub(42, 0) is None
+    assert Px4Mode.from_main_sub(6, 0) is Px4Mode.OFFBOARD
+    assert Px4Mode.from_main_sub(4, 3) is Px4Mode.HOLD
+    assert Px4Mode.from_main_sub(4, 5) is Px4Mode.RTL
+    assert Px4Mode.from_main_sub(4, 99) is None
+    assert Px4Mode.from_main_sub(42, 0) is None
     assert base_mode(False) == 1 and base_mode(True) == 129
 
 

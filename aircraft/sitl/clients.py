@@ -20,7 +20,7 @@ from typing import Any, TypeVar
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.links import DatagramDecoder
-from aircraft.sitl.modes import BASE_MODE_SAFETY_ARMED, FlightMode
+from aircraft.sitl.modes import BASE_MODE_SAFETY_ARMED, Px4Mode
 
 T = TypeVar("T")
 
@@ -78,7 +78,7 @@ async def wait_healthy(system: Any, timeout_s: float = 10.0) -> None:
 @dataclass(frozen=True, slots=True)
 class HeartbeatSeen:
     wall_s: float
-    mode: FlightMode | None
+    mode: Px4Mode | None
     armed: bool
     system_id: int
 
@@ -137,7 +137,7 @@ class GcsMonitor:
                 self.heartbeats.append(
                     HeartbeatSeen(
                         now_s,
-                        FlightMode.from_custom_mode(msg.custom_mode),
+                        Px4Mode.from_custom_mode(msg.custom_mode),
                         bool(msg.base_mode & BASE_MODE_SAFETY_ARMED),
                         msg.get_srcSystem(),
                     )
@@ -160,12 +160,12 @@ class GcsMonitor:
         finally:
             self._waiters.remove(entry)
 
-    async def wait_mode(self, mode: FlightMode, timeout_s: float) -> None:
+    async def wait_mode(self, mode: Px4Mode, timeout_s: float) -> None:
         await self.wait_for(
             lambda m: (
                 m.get_type() == "HEARTBEAT"
                 and m.get_srcComponent() == 1
-                and FlightMode.from_custom_mode(m.custom_mode) == mode
+                and Px4Mode.from_custom_mode(m.custom_mode) == mode
             ),
             timeout_s,
         )

@@ -27,7 +27,7 @@ from aircraft.sitl.commander_types import (
     VehicleChanged,
 )
 from aircraft.sitl.failsafes import Latches, check_crash, check_failsafes, check_ground
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.params import ParamStore
 from aircraft.state import VehicleState
 
@@ -55,7 +55,7 @@ class Commander:
     emit: Callable[[Event], None]
     collision_checker: CollisionChecker | None = None
 
-    mode: FlightMode = FlightMode.HOLD
+    mode: Px4Mode = Px4Mode.HOLD
     armed: bool = False
     crashed: bool = False
     landed_state: LandedState = LandedState.ON_GROUND
@@ -114,7 +114,7 @@ class Commander:
         else:
             self._apply(Idle())
 
-    def _set_mode(self, mode: FlightMode, reason: str | None = None) -> None:
+    def _set_mode(self, mode: Px4Mode, reason: str | None = None) -> None:
         if mode == self.mode:
             return
         previous, self.mode = self.mode, mode
@@ -122,7 +122,7 @@ class Commander:
             self._say(Severity.WARNING, f"{reason}: {mode.name}")
         else:
             self._say(Severity.INFO, f"Mode {previous.name} -> {mode.name}")
-        if mode != FlightMode.HOLD:
+        if mode != Px4Mode.HOLD:
             self._latches.offboard_lost_wall_s = None
         self.emit(VehicleChanged())
 
@@ -133,16 +133,16 @@ class Commander:
     # ----- mode entries (also used by failsafes) --------------------------------------
 
     def _enter_hold(self, reason: str | None = None) -> None:
-        self._set_mode(FlightMode.HOLD, reason)
+        self._set_mode(Px4Mode.HOLD, reason)
         self._hold_here()
 
     def _enter_land(self, reason: str | None = None) -> None:
-        self._set_mode(FlightMode.LAND, reason)
+        self._set_mode(Px4Mode.LAND, reason)
         if self.armed and not self._on_ground():
             self._apply(Land())
 
     def _enter_rtl(self, reason: str | None = None) -> None:
-        self._set_mode(FlightMode.RTL, reason)
+        self._set_mode(Px4Mode.RTL, reason)
         pos, yaw = self._pose()
         self._rtl_alt_m = max(self._height_m(), self.params.get_float("RTL_RETURN_ALT"))
         horizontal_m = math.hypot(pos.north, pos.east)
@@ -165,10 +165,10 @@ class Commander:
             if not self._on_ground():
                 self._say(Severity.CRITICAL, "Arming denied: not landed")
                 return MavResult.DENIED
-            if self.mode in (FlightMode.MISSION, FlightMode.RTL, FlightMode.LAND):
+            if self.mode in (Px4Mode.MISSION, Px4Mode.RTL, Px4Mode.LAND):
                 self._say(Severity.CRITICAL, f"Arming denied: not in {self.mode.name}")
                 return MavResult.DENIED
-            if self.mode == FlightMode.OFFBOARD and self._offboard_sp is None:
+            if self.mode == Px4Mode.OFFBOARD and self._offboard_sp is None:
                 self._say(Severity.CRITICAL, "Arming denied: no offboard setpoint")
                 return MavResult.DENIED
             battery = None if self.state is None else self.state.battery.remaining_frac
@@ -186,7 +186,7 @@ class Commander:
         self._ground_since_sim_s = None
         self._latches = Latches()
         self._setpoint = None
-        if self.mode == FlightMode.OFFBOARD and self._offboard_sp is not None:
+        if self.mode == Px4Mode.OFFBOARD and self._offboard_sp is not None:
             self._apply(self._offboard_sp)
         else:
             self._apply(Idle())
@@ -212,8 +212,8 @@ class Commander:
         self._setpoint = None
         self._say(Severity.INFO, f"Disarmed by {reason}")
         # Like PX4 after landing, leave the auto modes so the next arm() is accepted.
-        if self.mode in (FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RTL):
-            self._set_mode(FlightMode.HOLD)
+        if self.mode in (Px4Mode.TAKEOFF, Px4Mode.LAND, Px4Mode.RTL):
+            self._set_mode(Px4Mode.HOLD)
         self.emit(VehicleChanged())
         return MavResult.ACCEPTED
 
@@ -232,21 +232,21 @@ class Commander:
             return MavResult.DENIED
         if alt_m is None:
             target_m = min_alt_m
-            if self.mode != FlightMode.TAKEOFF:
+            if self.mode != Px4Mode.TAKEOFF:
                 self._say(Severity.INFO, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
         elif alt_m < min_alt_m:
             target_m = min_alt_m
-            if alt_m < min_alt_m - 0.1 and self.mode != FlightMode.TAKEOFF:
+            if alt_m < min_alt_m - 0.1 and self.mode != Px4Mode.TAKEOFF:
                 self._say(Severity.CRITICAL, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
         else:
             target_m = alt_m
         if not self._on_ground() and self._height_m() > target_m:
             target_m = self._height_m()
             self._say(Severity.CRITICAL, "Already higher than takeoff altitude")
-        if self.mode == FlightMode.TAKEOFF and abs(target_m - self._takeoff_alt_m) < 1e-6:
+        if self.mode == Px4Mode.TAKEOFF and abs(target_m - self._takeoff_alt_m) < 1e-6:
             return MavResult.ACCEPTED
         self._takeoff_alt_m = target_m
-        self._set_mode(FlightMode.TAKEOFF)
+        self._set_mode(Px4Mode.TAKEOFF)
         if self._on_ground():
             self._apply(Takeoff(target_m))
         else:
@@ -265,35 +265,35 @@ class Commander:
         if not self.armed or self._on_ground():
             self._say(Severity.WARNING, "Return denied: landed")
             return MavResult.DENIED
-        if self.mode != FlightMode.RTL:
+        if self.mode != Px4Mode.RTL:
             self._enter_rtl()
         return MavResult.ACCEPTED
 
     def request_hold(self) -> MavResult:
-        if self.mode != FlightMode.HOLD:
+        if self.mode != Px4Mode.HOLD:
             self._enter_hold()
         return MavResult.ACCEPTED
 
-    def request_mode(self, mode: FlightMode, wall_s: float) -> MavResult:
+    def request_mode(self, mode: Px4Mode, wall_s: float) -> MavResult:
         if mode == self.mode:
             return MavResult.ACCEPTED
-        if mode in (FlightMode.HOLD, FlightMode.POSCTL):
+        if mode in (Px4Mode.HOLD, Px4Mode.POSCTL):
             self._set_mode(mode)
             self._hold_here()
             return MavResult.ACCEPTED
-        if mode == FlightMode.OFFBOARD:
+        if mode == Px4Mode.OFFBOARD:
             if not self._offboard_fresh(wall_s):
                 self._say(Severity.CRITICAL, "Offboard denied: no recent setpoint")
                 return MavResult.DENIED
-            self._set_mode(FlightMode.OFFBOARD)
+            self._set_mode(Px4Mode.OFFBOARD)
             if self.armed and self._offboard_sp is not None:
                 self._apply(self._offboard_sp)
             return MavResult.ACCEPTED
-        if mode == FlightMode.TAKEOFF:
+        if mode == Px4Mode.TAKEOFF:
             return self.request_takeoff()
-        if mode == FlightMode.LAND:
+        if mode == Px4Mode.LAND:
             return self.request_land()
-        if mode == FlightMode.RTL:
+        if mode == Px4Mode.RTL:
             return self.request_rtl()
         self._say(Severity.CRITICAL, f"Mode {mode.name} not available")
         return MavResult.DENIED
@@ -304,7 +304,7 @@ class Commander:
             self._say(Severity.WARNING, "Reposition denied: not flying")
             return MavResult.DENIED
         _, yaw_now = self._pose()
-        self._set_mode(FlightMode.HOLD)
+        self._set_mode(Px4Mode.HOLD)
         self._hold_braking = False
         self._apply(PositionNed(pos_ned_m, yaw_now if yaw_rad is None else yaw_rad))
         return MavResult.ACCEPTED
@@ -312,7 +312,7 @@ class Commander:
     def offer_offboard_setpoint(self, sp: Setpoint, wall_s: float) -> None:
         self._offboard_sp = sp
         self._offboard_sp_wall_s = wall_s
-        if self.mode == FlightMode.OFFBOARD and self.armed:
+        if self.mode == Px4Mode.OFFBOARD and self.armed:
             self._apply(sp)
 
     def note_gcs_heartbeat(self, wall_s: float) -> None:
@@ -342,16 +342,16 @@ class Commander:
         pos, yaw = state.pos_ned_m, state.euler_rad.yaw
         height_m = -pos.down
         if self._hold_braking:
-            if self.mode not in (FlightMode.HOLD, FlightMode.POSCTL):
+            if self.mode not in (Px4Mode.HOLD, Px4Mode.POSCTL):
                 self._hold_braking = False
             elif math.hypot(state.vel_ned_mps.north, state.vel_ned_mps.east) <= HOLD_BRAKE_DONE_MPS:
                 self._hold_braking = False
                 self._apply(PositionNed(pos, yaw))
-        if self.mode == FlightMode.TAKEOFF:
+        if self.mode == Px4Mode.TAKEOFF:
             if height_m >= self._takeoff_alt_m - TAKEOFF_REACHED_TOL_M:
-                self._set_mode(FlightMode.HOLD)
+                self._set_mode(Px4Mode.HOLD)
                 self._apply(PositionNed(Ned(pos.north, pos.east, -self._takeoff_alt_m), yaw))
-        elif self.mode == FlightMode.RTL:
+        elif self.mode == Px4Mode.RTL:
             if self._rtl_phase == RtlPhase.CLIMB:
                 if height_m >= self._rtl_alt_m - RTL_ALT_REACHED_TOL_M:
                     self._rtl_phase = RtlPhase.RETURN
@@ -368,10 +368,10 @@ class Commander:
     def _landed_state(self, state: VehicleState) -> LandedState:
         if not self.armed or state.on_ground:
             return LandedState.ON_GROUND
-        if self.mode == FlightMode.TAKEOFF:
+        if self.mode == Px4Mode.TAKEOFF:
             return LandedState.TAKEOFF
-        if self.mode == FlightMode.LAND or (
-            self.mode == FlightMode.RTL and self._rtl_phase == RtlPhase.LAND
+        if self.mode == Px4Mode.LAND or (
+            self.mode == Px4Mode.RTL and self._rtl_phase == RtlPhase.LAND
         ):
             return LandedState.LANDING
         return LandedState.IN_AIR

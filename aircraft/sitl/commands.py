@@ -19,7 +19,7 @@ from aircraft.sitl.camera_component import CameraComponent
 from aircraft.sitl.commander import MavResult, Severity
 from aircraft.sitl.geo import GeoPoint, LocalFrame
 from aircraft.sitl.links import Address, UdpLink
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.outbox import AUTOPILOT_COMPONENT_ID, Outbox
 from aircraft.sitl.physics_host import PhysicsHost
 from aircraft.sitl.streams import (
@@ -170,7 +170,7 @@ class CommandHandler:
             if not all(_finite(v) for v in p[:3]) or not int(p[0]) & 1:
                 return MavResult.DENIED  # PX4 modes need MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
             main_mode, sub_mode = int(p[1]), int(p[2])
-            mode = FlightMode.from_main_sub(main_mode, sub_mode)
+            mode = Px4Mode.from_main_sub(main_mode, sub_mode)
             if mode is None:
                 self.outbox.statustext(Severity.CRITICAL, f"Unknown mode {main_mode}/{sub_mode}")
                 return MavResult.DENIED

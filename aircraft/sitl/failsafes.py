@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 from aircraft.errors import AircraftError
 from aircraft.sitl.commander_types import Severity
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.state import VehicleState
 
 if TYPE_CHECKING:
@@ -86,13 +86,13 @@ def check_failsafes(cmd: "Commander", state: VehicleState, wall_s: float) -> Non
     flying = not state.on_ground
     latches = cmd._latches
     # Offboard setpoint loss -> HOLD, then LAND if nobody takes over.
-    if cmd.mode == FlightMode.OFFBOARD:
+    if cmd.mode == Px4Mode.OFFBOARD:
         lost_after_s = cmd.params.get_float("COM_OF_LOSS_T")
         if wall_s - cmd._offboard_sp_wall_s > lost_after_s:
             cmd._enter_hold("Failsafe: offboard setpoints lost")
             latches.offboard_lost_wall_s = wall_s
     elif (
-        cmd.mode == FlightMode.HOLD
+        cmd.mode == Px4Mode.HOLD
         and latches.offboard_lost_wall_s is not None
         and wall_s - latches.offboard_lost_wall_s > cmd.params.get_float("SIM_OBL_LAND_T")
     ):
@@ -118,13 +118,13 @@ def check_failsafes(cmd: "Commander", state: VehicleState, wall_s: float) -> Non
         return
     if remaining <= cmd.params.get_float("BAT_CRIT_THR") and not latches.battery_critical:
         latches.battery_critical = latches.battery_low = True
-        if flying and cmd.mode != FlightMode.LAND:
+        if flying and cmd.mode != Px4Mode.LAND:
             cmd._enter_land(f"Failsafe: battery critical ({remaining:.0%})")
         else:
             cmd._say(Severity.CRITICAL, f"Battery critical: {remaining:.0%}")
     elif remaining <= cmd.params.get_float("BAT_LOW_THR") and not latches.battery_low:
         latches.battery_low = True
-        if flying and cmd.mode not in (FlightMode.RTL, FlightMode.LAND):
+        if flying and cmd.mode not in (Px4Mode.RTL, Px4Mode.LAND):
             cmd._enter_rtl(f"Failsafe: battery low ({remaining:.0%})")
         else:
             cmd._say(Severity.WARNING, f"Low battery: {remaining:.0%}")
@@ -132,7 +132,7 @@ def check_failsafes(cmd: "Commander", state: VehicleState, wall_s: float) -> Non
 
 def _act_on_link_loss(cmd: "Commander", flying: bool) -> None:
     action = cmd.params.get("NAV_DLL_ACT")
-    if not flying or action == 0 or cmd.mode in (FlightMode.LAND, FlightMode.RTL):
+    if not flying or action == 0 or cmd.mode in (Px4Mode.LAND, Px4Mode.RTL):
         cmd._say(Severity.WARNING, "Data link lost")
         return
     if action == 1:

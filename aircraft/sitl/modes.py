@@ -2,7 +2,7 @@
 
 PX4 packs ``px4_custom_mode`` as a little-endian union {reserved: u16, main_mode: u8,
 sub_mode: u8}, so custom_mode = (main << 16) | (sub << 24)  (src/modules/commander/
-px4_custom_mode.h). Only the modes this SITL flies are members of :class:`FlightMode`;
+px4_custom_mode.h). Only the modes this SITL flies are members of :class:`Px4Mode`;
 others decode to None.
 """
 
@@ -28,7 +28,7 @@ class AutoSubMode(IntEnum):
     LAND = 6
 
 
-class FlightMode(Enum):
+class Px4Mode(Enum):
     """A PX4 mode as (main mode, sub mode); sub 0 for the non-auto modes."""
 
     MANUAL = (MainMode.MANUAL, 0)
@@ -55,7 +55,7 @@ class FlightMode(Enum):
         return encode_custom_mode(self.main_mode, self.sub_mode)
 
     @classmethod
-    def from_main_sub(cls, main_mode: int, sub_mode: int) -> "FlightMode | None":
+    def from_main_sub(cls, main_mode: int, sub_mode: int) -> "Px4Mode | None":
         """The mode for DO_SET_MODE's (param2, param3); None when PX4 has no such mode here."""
         for mode in cls:
             if mode.main_mode != main_mode:
@@ -65,7 +65,7 @@ class FlightMode(Enum):
         return None
 
     @classmethod
-    def from_custom_mode(cls, custom_mode: int) -> "FlightMode | None":
+    def from_custom_mode(cls, custom_mode: int) -> "Px4Mode | None":
         main_mode, sub_mode = decode_custom_mode(custom_mode)
         return cls.from_main_sub(main_mode, sub_mode)
 

@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 
 from aircraft.sitl.commander_types import LandedState
-from aircraft.sitl.modes import FlightMode
+from aircraft.sitl.modes import Px4Mode
 from aircraft.state import VehicleState
 
 UINT16_MAX = 0xFFFF
@@ -20,7 +20,7 @@ class Snapshot:
     """What the physics thread last published; read by the MAVLink side."""
 
     state: VehicleState
-    mode: FlightMode
+    mode: Px4Mode
     armed: bool
     crashed: bool
     landed_state: LandedState
