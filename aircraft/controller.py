@@ -21,7 +21,20 @@ from dataclasses import dataclass, fields
 from enum import Enum
 
 from aircraft.errors import ConfigError
-from aircraft.frames import Frd
+from aircraft.frames import (
+    Frd,
+    Ned,
+    frd_to_ned_yaw,
+    ned_down_in_frd,
+    ned_to_frd_yaw,
+    wrap_angle_rad,
+)
+from aircraft.ground_contact import (
+    TOUCHDOWN_HOLD_S,
+    clear_of_ground,
+    gear_loaded,
+    settling_on_ground,
+)
 from aircraft.setpoints import (
     AttitudeThrust,
     BodyRatesThrust,
@@ -160,11 +173,6 @@ class InnerCommand:
     rate_sp_frd_radps: Frd | None = None
 
 
-def wrap_pi(angle_rad: float) -> float:
-    """The angle in [-pi, pi)."""
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def _tilt_envelope(roll_rad: float, pitch_rad: float) -> tuple[float, float]:
     """Roll and pitch (3-2-1) with the tilt brought within ATTITUDE_TILT_MAX_DEG, keeping
     the direction of the tilt. The thrust direction (unit, up is -down) in the frame
@@ -194,11 +202,11 @@ def _tilt_rate_limited(
     rate along a is limited; the rate about it (which swings the direction of the tilt)
     and the yaw rate (which leaves the tilt alone) pass unchanged.
     """
-    gx, gy = -math.sin(pitch_rad), math.sin(roll_rad) * math.cos(pitch_rad)
+    gx, gy, gz = ned_down_in_frd(roll_rad, pitch_rad)
     sin_tilt = math.hypot(gx, gy)
     if sin_tilt < 1e-6:  # level: no direction, and the envelope is far
         return p_radps, q_radps
-    tilt_rad = math.atan2(sin_tilt, math.cos(roll_rad) * math.cos(pitch_rad))
+    tilt_rad = math.atan2(sin_tilt, gz)
     ax, ay = gy / sin_tilt, -gx / sin_tilt
     tilt_rate = ax * p_radps + ay * q_radps
     allowed = gain_per_s * (math.radians(ATTITUDE_TILT_MAX_DEG) - tilt_rad)
@@ -300,16 +308,14 @@ class OuterLoop:
         z_up_max = cfg.z_vel_max_up_mps
         if isinstance(sp, VelocityNed):
             vn, ve, vd = sp.vel_ned_mps
-            yaw_rate = cfg.yaw_p_per_s * wrap_pi(sp.yaw_rad - m.yaw_rad)
+            yaw_rate = cfg.yaw_p_per_s * wrap_angle_rad(sp.yaw_rad - m.yaw_rad)
         elif isinstance(sp, VelocityBody):
-            f, r, vd = sp.vel_frd_mps
-            c, s = math.cos(m.yaw_rad), math.sin(m.yaw_rad)
-            vn, ve = c * f - s * r, s * f + c * r
+            vn, ve, vd = frd_to_ned_yaw(sp.vel_frd_mps, m.yaw_rad)
             # PX4 integrates a yaw-rate command into a yaw setpoint and holds that
             # angle (a rate of 0 keeps the heading); the setpoint stays within
             # 30 deg of the heading should the vehicle lag the commanded rate.
             rate_sp = min(max(sp.yaw_rate_radps, -yaw_rate_max), yaw_rate_max)
-            err = wrap_pi(hold_yaw + rate_sp * self._dt_s - m.yaw_rad)
+            err = wrap_angle_rad(hold_yaw + rate_sp * self._dt_s - m.yaw_rad)
             err = min(max(err, -_YAW_LEAD_MAX_RAD), _YAW_LEAD_MAX_RAD)
             hold_yaw = m.yaw_rad + err
             self._hold = (hold_n, hold_e, hold_d, hold_yaw)
@@ -323,7 +329,7 @@ class OuterLoop:
                 vd = cfg.pos_z_p_per_s * (hold_d - m.pos_d_m)
                 if isinstance(sp, Takeoff):
                     z_up_max = min(z_up_max, cfg.takeoff_speed_mps)
-            yaw_rate = cfg.yaw_p_per_s * wrap_pi(hold_yaw - m.yaw_rad)
+            yaw_rate = cfg.yaw_p_per_s * wrap_angle_rad(hold_yaw - m.yaw_rad)
         yaw_rate = min(max(yaw_rate, -yaw_rate_max), yaw_rate_max)
         vh = math.hypot(vn, ve)
         if vh > cfg.xy_vel_max_mps:
@@ -332,7 +338,7 @@ class OuterLoop:
         vd = min(max(vd, -z_up_max), cfg.z_vel_max_dn_mps)
 
         # velocity loop -> desired acceleration (NED)
-        on_ground = m.wow_count >= 3
+        on_ground = gear_loaded(m.wow_count)
         en, ee, ed = vn - m.vel_n_mps, ve - m.vel_e_mps, vd - m.vel_d_mps
         an = cfg.vel_xy_p_per_s * en + self._i_acc_n
         ae = cfg.vel_xy_p_per_s * ee + self._i_acc_e
@@ -368,14 +374,13 @@ class OuterLoop:
             self._i_acc_d = min(max(self._i_acc_d, -lim_z), lim_z)
 
         # attitude from the thrust direction, in the frame turned by the current yaw
-        c, s = math.cos(m.yaw_rad), math.sin(m.yaw_rad)
-        fx, fy = c * fn + s * fe, -s * fn + c * fe
+        fx, fy, _ = ned_to_frd_yaw(Ned(fn, fe, fd), m.yaw_rad)
         f_mag = math.sqrt(fx * fx + fy * fy + fd * fd)
         roll_sp = math.asin(fy / f_mag)
         pitch_sp = math.atan2(-fx, -fd)
         # collective: match the vertical thrust with the tilt the vehicle has now
-        cos_tilt = max(math.cos(m.roll_rad) * math.cos(m.pitch_rad), 0.5)
-        if m.wow_count == 0:  # ground reactions would corrupt the estimate
+        cos_tilt = max(ned_down_in_frd(m.roll_rad, m.pitch_rad).down, 0.5)
+        if clear_of_ground(m.wow_count):  # ground reactions would corrupt the estimate
             self._update_thrust_efficiency(m, cos_tilt, dt)
         thrust_g = (-fd / cos_tilt) / G_MPS2  # thrust / weight
         # Full-scale thrust falls with the square of the battery voltage (PX4's
@@ -399,7 +404,7 @@ class OuterLoop:
         roll, pitch, yaw = sp.euler_rad
         roll, pitch = _tilt_envelope(roll, pitch)
         yaw_rate_max = math.radians(cfg.yaw_rate_max_degps)
-        yaw_rate = sp.yaw_rate_radps + cfg.yaw_p_per_s * wrap_pi(yaw - m.yaw_rad)
+        yaw_rate = sp.yaw_rate_radps + cfg.yaw_p_per_s * wrap_angle_rad(yaw - m.yaw_rad)
         yaw_rate = min(max(yaw_rate, -yaw_rate_max), yaw_rate_max)
         return self._direct_command(sp.thrust_norm, roll, pitch, yaw_rate, m)
 
@@ -446,7 +451,7 @@ class OuterLoop:
         collective = min(max(thrust_norm / ratio_sq, self.cfg.idle_thrust_norm), 1.0)
         # the thrust-efficiency estimate resumes from fresh data after these modes
         self._last_unsaturated = False
-        run_integrators = m.wow_count < 3
+        run_integrators = not gear_loaded(m.wow_count)
         return InnerCommand(True, collective, roll, pitch, yaw_rate, run_integrators, rate_sp)
 
     def _update_thrust_efficiency(self, m: Measurement, cos_tilt: float, dt: float) -> None:
@@ -470,10 +475,10 @@ class OuterLoop:
         return (m.pos_n_m, m.pos_e_m, m.pos_d_m, m.yaw_rad)
 
     def _detect_touchdown(self, m: Measurement, dt: float) -> None:
-        # PX4-like land detector: gear on the ground and no vertical motion for 0.3 s
-        if m.wow_count >= 2 and abs(m.vel_d_mps) < 0.25:
+        # PX4-like land detector: gear on the ground and no vertical motion for a while
+        if settling_on_ground(m.wow_count, m.vel_d_mps):
             self._touchdown_s += dt
-            if self._touchdown_s >= 0.3:
+            if self._touchdown_s >= TOUCHDOWN_HOLD_S:
                 self._landed = True
                 self._reset_integrators()
         else:

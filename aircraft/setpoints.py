@@ -9,7 +9,14 @@ import math
 from dataclasses import dataclass, fields
 
 from aircraft.errors import SetpointError
-from aircraft.frames import Euler, Frd, Ned
+from aircraft.frames import (
+    Euler,
+    Frd,
+    Ned,
+    Quaternion,
+    euler_to_quaternion,
+    quaternion_to_euler,
+)
 
 _QUAT_NORM_MIN = 1e-3  # a quaternion shorter than this carries no usable rotation
 
@@ -81,7 +88,8 @@ class AttitudeThrust:
 
     quat_wxyz: the body-to-NED rotation, scalar first (w, x, y, z); any finite,
     non-zero quaternion is accepted and stored normalised with w >= 0 (q and -q are
-    the same rotation). Roll, pitch and yaw are its 3-2-1 Euler angles (`euler_rad`).
+    the same rotation). Roll, pitch and yaw are its 3-2-1 Euler angles (`euler_rad`;
+    conventions in aircraft.frames).
 
     thrust_norm: collective thrust in [0, 1], PX4's convention: thrust per motor over
     one motor's full-scale thrust at full battery voltage, so the vehicle hovers at
@@ -94,7 +102,7 @@ class AttitudeThrust:
     attitude mode, body roll and pitch rates are not part of the setpoint.
     """
 
-    quat_wxyz: tuple[float, float, float, float]
+    quat_wxyz: Quaternion
     thrust_norm: float
     yaw_rate_radps: float = 0.0
 
@@ -107,7 +115,7 @@ class AttitudeThrust:
         if norm < _QUAT_NORM_MIN:
             raise SetpointError(f"AttitudeThrust.quat_wxyz has no rotation (norm {norm:.3g})")
         sign = -1.0 if q[0] < 0.0 else 1.0
-        unit = tuple(float(sign * c / norm) for c in q)
+        unit = Quaternion(*(float(sign * c / norm) for c in q))
         object.__setattr__(self, "quat_wxyz", unit)
         check_attitude_thrust(self)
 
@@ -124,26 +132,12 @@ class AttitudeThrust:
             raise SetpointError(
                 f"AttitudeThrust.from_euler needs 3 finite angles, got {euler_rad!r}"
             )
-        roll, pitch, yaw = vals
-        cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-        cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-        cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-        q = (
-            cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-        )
-        return cls(q, thrust_norm, yaw_rate_radps)
+        return cls(euler_to_quaternion(Euler(*vals)), thrust_norm, yaw_rate_radps)
 
     @property
     def euler_rad(self) -> Euler:
         """3-2-1 Euler angles of quat_wxyz (rad); pitch in [-pi/2, pi/2]."""
-        w, x, y, z = self.quat_wxyz
-        roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-        pitch = math.asin(min(max(2.0 * (w * y - z * x), -1.0), 1.0))
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-        return Euler(roll, pitch, yaw)
+        return quaternion_to_euler(self.quat_wxyz)
 
 
 def check_attitude_thrust(sp: AttitudeThrust) -> None:
@@ -194,3 +188,19 @@ Setpoint = (
     | AttitudeThrust
     | BodyRatesThrust
 )
+
+
+def check_setpoint(sp: object) -> Setpoint:
+    """``sp`` itself if it is a valid setpoint, else SetpointError.
+
+    The setpoints check themselves when built; this runs those checks again, for one
+    built around its __init__ (frozen dataclasses can be). An AttitudeThrust is only
+    checked (`check_attitude_thrust`), not normalised again.
+    """
+    if not isinstance(sp, Setpoint):
+        raise SetpointError(f"not a setpoint: {sp!r}")
+    if isinstance(sp, AttitudeThrust):
+        check_attitude_thrust(sp)
+    elif not isinstance(sp, Idle | Land):
+        sp.__post_init__()
+    return sp

@@ -23,21 +23,19 @@ from dataclasses import dataclass, field, replace
 from aircraft import properties as P
 from aircraft.battery import Battery, BatteryConfig
 from aircraft.controller import G_MPS2, ControllerConfig, InnerCommand, Measurement, OuterLoop
-from aircraft.errors import ConfigError, SetpointError, SimulatorStateError
-from aircraft.frames import Euler, Frd, Ned
-from aircraft.model import load_fdm
-from aircraft.setpoints import (
-    AttitudeThrust,
-    BodyRatesThrust,
-    Idle,
-    Land,
-    PositionNed,
-    Setpoint,
-    Takeoff,
-    VelocityBody,
-    VelocityNed,
-    check_attitude_thrust,
+from aircraft.errors import ConfigError, SimulatorStateError
+from aircraft.frames import (
+    Euler,
+    Frd,
+    Ned,
+    euler_to_quaternion,
+    heading_rad,
+    ned_down_in_frd,
+    wrap_angle_rad,
 )
+from aircraft.ground_contact import resting_on_ground
+from aircraft.model import load_fdm
+from aircraft.setpoints import Setpoint, check_setpoint
 from aircraft.state import VehicleState
 
 EMPTY_MASS_KG = 2.355  # with the TB47D battery, as in m100.xml
@@ -122,59 +120,9 @@ def _write_wind(io: P.PropertyIO, wind: Wind) -> None:
         io.write(P.TURB_TYPE, 0.0)
 
 
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _quat_wxyz(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """Body-to-NED rotation of 3-2-1 Euler angles (rad) as a unit quaternion, scalar first."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    )
-
-
 def hover_thrust_norm(mass_kg: float) -> float:
     """MPC_THR_HOVER for this model at a take-off mass, at full battery voltage."""
     return mass_kg * G_MPS2 / (4.0 * THRUST_PER_NORM_N)
-
-
-def _check_setpoint(sp: object) -> Setpoint:
-    if not isinstance(
-        sp,
-        Idle
-        | Takeoff
-        | Land
-        | PositionNed
-        | VelocityNed
-        | VelocityBody
-        | AttitudeThrust
-        | BodyRatesThrust,
-    ):
-        raise SetpointError(f"not a setpoint: {sp!r}")
-    # The setpoints validate themselves when built; check again in case one was
-    # built around its __init__ (frozen dataclasses can be).
-    for name in getattr(type(sp), "__slots__", ()):
-        value = getattr(sp, name)
-        for item in value if isinstance(value, tuple) else (value,):
-            if isinstance(item, bool) or not isinstance(item, int | float):
-                raise SetpointError(f"{type(sp).__name__}.{name} is not a number: {item!r}")
-            if not math.isfinite(item):
-                raise SetpointError(f"{type(sp).__name__}.{name} is not finite: {item!r}")
-    if isinstance(sp, Takeoff) and sp.alt_m <= 0.0:
-        raise SetpointError("Takeoff.alt_m must be positive")
-    if isinstance(sp, AttitudeThrust):
-        check_attitude_thrust(sp)
-    if isinstance(sp, BodyRatesThrust) and (
-        len(sp.rate_frd_radps) != 3 or not 0.0 <= sp.thrust_norm <= 1.0
-    ):
-        raise SetpointError(f"BodyRatesThrust out of range: {sp!r}")
-    return sp
 
 
 class Simulator:
@@ -224,7 +172,7 @@ class Simulator:
         io.write(P.IC_LON_DEG, HOME_LON_DEG)
         io.write(P.IC_TERRAIN_M, HOME_ALT_MSL_M)
         io.write(P.IC_H_AGL_M, GEAR_HEIGHT_M)
-        io.write(P.IC_YAW_RAD, yaw_rad % (2.0 * math.pi))
+        io.write(P.IC_YAW_RAD, heading_rad(yaw_rad))
         io.write(P.IC_ROLL_RAD, 0.0)
         io.write(P.IC_PITCH_RAD, 0.0)
         for prop in (P.IC_U_MPS, P.IC_V_MPS, P.IC_W_MPS):
@@ -281,7 +229,7 @@ class Simulator:
     def set_setpoint(self, sp: Setpoint) -> None:
         """Hand a setpoint to the controller; it acts while armed (from arm() if set before)."""
         self._require_open()
-        sp = _check_setpoint(sp)
+        sp = check_setpoint(sp)
         if self._crashed:
             raise SimulatorStateError(f"crashed ({self._crash_reason})")
         self._loop.set_setpoint(sp)
@@ -436,13 +384,10 @@ class Simulator:
         )
 
     def _specific_force_down_mps2(self, roll_rad: float, pitch_rad: float) -> float:
-        # third row of the body-to-NED rotation (3-2-1) applied to the body force
+        # the body force's NED down component: its dot product with the down axis
+        down = ned_down_in_frd(roll_rad, pitch_rad)
         fx, fy, fz = self._get_fx(), self._get_fy(), self._get_fz()
-        cp = math.cos(pitch_rad)
-        down_n = (
-            -math.sin(pitch_rad) * fx + math.sin(roll_rad) * cp * fy + math.cos(roll_rad) * cp * fz
-        )
-        return down_n / self._mass_kg
+        return (down.forward * fx + down.right * fy + down.down * fz) / self._mass_kg
 
     def _control_tick(self) -> bool:
         """One outer-loop period; False if the physics has diverged (then frozen, crashed)."""
@@ -475,8 +420,8 @@ class Simulator:
             time_s=self.time_s,
             pos_ned_m=Ned(m.pos_n_m, m.pos_e_m, m.pos_d_m),
             vel_ned_mps=Ned(0.0, 0.0, 0.0),
-            euler_rad=Euler(m.roll_rad, m.pitch_rad, _wrap(m.yaw_rad)),
-            quat_wxyz=_quat_wxyz(m.roll_rad, m.pitch_rad, m.yaw_rad),
+            euler_rad=Euler(m.roll_rad, m.pitch_rad, wrap_angle_rad(m.yaw_rad)),
+            quat_wxyz=euler_to_quaternion(Euler(m.roll_rad, m.pitch_rad, m.yaw_rad)),
             rate_frd_radps=calm,
             accel_frd_mps2=calm,
             motor_rpm=(0.0, 0.0, 0.0, 0.0),
@@ -516,7 +461,7 @@ class Simulator:
         if self._frozen is not None:
             return replace(self._frozen, time_s=self.time_s)
         m = self._measure(self._battery_ratio())
-        roll, pitch, yaw = m.roll_rad, m.pitch_rad, _wrap(m.yaw_rad)
+        att = Euler(m.roll_rad, m.pitch_rad, wrap_angle_rad(m.yaw_rad))
         per_kg = 1.0 / self._mass_kg
         vel = Ned(m.vel_n_mps, m.vel_e_mps, m.vel_d_mps)
         speed_mps = math.sqrt(vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2])
@@ -525,8 +470,8 @@ class Simulator:
             time_s=self.time_s,
             pos_ned_m=Ned(m.pos_n_m, m.pos_e_m, m.pos_d_m),
             vel_ned_mps=vel,
-            euler_rad=Euler(roll, pitch, yaw),
-            quat_wxyz=_quat_wxyz(roll, pitch, yaw),
+            euler_rad=att,
+            quat_wxyz=euler_to_quaternion(att),
             rate_frd_radps=Frd(self._get_p(), self._get_q(), self._get_r()),
             accel_frd_mps2=Frd(
                 self._get_fx() * per_kg, self._get_fy() * per_kg, self._get_fz() * per_kg
@@ -535,7 +480,7 @@ class Simulator:
             motor_current_a=(amps[0](), amps[1](), amps[2](), amps[3]()),
             battery=self._battery.state(),
             armed=self._armed,
-            on_ground=m.wow_count >= 2 and speed_mps < 0.5,  # resting on the gear
+            on_ground=resting_on_ground(m.wow_count, speed_mps),
             crashed=self._crashed,
         )
 
