@@ -11,15 +11,16 @@ found has no boundary to be near; a found one whose box is at most
 """
 
 import itertools
+from collections.abc import Iterator
 
 from mission.errors import VisionError
 from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures
-from pfcbg.states import Task, classify_door, classify_obstacle, classify_window
+from pfcbg.states import Task, TaskState, classify_door, classify_obstacle, classify_window
 
 _STEPS = (-1.0, 0.0, 1.0)
 
 
-def _perturbed(m: ImageMeasures, margin_px: float):
+def _perturbed(m: ImageMeasures, margin_px: float) -> Iterator[ImageMeasures]:
     """The measures with each box edge moved by -margin, 0 or +margin (clamped to the image)."""
     b = m.bbox
     if b is None:
@@ -45,7 +46,7 @@ def near_state_boundary(
             raise VisionError("the obstacle task takes ObstacleMeasures")
         if not measures.found:
             return False
-        state = classify_obstacle(measures)
+        state: TaskState = classify_obstacle(measures)
         return any(
             classify_obstacle(
                 ObstacleMeasures(

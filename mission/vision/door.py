@@ -1,6 +1,7 @@
 """The door task's recognition: coloured door frame -> visible box -> one of 7 states (spec)."""
 
 import numpy as np
+from numpy.typing import NDArray
 
 from mission.vision.config import DoorConfig
 from mission.vision.framed import recognise_framed
@@ -10,7 +11,9 @@ from pfcbg.states import Task
 DEFAULT_DOOR_CONFIG = DoorConfig()
 
 
-def recognise_door(image_bgr: np.ndarray, config: DoorConfig = DEFAULT_DOOR_CONFIG) -> VisionResult:
+def recognise_door(
+    image_bgr: NDArray[np.uint8], config: DoorConfig = DEFAULT_DOOR_CONFIG
+) -> VisionResult:
     """The door state seen in one BGR frame; s13 when no door frame is in view.
 
     The paper takes the largest contour of the door's colour; here the largest

@@ -9,6 +9,7 @@ tilts it (a / b = -tan(roll)). No altitude or attitude is needed.
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 
 @dataclass(frozen=True, slots=True)
@@ -20,14 +21,14 @@ class FloorPlane:
     c: float
     inlier_fraction: float
 
-    def disparity(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def disparity(self, x: NDArray[np.floating], y: NDArray[np.floating]) -> NDArray[np.floating]:
         return self.a * x + self.b * y + self.c
 
 
 def fit_floor(
-    x: np.ndarray,
-    y: np.ndarray,
-    d: np.ndarray,
+    x: NDArray[np.floating],
+    y: NDArray[np.floating],
+    d: NDArray[np.floating],
     band: float,
     iterations: int,
     inliers_min: float,

@@ -18,8 +18,10 @@ from functools import lru_cache
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from mission.vision.config import FrameTargetConfig, HsvRange
+from mission.vision.image import as_uint8
 from mission.vision.result import EdgeSegment
 from pfcbg.measures import BoundingBox
 
@@ -35,34 +37,38 @@ class FrameTarget:
 
 
 @lru_cache(maxsize=8)
-def _kernel(size_px: int) -> np.ndarray:
-    return cv2.getStructuringElement(cv2.MORPH_RECT, (size_px, size_px))
+def _kernel(size_px: int) -> NDArray[np.uint8]:
+    return as_uint8(cv2.getStructuringElement(cv2.MORPH_RECT, (size_px, size_px)))
 
 
-def _in_colour(image_bgr: np.ndarray, colour: HsvRange) -> np.ndarray:
+def _in_colour(image_bgr: NDArray[np.uint8], colour: HsvRange) -> NDArray[np.uint8]:
     """The binarised (0/255) HSV threshold of ``image_bgr``, before any morphology."""
     hsv = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2HSV)
     lo_sv = (colour.sat_min, colour.val_min)
     hi_sv = (colour.sat_max, colour.val_max)
     if colour.hue_min <= colour.hue_max:
-        return cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv))
+        return as_uint8(cv2.inRange(hsv, (colour.hue_min, *lo_sv), (colour.hue_max, *hi_sv)))
     # the hue range wraps through 0
-    return cv2.bitwise_or(
-        cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
-        cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
+    return as_uint8(
+        cv2.bitwise_or(
+            cv2.inRange(hsv, (colour.hue_min, *lo_sv), (179, *hi_sv)),
+            cv2.inRange(hsv, (0, *lo_sv), (colour.hue_max, *hi_sv)),
+        )
     )
 
 
-def colour_mask(image_bgr: np.ndarray, colour: HsvRange, morph_kernel_px: int) -> np.ndarray:
+def colour_mask(
+    image_bgr: NDArray[np.uint8], colour: HsvRange, morph_kernel_px: int
+) -> NDArray[np.uint8]:
     """The binarised (0/255) colour mask after one erosion and one dilation."""
     k = _kernel(morph_kernel_px)
-    return cv2.dilate(cv2.erode(_in_colour(image_bgr, colour), k), k)
+    return as_uint8(cv2.dilate(cv2.erode(_in_colour(image_bgr, colour), k), k))
 
 
 _SPARSE_AREA_MAX = 0.6  # above this share of the image, the whole image is thresholded at once
 
 
-def sparse_colour_mask(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> np.ndarray:
+def sparse_colour_mask(image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig) -> NDArray[np.uint8]:
     """``colour_mask(image_bgr, ...)``, pixel for pixel, thresholding only where colour can be.
 
     See _sparse_colour_mask.
@@ -71,8 +77,8 @@ def sparse_colour_mask(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> np.ndar
 
 
 def _sparse_colour_mask(
-    image_bgr: np.ndarray, cfg: FrameTargetConfig
-) -> tuple[np.ndarray, list[tuple[int, int, int, int]] | None]:
+    image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig
+) -> tuple[NDArray[np.uint8], list[tuple[int, int, int, int]] | None]:
     """The colour mask, and the boxes (x0, y0, x1, y1) outside which it is zero (None: anywhere).
 
     Every pixel that survives the opening by an r x r square (r = 2 h + 1 >= 3)
@@ -92,7 +98,7 @@ def _sparse_colour_mask(
     if size < 3 or size % 2 == 0 or h_px % 2 or w_px % 2 or cfg.block_px < reach:
         return colour_mask(image_bgr, cfg.colour, size), None
     # nearest neighbour at exactly half size: pixel (2 i, 2 j), as image_bgr[::2, ::2]
-    half = cv2.resize(image_bgr, (w_px // 2, h_px // 2), interpolation=cv2.INTER_NEAREST)
+    half = as_uint8(cv2.resize(image_bgr, (w_px // 2, h_px // 2), interpolation=cv2.INTER_NEAREST))
     gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
     blocks = cv2.resize(_in_colour(half, cfg.colour), (gw, gh), interpolation=cv2.INTER_AREA)
     n, _, stats, _ = cv2.connectedComponentsWithStats((blocks > 0).astype(np.uint8), connectivity=8)
@@ -104,14 +110,16 @@ def _sparse_colour_mask(
     for x0, y0, x1, y1 in boxes:
         px0, py0 = max(0, x0 - reach), max(0, y0 - reach)
         px1, py1 = min(w_px, x1 + reach), min(h_px, y1 + reach)
-        opened = cv2.dilate(cv2.erode(_in_colour(image_bgr[py0:py1, px0:px1], cfg.colour), k), k)
+        opened = as_uint8(
+            cv2.dilate(cv2.erode(_in_colour(image_bgr[py0:py1, px0:px1], cfg.colour), k), k)
+        )
         # boxes may overlap: each is exact inside, so uniting them keeps it exact
         mask[y0:y1, x0:x1] |= opened[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
     return mask, boxes
 
 
 def _grown_box(
-    stat: np.ndarray, image_wh: tuple[int, int], grid_wh: tuple[int, int]
+    stat: NDArray[np.int32], image_wh: tuple[int, int], grid_wh: tuple[int, int]
 ) -> tuple[int, int, int, int]:
     """Full-resolution (x0, y0, x1, y1) of a block component's box grown by one block."""
     (w_px, h_px), (gw, gh) = image_wh, grid_wh
@@ -125,8 +133,10 @@ def _grown_box(
 
 
 def _block_fill(
-    mask: np.ndarray, grid_wh: tuple[int, int], boxes: list[tuple[int, int, int, int]] | None
-) -> np.ndarray:
+    mask: NDArray[np.uint8],
+    grid_wh: tuple[int, int],
+    boxes: list[tuple[int, int, int, int]] | None,
+) -> NDArray[np.uint8]:
     """Each block's mean of ``mask`` (0..255), a ``grid_wh`` image.
 
     With whole blocks (the image a whole number of blocks wide and tall, so the
@@ -136,7 +146,7 @@ def _block_fill(
     h_px, w_px = mask.shape
     gw, gh = grid_wh
     if boxes is None or w_px % gw or h_px % gh or w_px // gw != h_px // gh:
-        return cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA)
+        return as_uint8(cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA))
     b = w_px // gw
     fill = np.zeros((gh, gw), np.uint8)
     for x0, y0, x1, y1 in boxes:
@@ -147,7 +157,7 @@ def _block_fill(
 
 
 def _coarse_regions(
-    mask: np.ndarray,
+    mask: NDArray[np.uint8],
     cfg: FrameTargetConfig,
     boxes: list[tuple[int, int, int, int]] | None = None,
 ) -> list[tuple[int, int, int, int]]:
@@ -169,7 +179,10 @@ def _coarse_regions(
 
 
 def _hough_edges(
-    outline_xy: np.ndarray, roi: tuple[int, int, int, int], image_wh: tuple[int, int], cfg
+    outline_xy: NDArray[np.int_],
+    roi: tuple[int, int, int, int],
+    image_wh: tuple[int, int],
+    cfg: FrameTargetConfig,
 ) -> tuple[EdgeSegment, ...]:
     """Straight edges of an outline: probabilistic Hough, coarse, then refined at full resolution.
 
@@ -233,7 +246,7 @@ def _hough_edges(
         if reach[i] < need:
             continue
         near = near_all[i] & free
-        n_near = np.count_nonzero(near)
+        n_near = int(np.count_nonzero(near))
         if n_near < need:
             continue
         free_n -= n_near
@@ -279,7 +292,7 @@ def scaled_config(cfg: FrameTargetConfig, image_w_px: int) -> FrameTargetConfig:
     )
 
 
-def find_frame_target(image_bgr: np.ndarray, cfg: FrameTargetConfig) -> FrameTarget | None:
+def find_frame_target(image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig) -> FrameTarget | None:
     """The target frame in ``image_bgr`` (already checked), or None when there is none."""
     h_px, w_px = image_bgr.shape[:2]
     cfg = scaled_config(cfg, w_px)

@@ -2,7 +2,9 @@
 its visible box -> the task's state (spec tasks.md), classified by pfcbg.states."""
 
 import numpy as np
+from numpy.typing import NDArray
 
+from mission.errors import VisionError
 from mission.vision.config import FrameTargetConfig
 from mission.vision.frame_target import find_frame_target
 from mission.vision.image import check_bgr
@@ -11,20 +13,21 @@ from pfcbg.measures import ImageMeasures
 from pfcbg.states import (
     DOOR_CATEGORY,
     WINDOW_CATEGORY,
+    Category,
+    DoorState,
     Task,
+    WindowState,
     classify_door,
     classify_window,
 )
 
-# task -> (classifier of the measures, category of each state)
-_CLASSIFIERS = {
-    Task.WINDOW: (classify_window, WINDOW_CATEGORY),
-    Task.DOOR: (classify_door, DOOR_CATEGORY),
-}
-
 
 def recognise_framed(
-    image_bgr: np.ndarray, task: Task, target: FrameTargetConfig, cut_margin_px: float, tau: float
+    image_bgr: NDArray[np.uint8],
+    task: Task,
+    target: FrameTargetConfig,
+    cut_margin_px: float,
+    tau: float,
 ) -> VisionResult:
     image_bgr = check_bgr(image_bgr)
     h_px, w_px = image_bgr.shape[:2]
@@ -32,12 +35,20 @@ def recognise_framed(
     measures = ImageMeasures(
         w_px, h_px, None if found is None else found.bbox, cut_margin_px=cut_margin_px
     )
-    classify, categories = _CLASSIFIERS[task]
-    state = classify(measures, tau=tau)
+    state: WindowState | DoorState
+    category: Category
+    if task is Task.WINDOW:
+        state = classify_window(measures, tau=tau)
+        category = WINDOW_CATEGORY[state]
+    elif task is Task.DOOR:
+        state = classify_door(measures, tau=tau)
+        category = DOOR_CATEGORY[state]
+    else:
+        raise VisionError(f"a framed target is the window's or the door's, not {task}")
     return VisionResult(
         task=task,
         state=state,
-        category=categories[state],
+        category=category,
         measures=measures,
         found=measures.found,
         edges=() if found is None else found.edges,

@@ -18,11 +18,12 @@ from functools import lru_cache
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from mission.errors import VisionError
 from mission.vision.config import ObstacleConfig, StereoCalibration
 from mission.vision.floor import FloorPlane, fit_floor
-from mission.vision.image import check_bgr
+from mission.vision.image import as_uint8, check_bgr
 from mission.vision.result import VisionResult
 from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures, corridor_band_px
 from pfcbg.states import Task, classify_obstacle
@@ -37,7 +38,7 @@ _FOOT_BAND_PX = 4  # the foot's step compares 4-row means: floor grid lines are 
 def _matcher(config: ObstacleConfig) -> cv2.StereoSGBM:
     channels = 1
     area = config.block_px * config.block_px * channels
-    return cv2.StereoSGBM_create(
+    return cv2.StereoSGBM.create(
         minDisparity=0,
         numDisparities=config.num_disparities,
         blockSize=config.block_px,
@@ -52,8 +53,8 @@ def _matcher(config: ObstacleConfig) -> cv2.StereoSGBM:
 
 
 def disparity_px(
-    left_grey: np.ndarray, right_grey: np.ndarray, config: ObstacleConfig
-) -> np.ndarray:
+    left_grey: NDArray[np.uint8], right_grey: NDArray[np.uint8], config: ObstacleConfig
+) -> NDArray[np.float32]:
     """Disparity in full-resolution pixels on the downscaled grid (float32).
 
     NaN where the matcher found none or the left image has no texture to match.
@@ -61,8 +62,8 @@ def disparity_px(
     s = config.downscale
     if s > 1:
         size = (left_grey.shape[1] // s, left_grey.shape[0] // s)
-        left_grey = cv2.resize(left_grey, size, interpolation=cv2.INTER_AREA)
-        right_grey = cv2.resize(right_grey, size, interpolation=cv2.INTER_AREA)
+        left_grey = as_uint8(cv2.resize(left_grey, size, interpolation=cv2.INTER_AREA))
+        right_grey = as_uint8(cv2.resize(right_grey, size, interpolation=cv2.INTER_AREA))
     raw = _matcher(config).compute(left_grey, right_grey)  # fixed point, 4 fractional bits
     disp = raw.astype(np.float32) * np.float32(s / 16.0)
     grad = cv2.convertScaleAbs(cv2.Sobel(left_grey, cv2.CV_16S, 1, 0, ksize=3))
@@ -72,7 +73,9 @@ def disparity_px(
     return disp
 
 
-def _floor(disp: np.ndarray, baseline_m: float, config: ObstacleConfig) -> FloorPlane | None:
+def _floor(
+    disp: NDArray[np.float32], baseline_m: float, config: ObstacleConfig
+) -> FloorPlane | None:
     """The floor plane over the lower rows, in full-resolution pixel coordinates."""
     s = config.downscale
     hs = disp.shape[0]
@@ -100,9 +103,9 @@ def _floor(disp: np.ndarray, baseline_m: float, config: ObstacleConfig) -> Floor
 
 
 def _edge_line(
-    grey: np.ndarray,
-    rows_px: np.ndarray,
-    guess_px: np.ndarray,
+    grey: NDArray[np.uint8],
+    rows_px: NDArray[np.integer],
+    guess_px: NDArray[np.integer],
     lo_px: int,
     hi_px: int,
     band_px: int = 1,
@@ -164,8 +167,8 @@ def scaled_obstacle_config(config: ObstacleConfig, image_w_px: int) -> ObstacleC
 
 
 def recognise_obstacle(
-    left_bgr: np.ndarray,
-    right_bgr: np.ndarray,
+    left_bgr: NDArray[np.uint8],
+    right_bgr: NDArray[np.uint8],
     calibration: StereoCalibration,
     config: ObstacleConfig = DEFAULT_OBSTACLE_CONFIG,
 ) -> VisionResult:
@@ -179,8 +182,8 @@ def recognise_obstacle(
     s = config.downscale
     if w_px // s < config.num_disparities + config.block_px or h_px // s < config.block_px:
         raise VisionError(f"image {w_px}x{h_px} px is too small for the stereo search")
-    left_grey = cv2.cvtColor(left_bgr, cv2.COLOR_BGR2GRAY)
-    right_grey = cv2.cvtColor(right_bgr, cv2.COLOR_BGR2GRAY)
+    left_grey = as_uint8(cv2.cvtColor(left_bgr, cv2.COLOR_BGR2GRAY))
+    right_grey = as_uint8(cv2.cvtColor(right_bgr, cv2.COLOR_BGR2GRAY))
     disp = disparity_px(left_grey, right_grey, config)
     fx_baseline_px_m = calibration.fx_px * calibration.baseline_m
     with np.errstate(invalid="ignore"):
@@ -210,7 +213,7 @@ def recognise_obstacle(
     )
 
 
-def _box(blob: np.ndarray) -> tuple[int, int, int, int]:
+def _box(blob: NDArray[np.bool_]) -> tuple[int, int, int, int]:
     """(x, y, w, h) of a mask's lit pixels (the downscaled grid), as cv2.CC_STAT_* give them."""
     cols = np.flatnonzero(blob.any(axis=0))
     rows = np.flatnonzero(blob.any(axis=1))
@@ -218,8 +221,8 @@ def _box(blob: np.ndarray) -> tuple[int, int, int, int]:
 
 
 def _refine_sides(
-    grey: np.ndarray,
-    blob: np.ndarray,
+    grey: NDArray[np.uint8],
+    blob: NDArray[np.bool_],
     box: tuple[float, float, float, float],
     blob_disp_px: float,
     config: ObstacleConfig,
@@ -256,7 +259,9 @@ def _refine_sides(
     return x0, x1
 
 
-def _refine_foot(grey: np.ndarray, box: tuple[float, float, float, float], reach_px: int) -> float:
+def _refine_foot(
+    grey: NDArray[np.uint8], box: tuple[float, float, float, float], reach_px: int
+) -> float:
     """The blob's bottom, snapped to the strongest horizontal grey edge within ``reach_px``.
 
     The same edge search as the sides, on the transposed image, over the middle
@@ -288,10 +293,10 @@ def _no_obstacle(w_px: int, h_px: int) -> ObstacleMeasures:
 
 
 def _blob_measures(
-    disp: np.ndarray,
-    blob: np.ndarray,
+    disp: NDArray[np.float32],
+    blob: NDArray[np.bool_],
     stat: tuple[int, int, int, int],
-    left_grey: np.ndarray,
+    left_grey: NDArray[np.uint8],
     plane: FloorPlane | None,
     calibration: StereoCalibration,
     config: ObstacleConfig,

@@ -1,6 +1,7 @@
 """The window task's recognition: green frame -> visible box -> state s0..s13 (spec tasks.md)."""
 
 import numpy as np
+from numpy.typing import NDArray
 
 from mission.vision.config import WindowConfig
 from mission.vision.framed import recognise_framed
@@ -11,7 +12,7 @@ DEFAULT_WINDOW_CONFIG = WindowConfig()
 
 
 def recognise_window(
-    image_bgr: np.ndarray, config: WindowConfig = DEFAULT_WINDOW_CONFIG
+    image_bgr: NDArray[np.uint8], config: WindowConfig = DEFAULT_WINDOW_CONFIG
 ) -> VisionResult:
     """The window state seen in one BGR frame; s13 when no green frame is in view."""
     return recognise_framed(image_bgr, Task.WINDOW, config.target, config.cut_margin_px, config.tau)
