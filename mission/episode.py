@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from mission.errors import MissionConfigError
-from mission.platform import Frames, Platform
+from mission.platform import Frames, Platform, check_altitude
 from mission.vision import (
     DEFAULT_DOOR_CONFIG,
     DEFAULT_OBSTACLE_CONFIG,
@@ -95,15 +95,7 @@ class EpisodeConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.task, Task):
             raise MissionConfigError(f"EpisodeConfig.task must be a pfcbg Task, got {self.task!r}")
-        alt = self.decision_alt_m
-        if (
-            isinstance(alt, bool)
-            or not isinstance(alt, int | float)
-            or not (math.isfinite(alt) and 0.3 <= alt <= 50.0)
-        ):
-            raise MissionConfigError(
-                f"EpisodeConfig.decision_alt_m must be in [0.3, 50], got {alt!r}"
-            )
+        check_altitude(self.decision_alt_m, "EpisodeConfig.decision_alt_m")
         fwd = self.forward_m
         if fwd is not None and (
             isinstance(fwd, bool)

@@ -1,4 +1,18 @@
-"""The mission package's error hierarchy."""
+"""The mission package's error hierarchy: each class says what went wrong.
+
+MissionError
++-- VisionError            the vision pipeline cannot use an image or a configuration
++-- MissionConfigError     a configuration or an argument is invalid
++-- PlatformError          the vehicle or its camera did not do what the mission asked
+    +-- NotConnectedError         no link to the vehicle, or no telemetry from it yet
+    +-- CommandRefusedError       the vehicle refused or failed a command
+    +-- VehicleCrashedError       asked to fly a vehicle that has crashed
+    +-- ManoeuvreIncompleteError  a take-off, forward move or landing ran out of time
+    +-- CameraError               the camera's stream failed or cannot be used
+    |   +-- StereoUnavailableError   no usable stereo pair from this camera
+    |   +-- CameraTimeout            no frame in time (also a PlatformTimeout)
+    +-- PlatformTimeout           the vehicle or its camera did not answer in time
+"""
 
 
 class MissionError(Exception):
@@ -14,8 +28,37 @@ class MissionConfigError(MissionError, ValueError):
 
 
 class PlatformError(MissionError):
-    """The vehicle or its camera did not do what the mission asked (refused, disconnected)."""
+    """The vehicle or its camera did not do what the mission asked."""
+
+
+class NotConnectedError(PlatformError):
+    """There is no link to the vehicle, or it has sent no telemetry yet."""
+
+
+class CommandRefusedError(PlatformError):
+    """The vehicle refused or failed a command (MAVSDK's ActionError, OffboardError, ...)."""
+
+
+class VehicleCrashedError(PlatformError):
+    """The vehicle has crashed: it flies no more until it is reset."""
+
+
+class ManoeuvreIncompleteError(PlatformError):
+    """A take-off, forward move or landing did not end within its vehicle-time budget."""
+
+
+class CameraError(PlatformError):
+    """The camera's stream failed (HTTP error, not a JPEG, no stamp, cannot be opened) or
+    is not the camera the mission assumes (another field of view)."""
+
+
+class StereoUnavailableError(CameraError):
+    """The camera gives no usable stereo pair (mono, no baseline, no size, unpaired frames)."""
 
 
 class PlatformTimeout(PlatformError, TimeoutError):
-    """The vehicle or its camera did not answer within the time allowed."""
+    """The vehicle or its camera did not answer within the time allowed (wall clock)."""
+
+
+class CameraTimeout(PlatformTimeout, CameraError):
+    """No camera frame at or after the time asked for within the timeout."""

@@ -29,7 +29,7 @@ from typing import Protocol
 import cv2
 import numpy as np
 
-from mission.errors import MissionConfigError, PlatformError, PlatformTimeout
+from mission.errors import CameraError, CameraTimeout, MissionConfigError
 from sim_camera.protocol import (
     AT_OR_AFTER_QUERY,
     FRAME_PATH,
@@ -86,16 +86,16 @@ class SimStreamSource:
             body, headers = _get(f"{self._base}{FRAME_PATH}?{query}", timeout_s + 2.0)
         except urllib.error.HTTPError as exc:
             if exc.code == 504:
-                raise PlatformTimeout(f"camera: no frame at or after {time_s} s") from exc
-            raise PlatformError(f"camera {self._base}: HTTP {exc.code}") from exc
+                raise CameraTimeout(f"camera: no frame at or after {time_s} s") from exc
+            raise CameraError(f"camera {self._base}: HTTP {exc.code}") from exc
         except OSError as exc:
-            raise PlatformError(f"camera {self._base}: {exc}") from exc
+            raise CameraError(f"camera {self._base}: {exc}") from exc
         image = cv2.imdecode(np.frombuffer(body, np.uint8), cv2.IMREAD_COLOR)
         if image is None:
-            raise PlatformError(f"camera {self._base}: a frame that is not a JPEG")
+            raise CameraError(f"camera {self._base}: a frame that is not a JPEG")
         stamp = float(headers.get(SIM_TIME_HEADER.lower(), "nan"))  # _get lower-cases names
         if not math.isfinite(stamp):
-            raise PlatformError(f"camera {self._base}: frame without a time stamp")
+            raise CameraError(f"camera {self._base}: frame without a time stamp")
         return image, stamp
 
     async def frame_at_or_after(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:
@@ -145,7 +145,7 @@ class CaptureSource:
             ok, message = await opened
         if not ok:
             await self.close()
-            raise PlatformError(f"camera {self.url}: {message}")
+            raise CameraError(f"camera {self.url}: {message}")
         return self
 
     def _run(self, report: Callable[[bool, str], None]) -> None:
@@ -178,10 +178,10 @@ class CaptureSource:
                 if self._latest is not None and self._latest[1] >= wanted:
                     return self._latest
                 if self._error is not None:
-                    raise PlatformError(f"camera {self.url}: {self._error}")
+                    raise CameraError(f"camera {self.url}: {self._error}")
                 left = deadline - time.monotonic()
                 if left <= 0.0:
-                    raise PlatformTimeout(f"camera {self.url}: no frame at or after {time_s} s")
+                    raise CameraTimeout(f"camera {self.url}: no frame at or after {time_s} s")
                 self._lock.wait(min(left, 0.1))
 
     async def frame_at_or_after(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:

@@ -23,15 +23,22 @@ from aircraft.frames import Frd
 from aircraft.setpoints import Land, PositionNed, Takeoff, VelocityBody
 from aircraft.simulator import SimConfig, Simulator, Wind
 from aircraft.state import VehicleState
-from mission.errors import MissionConfigError, PlatformError
+from mission.errors import ManoeuvreIncompleteError, MissionConfigError, VehicleCrashedError
 from mission.platform import (
     DEFAULT_STEP,
     ActionReport,
     FlightStatus,
+    ForwardMove,
     Frames,
     StepConfig,
-    check_forward_distance,
-    forward_carrot,
+    check_altitude,
+)
+from mission.settle import (
+    MotionSample,
+    SettleDetector,
+    Verdict,
+    reached_altitude,
+    stopped_after_move,
 )
 from mission.vision import StereoCalibration
 from pfcbg.actions import Action
@@ -90,9 +97,10 @@ class InProcessConfig:
             raise MissionConfigError("hold_check_period_s above 0.1 s misses collisions")
 
 
-def _speed_mps(s: VehicleState) -> float:
-    v = s.vel_ned_mps
-    return math.sqrt(v.north * v.north + v.east * v.east + v.down * v.down)
+def _motion(s: VehicleState) -> MotionSample:
+    """The settle detector's sample: the body roll and pitch rates (p, q) in deg/s."""
+    r = s.rate_frd_radps
+    return MotionSample(s.time_s, s.vel_ned_mps, math.degrees(r.forward), math.degrees(r.right))
 
 
 class InProcessPlatform:
@@ -156,20 +164,15 @@ class InProcessPlatform:
 
     # ---- the Platform protocol ------------------------------------------------------
     async def take_off(self, alt_m: float) -> FlightStatus:
-        if (
-            isinstance(alt_m, bool)
-            or not isinstance(alt_m, int | float)
-            or not (math.isfinite(alt_m) and 0.3 <= alt_m <= self.scene.bounds.altitude_max_m)
-        ):
-            raise MissionConfigError(f"take_off: altitude must be in [0.3, bounds], got {alt_m!r}")
+        alt_m = check_altitude(alt_m, "take_off: the altitude")
         self._require_flyable()
         sim = self._sim
         sim.arm()
-        sim.set_setpoint(Takeoff(alt_m=float(alt_m)))
+        sim.set_setpoint(Takeoff(alt_m=alt_m))
         t_end = sim.time_s + self.config.takeoff_timeout_s
-        while abs(-self._state.pos_ned_m.down - alt_m) > 0.05:
+        while not reached_altitude(self._state.pos_ned_m, alt_m, self.config.step):
             if sim.time_s >= t_end:
-                raise PlatformError(
+                raise ManoeuvreIncompleteError(
                     f"take_off: not at {alt_m} m after {self.config.takeoff_timeout_s} s"
                 )
             self._advance(self._hold_period_s)
@@ -222,26 +225,23 @@ class InProcessPlatform:
         return Frames(f.image_bgr, s.time_s)
 
     async def fly_forward(self, distance_m: float) -> FlightStatus:
-        check_forward_distance(distance_m)
+        sim, step, s = self._sim, self.config.step, self._state
+        gain = sim.controller_config.pos_xy_p_per_s
+        move = ForwardMove.plan(s.pos_ned_m, s.euler_rad.yaw, distance_m, step, gain)
         self._require_flyable()
-        sim, step = self._sim, self.config.step
-        s = self._state
-        start, yaw = s.pos_ned_m, s.euler_rad.yaw
-        lead_m = step.forward_speed_mps / sim.controller_config.pos_xy_p_per_s
-        t_end = sim.time_s + distance_m / step.forward_speed_mps * 3.0 + 10.0
+        t_end = sim.time_s + move.budget_s
         while sim.time_s < t_end:
-            target, arrived = forward_carrot(start, yaw, distance_m, s.pos_ned_m, lead_m)
-            sim.set_setpoint(PositionNed(target, yaw))
+            target, arrived = move.setpoint(s.pos_ned_m)
+            sim.set_setpoint(PositionNed(target, move.yaw_rad))
             s = self._advance(self._hold_period_s)
             if self._stopped():
                 return self._status()
-            if arrived and _speed_mps(s) < 2.0 * step.settle_speed_mps:
+            if arrived and stopped_after_move(s.vel_ned_mps, step):
                 sim.set_setpoint(_HOLD)
                 return self._status()
-        raise PlatformError(f"fly_forward: {distance_m} m not flown in time")
+        raise ManoeuvreIncompleteError(f"fly_forward: {move.distance_m} m not flown in time")
 
     async def land(self) -> FlightStatus:
-
         sim = self._sim
         if self._crash_reason or not self._state.armed or self._state.on_ground:
             return self._status()
@@ -253,7 +253,7 @@ class InProcessPlatform:
             if (s.on_ground and abs(s.vel_ned_mps.down) < 0.05) or self._crash_reason:
                 sim.disarm()
                 return self._status()
-        raise PlatformError("land: not on the ground in time")
+        raise ManoeuvreIncompleteError("land: not on the ground in time")
 
     async def status(self) -> FlightStatus:
         return self._status()
@@ -261,7 +261,7 @@ class InProcessPlatform:
     # ---- internals ------------------------------------------------------------------
     def _require_flyable(self) -> None:
         if self._crash_reason:
-            raise PlatformError(f"crashed ({self._crash_reason})")
+            raise VehicleCrashedError(f"crashed ({self._crash_reason})")
 
     def _stopped(self) -> bool:
         return bool(self._crash_reason) or self._out_of_bounds
@@ -276,31 +276,16 @@ class InProcessPlatform:
             self._out_of_bounds,
         )
 
-    @staticmethod
-    def _calm(s: VehicleState, step: StepConfig) -> bool:
-        rate_max = math.radians(step.settle_rate_degps)
-        r = s.rate_frd_radps
-        return (
-            _speed_mps(s) < step.settle_speed_mps
-            and abs(r.forward) < rate_max
-            and abs(r.right) < rate_max
-        )
-
     def _hold_until_settled(self) -> bool:
-        sim, step = self._sim, self.config.step
-        t0 = sim.time_s
-        calm_since = None
-        while sim.time_s - t0 < step.settle_timeout_s - 1e-9:
+        """Hold (on the current setpoint) until mission.settle says settled or timed out."""
+        detector = SettleDetector(self.config.step, self._sim.time_s)
+        while True:
             s = self._advance(self._hold_period_s)
             if self._stopped():
                 return False
-            if sim.time_s - t0 >= step.settle_min_s - 1e-9 and self._calm(s, step):
-                calm_since = s.time_s if calm_since is None else calm_since
-                if s.time_s - calm_since >= step.settle_dwell_s - 1e-9:
-                    return True
-            else:
-                calm_since = None
-        return False
+            verdict = detector.update(_motion(s))
+            if verdict is not Verdict.HOLDING:
+                return verdict is Verdict.SETTLED
 
     def _advance(self, duration_s: float) -> VehicleState:
         """Step the physics, then check crash, tilt, collisions and bounds once."""

@@ -10,12 +10,13 @@ and, if its camera does not announce itself through the MAVLink camera protocol,
 camera's URL (``rtsp://...``, ``udp://...``; anything ``cv2.VideoCapture`` opens).
 
 - Actions: offboard ``set_velocity_body`` (FRD, yaw rate 0) for the step, then zero
-  velocity; settled is judged on telemetry (``position_velocity_ned`` and
-  ``attitude_euler``, requested at ``telemetry_hz``).
+  velocity; settled is ``mission.settle``'s verdict on telemetry (``position_velocity_ned``
+  and ``attitude_euler``, requested at ``telemetry_hz``), as on the in-process platform.
 - The vehicle's clock: ``attitude_euler.timestamp_us`` (ATTITUDE.time_boot_ms: simulated
   time on the SITL). Step durations, settle times and flight times are in it, so they
   mean the same at any SITL speed factor.
-- The forward move: offboard ``set_position_ned`` along the line (``forward_carrot``).
+- The forward move: offboard ``set_position_ned`` along the line (``ForwardMove``), its
+  setpoint led by the vehicle's own position gain (the parameter MPC_XY_P, read on connect).
 - Crash: the vehicle disarming by itself while flying (PX4 and the SITL disarm on a
   crash), or a "crash" STATUSTEXT; out of bounds: the optional ``bounds`` box.
 - Frames: ``mission.frame_source`` (the SITL's stream by simulated time, or a reader
@@ -37,16 +38,35 @@ from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from aircraft.frames import Ned
-from mission.errors import MissionConfigError, MissionError, PlatformError, PlatformTimeout
+from mission.errors import (
+    CameraError,
+    CommandRefusedError,
+    ManoeuvreIncompleteError,
+    MissionConfigError,
+    MissionError,
+    NotConnectedError,
+    PlatformTimeout,
+    StereoUnavailableError,
+    VehicleCrashedError,
+)
 from mission.frame_source import FrameSource, open_frame_source
 from mission.platform import (
     DEFAULT_STEP,
     ActionReport,
     FlightStatus,
+    ForwardMove,
     Frames,
     StepConfig,
+    check_altitude,
     check_forward_distance,
-    forward_carrot,
+)
+from mission.settle import (
+    MotionSample,
+    SettleDetector,
+    Verdict,
+    is_calm,
+    reached_altitude,
+    stopped_after_move,
 )
 from mission.vision import StereoCalibration
 from pfcbg.actions import Action
@@ -59,7 +79,10 @@ from sim_camera.protocol import (
 
 MAV_CMD_REQUEST_MESSAGE = 512
 VIDEO_STREAM_INFORMATION_ID = 269
+POS_XY_GAIN_PARAM = "MPC_XY_P"  # PX4's horizontal position gain, 1/s: the forward move's lead
 _ORIGIN = Ned(0.0, 0.0, 0.0)  # the takeoff point
+_AT_REST_NED_MPS = Ned(0.0, 0.0, 0.0)
+_UNKNOWN_VEL_NED_MPS = Ned(math.inf, 0.0, 0.0)  # no sample yet: never calm
 T = TypeVar("T")
 
 
@@ -124,7 +147,7 @@ class MavsdkConfig:
 
 def _vehicle_call(fn: Callable[..., Awaitable[T]]) -> Callable[..., Awaitable[T]]:
     """Turn what MAVSDK raises (ActionError, OffboardError, ...) and timeouts into the
-    mission's PlatformError and PlatformTimeout, naming the call."""
+    mission's CommandRefusedError and PlatformTimeout, naming the call."""
 
     @functools.wraps(fn)
     async def call(*args: Any, **kwargs: Any) -> T:
@@ -136,7 +159,7 @@ def _vehicle_call(fn: Callable[..., Awaitable[T]]) -> Callable[..., Awaitable[T]
             raise PlatformTimeout(f"{fn.__name__}: the vehicle did not answer in time") from exc
         except Exception as exc:
             if type(exc).__module__.startswith("mavsdk"):
-                raise PlatformError(f"{fn.__name__}: {exc}") from exc
+                raise CommandRefusedError(f"{fn.__name__}: {exc}") from exc
             raise
 
     return call
@@ -162,6 +185,7 @@ class MavsdkPlatform:
         self._euler_deg: tuple[float, float, float] | None = None
         self._rates_degps: tuple[float, float] | None = None  # roll, pitch
         self._time_s: float | None = None
+        self.pos_xy_gain_per_s: float | None = None  # the vehicle's MPC_XY_P, read on connect
         self._armed = False
         self._flying = False  # between our takeoff and our land: a disarm then is a crash
         self._crash_reason = ""
@@ -208,6 +232,7 @@ class MavsdkPlatform:
         async with asyncio.timeout(cfg.command_timeout_s):
             await self.telemetry.set_rate_position_velocity_ned(cfg.telemetry_hz)
             await self.telemetry.set_rate_attitude_euler(cfg.telemetry_hz)
+        self.pos_xy_gain_per_s = await self._param_float(POS_XY_GAIN_PARAM)
         await self._wait_armable(cfg.connect_timeout_s)
         self._tasks = [
             asyncio.create_task(self._follow_position(), name="mission-position"),
@@ -233,23 +258,22 @@ class MavsdkPlatform:
     async def discover_stereo(self) -> None:
         """Open the vehicle's own right stream: the camera's stream named "right" beside the
         "left" one we read, its baseline from CAM_STEREO_B_M, fx from hfov and width."""
-        from mavsdk.asyncio.plugins.param import ParamAsync
-
         if not self.video_streams:
             with contextlib.suppress(TimeoutError):
                 await self._request_stream_uri(min(self.config.connect_timeout_s, 3.0))
         by_name = {str(f.get("name", "")): f for f in self.video_streams.values()}
         left, right = by_name.get(LEFT_STREAM_NAME), by_name.get(RIGHT_STREAM_NAME)
         if left is None or right is None or left.get("uri") != self.camera_url:
-            raise PlatformError("this camera is mono: the obstacle task needs a stereo pair")
+            raise StereoUnavailableError(
+                "this camera is mono: the obstacle task needs a stereo pair"
+            )
         width_px, hfov_deg = float(right.get("resolution_h", 0)), float(right.get("hfov", 0))
         if not (width_px > 0 and 0 < hfov_deg < 180):
-            raise PlatformError("the right stream announces no width or field of view")
+            raise StereoUnavailableError("the right stream announces no width or field of view")
         try:
-            async with asyncio.timeout(self.config.command_timeout_s):
-                baseline_m = await ParamAsync(self._system).get_param_float(STEREO_BASELINE_PARAM)
-        except Exception as exc:  # MAVSDK's ParamError or a timeout: no baseline published
-            raise PlatformError(f"stereo camera without {STEREO_BASELINE_PARAM}: {exc}") from exc
+            baseline_m = await self._param_float(STEREO_BASELINE_PARAM)
+        except (CommandRefusedError, PlatformTimeout) as exc:
+            raise StereoUnavailableError(f"stereo camera without {exc}") from exc
         # The pinhole relation of a rectified pair: fx = (W / 2) / tan(hfov / 2).
         fx_px = (width_px / 2.0) / math.tan(math.radians(hfov_deg) / 2.0)
         url = str(right["uri"])
@@ -258,6 +282,20 @@ class MavsdkPlatform:
         )
         self.right_camera_url = url
         self._stereo = StereoCalibration(fx_px, float(baseline_m))
+
+    async def _param_float(self, name: str) -> float:
+        """The vehicle's float parameter ``name``; CommandRefusedError if it has none,
+        PlatformTimeout if it does not answer."""
+        from mavsdk.asyncio.plugins.param import ParamAsync
+
+        timeout_s = self.config.command_timeout_s
+        try:
+            async with asyncio.timeout(timeout_s):
+                return float(await ParamAsync(self._system).get_param_float(name))
+        except TimeoutError as exc:
+            raise PlatformTimeout(f"{name}: the vehicle did not answer in {timeout_s} s") from exc
+        except Exception as exc:  # MAVSDK's ParamError: the vehicle has no such parameter
+            raise CommandRefusedError(f"{name}: {exc}") from exc
 
     async def _wait_armable(self, timeout_s: float) -> None:
         health = self.telemetry.subscribe_health()
@@ -348,7 +386,7 @@ class MavsdkPlatform:
                 raise
             # Fewer streams than announced arrived: use what did.
         if not self.video_streams:
-            raise PlatformError("the camera's stream information ended")
+            raise CameraError("the camera's stream information ended")
         first = self.video_streams[min(self.video_streams)]
         hfov = first.get("hfov", 0)
         self.camera_hfov_deg = float(hfov) if hfov else None
@@ -417,17 +455,14 @@ class MavsdkPlatform:
     def _now_s(self) -> float:
         return self._time_s if self._time_s is not None else 0.0
 
+    def _motion(self) -> MotionSample:
+        """The latest sample for mission.settle; a part not received yet counts as moving."""
+        vel = self._vel if self._vel is not None else _UNKNOWN_VEL_NED_MPS
+        roll_rate, pitch_rate = self._rates_degps or (math.inf, math.inf)
+        return MotionSample(self._now_s(), vel, roll_rate, pitch_rate)
+
     def _calm(self) -> bool:
-        step = self.config.step
-        if self._vel is None or self._rates_degps is None:
-            return False
-        speed = math.sqrt(sum(v * v for v in self._vel))
-        roll_rate, pitch_rate = self._rates_degps
-        return (
-            speed < step.settle_speed_mps
-            and abs(roll_rate) < step.settle_rate_degps
-            and abs(pitch_rate) < step.settle_rate_degps
-        )
+        return is_calm(self._motion(), self.config.step)
 
     # ---- the Platform protocol ---------------------------------------------------------
     @property
@@ -452,16 +487,11 @@ class MavsdkPlatform:
         from mavsdk.asyncio.plugins.offboard import VelocityBodyYawspeed
         from mavsdk.asyncio.plugins.telemetry import FlightMode
 
-        if (
-            isinstance(alt_m, bool)
-            or not isinstance(alt_m, int | float)
-            or not (math.isfinite(alt_m) and 0.3 <= alt_m <= 50.0)
-        ):
-            raise MissionConfigError(f"take_off: altitude must be in [0.3, 50] m, got {alt_m!r}")
+        alt_m = check_altitude(alt_m, "take_off: the altitude")
         cfg = self.config
         self._crash_reason = ""
         async with asyncio.timeout(cfg.command_timeout_s * 3):
-            await self.action.set_takeoff_altitude(float(alt_m))
+            await self.action.set_takeoff_altitude(alt_m)
             await self.action.arm()
         # From the first armed sample on, the vehicle disarming by itself is a crash (a
         # stale "disarmed" sample right after the arm's ack must not count as one).
@@ -470,7 +500,10 @@ class MavsdkPlatform:
         async with asyncio.timeout(cfg.command_timeout_s):
             await self.action.takeoff()
         await self._wait_for(
-            lambda: self._stopped() or (self._pos is not None and -self._pos.down > alt_m - 0.1),
+            lambda: (
+                self._stopped()
+                or (self._pos is not None and reached_altitude(self._pos, alt_m, cfg.step))
+            ),
             self._wall(alt_m / 0.5 + 10.0),
             "the takeoff altitude",
         )
@@ -496,7 +529,7 @@ class MavsdkPlatform:
         if not isinstance(action, Action):
             raise MissionConfigError(f"act needs a pfcbg Action, got {action!r}")
         if self._crash_reason:
-            raise PlatformError(f"crashed ({self._crash_reason})")
+            raise VehicleCrashedError(f"crashed ({self._crash_reason})")
         step, cfg = self.config.step, self.config
         d = action.direction_frd
         v = step.speed_mps
@@ -518,38 +551,33 @@ class MavsdkPlatform:
         return ActionReport(action, settled, self._now_s())
 
     async def _hold_until_settled(self) -> bool:
+        """Hold until mission.settle says settled or timed out, on every telemetry sample;
+        the next frame is one taken at or after that moment."""
         step = self.config.step
-        t0 = self._now_s()
-        calm_since: float | None = None
+        detector = SettleDetector(step, self._now_s())
         while True:
             await self._next_sample(self._wall(step.settle_timeout_s))
-            now = self._now_s()
             if self._stopped():
                 return False
-            if now - t0 >= step.settle_timeout_s:
-                self._frame_after_s = now
-                return False
-            if now - t0 >= step.settle_min_s and self._calm():
-                calm_since = now if calm_since is None else calm_since
-                if now - calm_since >= step.settle_dwell_s:
-                    self._frame_after_s = now
-                    return True
-            else:
-                calm_since = None
+            sample = self._motion()
+            verdict = detector.update(sample)
+            if verdict is not Verdict.HOLDING:
+                self._frame_after_s = sample.time_s
+                return verdict is Verdict.SETTLED
 
     @_vehicle_call
     async def frame(self, stereo: bool = False) -> Frames:
         if self._source is None:
-            raise PlatformError("not connected")
+            raise NotConnectedError("frame: not connected")
         timeout_s = self._wall(2.0)
         if not stereo:
             image, stamp = await self._source.frame_at_or_after(self._frame_after_s, timeout_s)
             return Frames(image, stamp)
         if self._right_source is None:
-            await self.discover_stereo()  # opens it, or raises PlatformError
+            await self.discover_stereo()  # opens it, or raises StereoUnavailableError
         right_source = self._right_source
         if right_source is None:
-            raise PlatformError("the right stream could not be opened")
+            raise StereoUnavailableError("the right stream could not be opened")
         # The left frame at or after the settle, then the right one of the same moment.
         after_s = self._frame_after_s
         for _ in range(5):
@@ -558,37 +586,35 @@ class MavsdkPlatform:
             if abs(right_s - left_s) <= self.config.stereo_pair_tolerance_s:
                 return Frames(left, left_s, right)
             after_s = right_s
-        raise PlatformError("the stereo streams do not give frames of the same moment")
+        raise StereoUnavailableError("the stereo streams do not give frames of the same moment")
 
     @_vehicle_call
     async def fly_forward(self, distance_m: float) -> FlightStatus:
         from mavsdk.asyncio.plugins.offboard import PositionNedYaw, VelocityBodyYawspeed
 
-        check_forward_distance(distance_m)
+        distance_m = check_forward_distance(distance_m)
         if self._crash_reason:
-            raise PlatformError(f"crashed ({self._crash_reason})")
+            raise VehicleCrashedError(f"crashed ({self._crash_reason})")
         cfg, step = self.config, self.config.step
-        if self._pos is None or self._euler_deg is None:
-            raise PlatformError("fly_forward: no telemetry (not connected)")
-        start, yaw_deg = self._pos, self._euler_deg[2]
-        lead_m = step.forward_speed_mps / 0.95  # PX4's MPC_XY_P default
-        budget_s = distance_m / step.forward_speed_mps * 3.0 + 10.0
-        t_end = self._now_s() + budget_s
+        if self._pos is None or self._euler_deg is None or self.pos_xy_gain_per_s is None:
+            raise NotConnectedError("fly_forward: no telemetry (not connected)")
+        yaw_deg = self._euler_deg[2]
+        move = ForwardMove.plan(
+            self._pos, math.radians(yaw_deg), distance_m, step, self.pos_xy_gain_per_s
+        )
+        t_end = self._now_s() + move.budget_s
         try:
-            async with asyncio.timeout(self._wall(budget_s)):
+            async with asyncio.timeout(self._wall(move.budget_s)):
                 while self._now_s() < t_end:
-                    target, arrived = forward_carrot(
-                        start, math.radians(yaw_deg), distance_m, self._pos, lead_m
-                    )
-                    speed = math.sqrt(sum(v * v for v in self._vel or (0.0, 0.0, 0.0)))
-                    if arrived and speed < 2.0 * step.settle_speed_mps:
+                    target, arrived = move.setpoint(self._pos)
+                    if arrived and stopped_after_move(self._vel or _AT_REST_NED_MPS, step):
                         break
                     await self.offboard.set_position_ned(PositionNedYaw(*target, yaw_deg))
                     await self._next_sample(self._wall(1.0))
                     if self._stopped():
                         return await self.status()
                 else:
-                    raise PlatformError(f"fly_forward: {distance_m} m not flown in time")
+                    raise ManoeuvreIncompleteError(f"fly_forward: {distance_m} m not flown in time")
         except TimeoutError as exc:
             raise PlatformTimeout("fly_forward: the vehicle did not answer in time") from exc
         async with asyncio.timeout(cfg.command_timeout_s):

@@ -22,13 +22,19 @@ from mission.vision import StereoCalibration
 from pfcbg.actions import Action
 
 
+def _number_in(value: object, lo: float, hi: float) -> bool:
+    """A finite real number (not a bool) in [lo, hi]."""
+    return (
+        not isinstance(value, bool)
+        and isinstance(value, int | float)
+        and math.isfinite(value)
+        and lo <= value <= hi
+    )
+
+
 def _positive(owner: str, **values: float) -> None:
     for name, v in values.items():
-        if (
-            isinstance(v, bool)
-            or not isinstance(v, int | float)
-            or not (math.isfinite(v) and v > 0)
-        ):
+        if not _number_in(v, 0.0, math.inf) or v == 0.0:
             raise MissionConfigError(f"{owner}.{name} must be a positive finite number, got {v!r}")
 
 
@@ -43,6 +49,9 @@ class StepConfig:
     ``settle_min_s`` after the hold began; ``settle_timeout_s`` after the hold began
     the frame is taken anyway (and the action reported as not settled). Rates, not
     angles: in a steady wind the vehicle holds its position tilted into the wind.
+    A take-off climbs until ``takeoff_alt_tolerance_m`` below its altitude, then holds
+    until settled; the forward move ends at its end point once slower than
+    ``forward_end_speed_mps``. ``mission.settle`` applies all of these, on both platforms.
     """
 
     speed_mps: float = 0.4
@@ -53,6 +62,11 @@ class StepConfig:
     settle_dwell_s: float = 0.2
     settle_timeout_s: float = 6.0
     forward_speed_mps: float = 1.0  # the final straight move through (or past) the target
+    # The climb ends this far below the take-off altitude (then the settle): the first frame
+    # is taken within it of the decision altitude. PX4's and the SITL's HOLD after a
+    # take-off hold the take-off altitude itself, so it is reached (docs/mission.md).
+    takeoff_alt_tolerance_m: float = 0.05
+    forward_end_speed_mps: float = 0.1
 
     def __post_init__(self) -> None:
         _positive(
@@ -65,6 +79,8 @@ class StepConfig:
             settle_dwell_s=self.settle_dwell_s,
             settle_timeout_s=self.settle_timeout_s,
             forward_speed_mps=self.forward_speed_mps,
+            takeoff_alt_tolerance_m=self.takeoff_alt_tolerance_m,
+            forward_end_speed_mps=self.forward_end_speed_mps,
         )
         if self.speed_mps > 5.0 or self.forward_speed_mps > 5.0:
             raise MissionConfigError("StepConfig speeds above 5 m/s are not decision steps")
@@ -145,20 +161,30 @@ class Platform(Protocol):
         """Now: time, position, crash and out-of-bounds flags."""
 
 
+# Take-off and decision altitudes above the takeoff point: one range for the episode and
+# both platforms. A scene's ceiling is its bounds' business: above it the episode is lost.
+ALTITUDE_MIN_M = 0.3
+ALTITUDE_MAX_M = 50.0
 MAX_FORWARD_M = 50.0  # a longer "one straight move" is not a goal move of the spec's scenes
+
+
+def check_altitude(alt_m: object, what: str) -> float:
+    """``alt_m`` of a take-off or a decision, refused with MissionConfigError unless in
+    [ALTITUDE_MIN_M, ALTITUDE_MAX_M]; ``what`` names it in the message."""
+    if not _number_in(alt_m, ALTITUDE_MIN_M, ALTITUDE_MAX_M):
+        raise MissionConfigError(
+            f"{what} must be in [{ALTITUDE_MIN_M:g}, {ALTITUDE_MAX_M:g}] m, got {alt_m!r}"
+        )
+    return float(alt_m)  # type: ignore[arg-type]
 
 
 def check_forward_distance(distance_m: object) -> float:
     """``distance_m`` of a ``fly_forward``, refused with MissionConfigError unless in (0, 50] m."""
-    if (
-        isinstance(distance_m, bool)
-        or not isinstance(distance_m, int | float)
-        or not (math.isfinite(distance_m) and 0.0 < distance_m <= MAX_FORWARD_M)
-    ):
+    if not _number_in(distance_m, 0.0, MAX_FORWARD_M) or distance_m == 0.0:
         raise MissionConfigError(
             f"fly_forward: distance must be in (0, {MAX_FORWARD_M:g}] m, got {distance_m!r}"
         )
-    return float(distance_m)
+    return float(distance_m)  # type: ignore[arg-type]
 
 
 def forward_carrot(
@@ -177,3 +203,45 @@ def forward_carrot(
     along_m = min(max(progress_m, 0.0) + lead_m, distance_m)
     target = Ned(start_ned_m[0] + along_m * c, start_ned_m[1] + along_m * s, start_ned_m[2])
     return target, progress_m >= distance_m - 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class ForwardMove:
+    """One ``fly_forward`` as both platforms fly it: the line, the setpoint's lead, the budget.
+
+    ``lead_m`` = ``forward_speed_mps`` / the vehicle's own horizontal position gain (PX4's
+    MPC_XY_P, 1/s), so that its position controller flies the move at about that speed;
+    ``budget_s`` (vehicle time) is three times the distance at that speed, plus 10 s.
+    """
+
+    start_ned_m: Ned
+    yaw_rad: float
+    distance_m: float
+    lead_m: float
+    budget_s: float
+
+    @classmethod
+    def plan(
+        cls,
+        start_ned_m: Ned,
+        yaw_rad: float,
+        distance_m: object,
+        step: StepConfig,
+        pos_xy_gain_per_s: float,
+    ) -> "ForwardMove":
+        """The move from here; MissionConfigError for a bad distance or gain."""
+        dist_m = check_forward_distance(distance_m)
+        _positive("ForwardMove", pos_xy_gain_per_s=pos_xy_gain_per_s)
+        return cls(
+            start_ned_m,
+            yaw_rad,
+            dist_m,
+            step.forward_speed_mps / pos_xy_gain_per_s,
+            dist_m / step.forward_speed_mps * 3.0 + 10.0,
+        )
+
+    def setpoint(self, pos_ned_m: Ned) -> tuple[Ned, bool]:
+        """The position setpoint for a vehicle at ``pos_ned_m``, and whether it has arrived."""
+        return forward_carrot(
+            self.start_ned_m, self.yaw_rad, self.distance_m, pos_ned_m, self.lead_m
+        )
