@@ -36,7 +36,7 @@ import random
 from abc import ABC, abstractmethod
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar, Generic, TypeVar
 
 from pfcbg.actions import Action
 from pfcbg.errors import LearnerConfigError, LearnerError, RewardError
@@ -47,6 +47,10 @@ from pfcbg.states import Task, allowed_actions
 Measures = ImageMeasures | ObstacleMeasures
 StateTables = dict[str, dict[Hashable, float]]  # table name -> state -> value
 ActionTables = dict[str, dict[Hashable, dict[Action, float]]]  # name -> state -> action -> value
+# random.Random.getstate(): (version, the generator's internal words, gauss_next)
+RngState = tuple[int, tuple[int, ...], float | None]
+# a learner's config type; covariant, so that Learner[object] is "any learner"
+ConfigT = TypeVar("ConfigT", covariant=True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,22 +89,28 @@ class Transition:
 # ---- config validation helpers ------------------------------------------------------
 
 
-def check_real(owner: str, name: str, value: Any, lo: float, hi: float, lo_open=False) -> None:
+def check_real(
+    owner: str, name: str, value: object, lo: float, hi: float, lo_open: bool = False
+) -> None:
     """Refuse a config number outside [lo, hi] (or (lo, hi] when ``lo_open``) with LearnerConfigError."""
-    ok = not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
-    if ok:
-        ok = (value > lo if lo_open else value >= lo) and value <= hi
+    ok = (
+        not isinstance(value, bool)
+        and isinstance(value, int | float)
+        and math.isfinite(value)
+        and (value > lo if lo_open else value >= lo)
+        and value <= hi
+    )
     if not ok:
         bracket = "(" if lo_open else "["
         raise LearnerConfigError(f"{owner}.{name} must be in {bracket}{lo}, {hi}], got {value!r}")
 
 
-def check_signal(owner: str, value: Any) -> None:
+def check_signal(owner: str, value: object) -> None:
     if not isinstance(value, RewardSignal):
         raise LearnerConfigError(f"{owner}.signal must be a RewardSignal, got {value!r}")
 
 
-def check_bool(owner: str, name: str, value: Any) -> None:
+def check_bool(owner: str, name: str, value: object) -> None:
     if not isinstance(value, bool):
         raise LearnerConfigError(f"{owner}.{name} must be a bool, got {value!r}")
 
@@ -108,7 +118,9 @@ def check_bool(owner: str, name: str, value: Any) -> None:
 # ---- choice helpers (plain floats: cheaper than numpy for 2-4 actions) -------------
 
 
-def greedy_choice(prefs: dict[Action, float], allowed: Sequence[Action], rng: random.Random):
+def greedy_choice(
+    prefs: dict[Action, float], allowed: Sequence[Action], rng: random.Random
+) -> Action:
     """argmax over ``allowed`` of ``prefs`` (missing = 0), seeded tie-break (module doc)."""
     best = -math.inf
     ties: list[Action] = []
@@ -155,7 +167,7 @@ def finite_or_raise(value: float, what: str) -> float:
 # ---- the interface -----------------------------------------------------------------
 
 
-class Learner(ABC):
+class Learner(ABC, Generic[ConfigT]):
     """A decision policy: ``choose`` an action in a state, ``learn`` from a transition.
 
     Subclasses set ``config_type`` and implement ``_choose``, ``_best``, ``_update``,
@@ -167,7 +179,7 @@ class Learner(ABC):
     state_table_names: ClassVar[tuple[str, ...]] = ()
     action_table_names: ClassVar[tuple[str, ...]] = ()
 
-    def __init__(self, name: str, task: Task | None, seed: int, config: Any) -> None:
+    def __init__(self, name: str, task: Task | None, seed: int, config: ConfigT) -> None:
         if not isinstance(config, self.config_type):
             raise LearnerConfigError(
                 f"{name} needs a {self.config_type.__name__}, got {type(config).__name__}"
@@ -238,17 +250,19 @@ class Learner(ABC):
         self._update(transition, prev)
         self._memory = transition.reward
 
-    def signal_pair(self, transition: Transition, prev: Reward, signal: RewardSignal):
+    def signal_pair(
+        self, transition: Transition, prev: Reward, signal: RewardSignal
+    ) -> tuple[float, float]:
         """(r(t+1), r(t+1) - r(t)) of the chosen signal."""
         r_next = transition.reward.signal(signal)
         return r_next, r_next - prev.signal(signal)
 
     # -- for persistence
-    def rng_state(self) -> list:
+    def rng_state(self) -> RngState:
         version, internal, gauss = self.rng.getstate()
-        return [version, list(internal), gauss]
+        return version, tuple(internal), gauss
 
-    def set_rng_state(self, data: list) -> None:
+    def set_rng_state(self, data: RngState) -> None:
         version, internal, gauss = data
         self.rng.setstate((version, tuple(internal), gauss))
 
@@ -261,19 +275,23 @@ class Learner(ABC):
         """Replace the learner's tables (names as in ``state/action_table_names``)."""
 
     @abstractmethod
-    def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action: ...
+    def _choose(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> Action: ...
 
     @abstractmethod
-    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset: ...
+    def _best(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> frozenset[Action]: ...
 
     @abstractmethod
     def _update(self, transition: Transition, prev: Reward) -> None: ...
 
 
-class TableLearner(Learner):
+class TableLearner(Learner[ConfigT]):
     """A learner whose tables are plain dicts named by the class attributes."""
 
-    def __init__(self, name: str, task: Task | None, seed: int, config: Any) -> None:
+    def __init__(self, name: str, task: Task | None, seed: int, config: ConfigT) -> None:
         super().__init__(name, task, seed, config)
         self._state_tables: StateTables = {n: {} for n in self.state_table_names}
         self._action_tables: ActionTables = {n: {} for n in self.action_table_names}

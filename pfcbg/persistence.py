@@ -33,15 +33,15 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Mapping
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from pfcbg.actions import Action
 from pfcbg.errors import PersistenceError, PfcbgError
 from pfcbg.learner import Learner
-from pfcbg.registry import default_config, make_learner
+from pfcbg.registry import LearnerConfig, default_config, make_learner
 from pfcbg.rewards import Reward
 from pfcbg.states import DoorState, ObstacleState, Task, WindowState
 
@@ -65,7 +65,15 @@ _KEYS = (
     "rng_state",
     "checksum",
 )
-_UNSET: Any = object()
+
+
+class _Unset(Enum):
+    """The default of ``load_learner``'s task: no check (None means "a learner without task")."""
+
+    UNSET = "unset"
+
+
+_UNSET = _Unset.UNSET
 
 
 class _Bad(Exception):
@@ -88,7 +96,7 @@ def encode_state(state: Hashable) -> str:
     )
 
 
-def decode_state(text: Any) -> Hashable:
+def decode_state(text: object) -> Hashable:
     if not isinstance(text, str):
         raise _Bad(f"a state key must be a string, got {text!r}")
     if text.startswith("str:"):
@@ -105,22 +113,23 @@ def decode_state(text: Any) -> Hashable:
     return cls[member]
 
 
-def _encode_config(config: Any) -> dict[str, Any]:
-    out = {}
+def _encode_config(config: LearnerConfig) -> dict[str, object]:
+    out: dict[str, object] = {}
     for f in dataclasses.fields(config):
         v = getattr(config, f.name)
         out[f.name] = v.value if isinstance(v, Enum) else v
     return out
 
 
-def _decode_config(name: str, data: Any) -> Any:
+def _decode_config(name: str, data: object) -> LearnerConfig:
     template = default_config(name)
     if not isinstance(data, dict):
         raise _Bad("config must be an object")
     names = [f.name for f in dataclasses.fields(template)]
     if set(data) != set(names):
         raise _Bad(f"config of {name} must have exactly the fields {names}, got {sorted(data)}")
-    kwargs = {}
+    # JSON values, checked against the template's field types here and by the config itself
+    kwargs: dict[str, Any] = {}
     for n in names:
         t, v = getattr(template, n), data[n]
         if isinstance(t, Enum):
@@ -142,24 +151,24 @@ def _decode_config(name: str, data: Any) -> Any:
         raise _Bad(f"invalid config: {e}") from None
 
 
-def _finite(v: Any, where: str) -> float:
+def _finite(v: object, where: str) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
         raise _Bad(f"{where} must be a finite number, got {v!r}")
     return float(v)
 
 
-def document_checksum(doc: dict[str, Any]) -> str:
+def document_checksum(doc: Mapping[str, object]) -> str:
     body = {k: v for k, v in doc.items() if k != "checksum"}
     canon = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return "sha256:" + hashlib.sha256(canon.encode("utf-8")).hexdigest()
 
 
-def learner_to_document(learner: Learner) -> dict[str, Any]:
+def learner_to_document(learner: Learner[LearnerConfig]) -> dict[str, object]:
     """The JSON-able document of ``learner`` (see the module doc)."""
     state_tables, action_tables = learner.tables()
     version, internal, gauss = learner.rng_state()
     mem = learner.working_memory
-    doc: dict[str, Any] = {
+    doc: dict[str, object] = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
         "learner": learner.name,
@@ -186,7 +195,7 @@ def learner_to_document(learner: Learner) -> dict[str, Any]:
     return doc
 
 
-def learner_from_document(doc: Any) -> Learner:
+def learner_from_document(doc: object) -> Learner[LearnerConfig]:
     """Rebuild a learner from its document; raises PersistenceError on any problem."""
     try:
         return _from_document(doc)
@@ -194,7 +203,7 @@ def learner_from_document(doc: Any) -> Learner:
         raise PersistenceError(str(e)) from None
 
 
-def _from_document(doc: Any) -> Learner:
+def _from_document(doc: object) -> Learner[LearnerConfig]:
     if not isinstance(doc, dict):
         raise _Bad("the document is not a JSON object")
     if doc.get("schema") != SCHEMA:
@@ -273,7 +282,7 @@ def _from_document(doc: Any) -> Learner:
         gauss = rng["gauss_next"]
         if gauss is not None:
             gauss = _finite(gauss, "rng_state.gauss_next")
-        learner.set_rng_state([rng["version"], internal, gauss])
+        learner.set_rng_state((rng["version"], tuple(internal), gauss))
     except (ValueError, TypeError) as e:
         raise _Bad(f"rng_state is invalid: {e}") from None
     return learner
@@ -291,7 +300,9 @@ def _fsync_dir(folder: Path) -> None:
 
 
 def atomic_write_text(
-    path: str | os.PathLike, text: str, _before_rename: Callable[[Path], None] | None = None
+    path: str | os.PathLike[str],
+    text: str,
+    _before_rename: Callable[[Path], None] | None = None,
 ) -> None:
     """Write ``text`` to ``path`` atomically (module doc). ``_before_rename`` is a test
     seam called with the temporary file's path once it is written and fsynced."""
@@ -316,8 +327,8 @@ def atomic_write_text(
 
 
 def save_learner(
-    learner: Learner,
-    path: str | os.PathLike,
+    learner: Learner[LearnerConfig],
+    path: str | os.PathLike[str],
     _before_rename: Callable[[Path], None] | None = None,
 ) -> None:
     """Save ``learner`` to ``path`` atomically; raises PersistenceError if it cannot."""
@@ -328,7 +339,7 @@ def save_learner(
         raise PersistenceError(f"{path}: cannot save: {e}") from e
 
 
-def _no_constants(token: str) -> Any:
+def _no_constants(token: str) -> NoReturn:
     raise _Bad(f"non-finite number {token} in the file")
 
 
@@ -342,8 +353,8 @@ def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def load_learner(
-    path: str | os.PathLike, name: str | None = None, task: Task | None = _UNSET
-) -> Learner:
+    path: str | os.PathLike[str], name: str | None = None, task: Task | _Unset | None = _UNSET
+) -> Learner[LearnerConfig]:
     """Load the learner saved at ``path``. ``name`` / ``task``, when given, must match the
     file's. The file is only read; any problem raises PersistenceError naming it."""
     path = Path(path)

@@ -5,10 +5,17 @@ from dataclasses import dataclass
 
 from pfcbg.actions import Action
 from pfcbg.errors import LearnerError
-from pfcbg.learner import TableLearner, Transition, argmax_set, check_signal, greedy_choice
+from pfcbg.learner import (
+    Measures,
+    TableLearner,
+    Transition,
+    argmax_set,
+    check_signal,
+    greedy_choice,
+)
 from pfcbg.measures import ObstacleMeasures
 from pfcbg.rewards import Reward, RewardSignal
-from pfcbg.states import correct_actions
+from pfcbg.states import Task, correct_actions
 
 # Scores of the elimination table E(s, a).
 KEPT = 1.0  # the action made the reward rise the last time it was taken here
@@ -24,7 +31,7 @@ class EliminationConfig:
         check_signal("EliminationConfig", self.signal)
 
 
-class EliminationPolicy(TableLearner):
+class EliminationPolicy(TableLearner[EliminationConfig]):
     """Per state: keep an action while r(t+1) - r(t) > 0, eliminate it when < 0, try others.
 
     The choice is greedy on E (kept > untried > eliminated) with the seeded tie-break,
@@ -35,14 +42,18 @@ class EliminationPolicy(TableLearner):
     config_type = EliminationConfig
     action_table_names = ("E",)
 
-    def __init__(self, name, task, seed, config: EliminationConfig) -> None:
+    def __init__(self, name: str, task: Task | None, seed: int, config: EliminationConfig) -> None:
         super().__init__(name, task, seed, config)
         self.E = self._action_tables["E"]
 
-    def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
+    def _choose(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> Action:
         return greedy_choice(self.E.get(state, {}), allowed, self.rng)
 
-    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset:
+    def _best(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> frozenset[Action]:
         return argmax_set(self.E.get(state, {}), allowed)
 
     def _update(self, t: Transition, prev: Reward) -> None:
@@ -58,15 +69,19 @@ class RandomConfig:
     """The random policy has no parameters."""
 
 
-class RandomPolicy(TableLearner):
+class RandomPolicy(TableLearner[RandomConfig]):
     """A uniformly random allowed action (``rng.randrange``); learns nothing."""
 
     config_type = RandomConfig
 
-    def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
+    def _choose(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> Action:
         return allowed[self.rng.randrange(len(allowed))]
 
-    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset:
+    def _best(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> frozenset[Action]:
         return frozenset(allowed)
 
     def _update(self, t: Transition, prev: Reward) -> None:
@@ -78,7 +93,7 @@ class OracleConfig:
     """The oracle has no parameters."""
 
 
-class OraclePolicy(TableLearner):
+class OraclePolicy(TableLearner[OracleConfig]):
     """The spec's hand-coded policy: a correct action (``pfcbg.states.correct_actions``).
 
     It needs the learner's task and the observation's measures (``choose(...,
@@ -89,7 +104,9 @@ class OraclePolicy(TableLearner):
 
     config_type = OracleConfig
 
-    def _correct(self, state: Hashable, allowed: tuple[Action, ...], measures) -> list[Action]:
+    def _correct(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> list[Action]:
         if self.task is None:
             raise LearnerError("the oracle needs a task")
         if measures is None:
@@ -100,11 +117,15 @@ class OraclePolicy(TableLearner):
         good = correct_actions(self.task, state, image)  # type: ignore[arg-type]
         return [a for a in allowed if a in good] or list(allowed)
 
-    def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
+    def _choose(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> Action:
         acts = self._correct(state, allowed, measures)
         return acts[0] if len(acts) == 1 else acts[self.rng.randrange(len(acts))]
 
-    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset:
+    def _best(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> frozenset[Action]:
         return frozenset(self._correct(state, allowed, measures))
 
     def _update(self, t: Transition, prev: Reward) -> None:

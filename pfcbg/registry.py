@@ -6,7 +6,6 @@ config of that class to any of its names.
 """
 
 from dataclasses import dataclass
-from typing import Any
 
 from pfcbg.baselines import ActorCriticConfig, ActorCriticLearner, QLearner, QLearningConfig
 from pfcbg.errors import LearnerConfigError
@@ -25,11 +24,20 @@ from pfcbg.states import Task
 
 _CONT = RewardSignal.CONTINUOUS
 
+LearnerConfig = (
+    PfcbgConfig
+    | QLearningConfig
+    | ActorCriticConfig
+    | EliminationConfig
+    | RandomConfig
+    | OracleConfig
+)
+
 
 @dataclass(frozen=True, slots=True)
 class _Entry:
-    cls: type[Learner]
-    config: Any
+    cls: type[Learner[LearnerConfig]]
+    config: LearnerConfig
     summary: str
 
 
@@ -72,7 +80,7 @@ def describe_learner(name: str) -> str:
     return _entry(name).summary
 
 
-def default_config(name: str) -> Any:
+def default_config(name: str) -> LearnerConfig:
     return _entry(name).config
 
 
@@ -85,7 +93,9 @@ def _entry(name: str) -> _Entry:
         ) from None
 
 
-def make_learner(name: str, task: Task | None = None, seed: int = 0, config: Any = None) -> Learner:
+def make_learner(
+    name: str, task: Task | None = None, seed: int = 0, config: LearnerConfig | None = None
+) -> Learner[LearnerConfig]:
     """A fresh learner ``name`` for ``task`` (None: pass ``allowed`` to every choose)."""
     entry = _entry(name)
     cfg = entry.config if config is None else config

@@ -129,7 +129,9 @@ def _check_size(m: ImageMeasures, cfg: RewardConfig) -> None:
         )
 
 
-def _category_reward(m: ImageMeasures, category: Category, eva_c3: float, cfg: RewardConfig):
+def _category_reward(
+    m: ImageMeasures, category: Category, eva_c3: float, cfg: RewardConfig
+) -> Reward:
     if category is Category.C1:
         eva = 0.0
     elif category is Category.C2:

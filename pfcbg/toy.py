@@ -19,15 +19,29 @@ rewarded by delta_p when V(s) < 0.
 """
 
 import random
-from collections.abc import Callable, Hashable
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 from pfcbg.actions import Action
 from pfcbg.errors import LearnerConfigError
 from pfcbg.learner import Learner, Transition
 from pfcbg.measures import BoundingBox, ImageMeasures
-from pfcbg.rewards import RewardConfig, task_reward
-from pfcbg.states import Task, allowed_actions, classify_door, classify_window, correct_actions
+from pfcbg.rewards import Reward, RewardConfig, task_reward
+from pfcbg.states import (
+    DoorState,
+    Task,
+    WindowState,
+    allowed_actions,
+    classify_door,
+    classify_window,
+    correct_actions,
+)
+
+# how an episode ended (module doc)
+Outcome = Literal["success", "lost", "timeout"]
+# the toy's states: the door's or the window's, one task per toy
+ToyState = WindowState | DoorState
 
 _SHIFT_PX = {  # image shift (x right, y down) of the target per unit step of each action
     Action.LEFT: (1.0, 0.0),
@@ -64,9 +78,9 @@ class ToyConfig:
 
 @dataclass(frozen=True, slots=True)
 class Observation:
-    state: Hashable
+    state: ToyState
     measures: ImageMeasures
-    reward: object  # pfcbg.rewards.Reward
+    reward: Reward
 
 
 class BoxToy:
@@ -89,7 +103,7 @@ class BoxToy:
             )
         m = ImageMeasures(c.image_w_px, c.image_h_px, bbox)
         tau = c.reward.tau
-        s = classify_door(m, tau) if c.task is Task.DOOR else classify_window(m, tau)
+        s: ToyState = classify_door(m, tau) if c.task is Task.DOOR else classify_window(m, tau)
         return Observation(s, m, task_reward(c.task, m, c.reward, s))
 
     def reset(self) -> Observation:
@@ -106,7 +120,7 @@ class BoxToy:
         self.decisions = 0
         return obs
 
-    def step(self, action: Action) -> tuple[Observation, str | None]:
+    def step(self, action: Action) -> tuple[Observation, Outcome | None]:
         """Move; return the observation and the outcome (None while the episode goes on)."""
         c = self.config
         d = c.step_px + self.rng.uniform(-c.step_jitter_px, c.step_jitter_px)
@@ -127,15 +141,15 @@ class BoxToy:
 class TrainingRecord:
     """What a training run did, per state and per episode."""
 
-    outcomes: list[str] = field(default_factory=list)
+    outcomes: list[Outcome] = field(default_factory=list)
     decisions: list[int] = field(default_factory=list)
-    visits: dict[Hashable, int] = field(default_factory=dict)  # decisions taken per state
+    visits: dict[ToyState, int] = field(default_factory=dict)  # decisions taken per state
     # per state: 1-based visit index after which the greedy set was last NOT all correct
-    last_wrong_visit: dict[Hashable, int] = field(default_factory=dict)
-    wrong_choices: dict[Hashable, int] = field(default_factory=dict)  # incorrect actions taken
+    last_wrong_visit: dict[ToyState, int] = field(default_factory=dict)
+    wrong_choices: dict[ToyState, int] = field(default_factory=dict)  # incorrect actions taken
     actions: list[Action] = field(default_factory=list)
 
-    def visits_to_learn(self, state: Hashable) -> int | None:
+    def visits_to_learn(self, state: ToyState) -> int | None:
         """Visits after which the greedy action was correct and stayed so (None: never)."""
         n = self.visits.get(state, 0)
         last = self.last_wrong_visit.get(state, 0)
@@ -143,16 +157,16 @@ class TrainingRecord:
 
 
 def run_episode(
-    learner: Learner,
+    learner: Learner[object],
     toy: BoxToy,
     record: TrainingRecord | None = None,
-    after_learn: Callable[[Hashable, ImageMeasures], None] | None = None,
-) -> str:
+    after_learn: Callable[[ToyState, ImageMeasures], None] | None = None,
+) -> Outcome:
     """One episode of ``learner`` on ``toy``; returns the outcome."""
     task = toy.config.task
     obs = toy.reset()
     learner.reset_episode(obs.reward)
-    outcome = None
+    outcome: Outcome | None = None
     while outcome is None:
         s, m = obs.state, obs.measures
         a = learner.choose(s, allowed_actions(task, s), measures=m)
@@ -177,7 +191,7 @@ def run_episode(
     return outcome
 
 
-def train(learner: Learner, toy: BoxToy, episodes: int) -> TrainingRecord:
+def train(learner: Learner[object], toy: BoxToy, episodes: int) -> TrainingRecord:
     record = TrainingRecord()
     for _ in range(episodes):
         run_episode(learner, toy, record)
