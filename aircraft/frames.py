@@ -64,13 +64,13 @@ Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[fl
 
 # --- angles -------------------------------------------------------------------------
 def wrap_angle_rad(angle_rad: float) -> float:
-    """The angle in [-pi, pi): (angle + pi) mod 2 pi - pi, so +pi gives -pi.
+    """The angle in [-pi, pi]: angle - 2 pi n, n the nearest whole number of turns.
 
-    An angle already in [-pi, pi) comes back unchanged (checked on 10^5 random ones in
-    tests/test_frames.py); beyond, the error stays below 1e-15 rad up to |angle| = 4 pi
-    (the float 2 pi is not exactly 2 pi, so it grows with the number of turns removed).
+    IEEE remainder by the float 2 pi, which is exact: an angle already in [-pi, pi]
+    comes back unchanged, bit for bit (both ends included), and beyond the error is
+    only that of the float 2 pi, 2.4e-16 rad per turn removed.
     """
-    return (angle_rad + math.pi) % _TWO_PI - math.pi
+    return math.remainder(angle_rad, _TWO_PI)
 
 
 def heading_rad(yaw_rad: float) -> float:

@@ -2,7 +2,7 @@
 
 from dataclasses import dataclass
 
-from aircraft.frames import Euler, Frd, Ned
+from aircraft.frames import Euler, Frd, Ned, Quaternion
 
 
 @dataclass(frozen=True, slots=True)
@@ -18,13 +18,13 @@ class VehicleState:
     time_s: float  # simulated time since reset
     pos_ned_m: Ned  # from the takeoff point (the reset position on the ground)
     vel_ned_mps: Ned
-    euler_rad: Euler  # roll, pitch, yaw (3-2-1); yaw 0 north
-    quat_wxyz: tuple[float, float, float, float]  # body-to-NED rotation, scalar first
+    euler_rad: Euler  # roll, pitch, yaw (3-2-1, aircraft.frames); yaw 0 north, in [-pi, pi]
+    quat_wxyz: Quaternion  # body-to-NED rotation, scalar first
     rate_frd_radps: Frd  # body angular rates p, q, r
     accel_frd_mps2: Frd  # specific force measured by an accelerometer at the CG
     motor_rpm: tuple[float, float, float, float]  # PX4 order: FR, BL, FL, BR
     motor_current_a: tuple[float, float, float, float]
     battery: BatteryState
     armed: bool
-    on_ground: bool  # landed detector: resting on the gear
+    on_ground: bool  # landed detector: aircraft.ground_contact.resting_on_ground
     crashed: bool

@@ -20,9 +20,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from aircraft.frames import Euler, Frd, Ned
+from aircraft.frames import Euler, Frd, Ned, rotation_ned_from_frd
 from sim_camera.errors import CameraError
-from sim_camera.geometry import CAM_TO_FRD, rotation_ned_from_euler
+from sim_camera.geometry import CAM_TO_FRD
 
 
 def _finite(name: str, value: float) -> float:
@@ -135,7 +135,7 @@ class PinholeCamera:
             raise CameraError(f"mount: must be three numbers each: {exc}") from exc
         object.__setattr__(self, "mount_pos_frd_m", mount_pos)
         object.__setattr__(self, "mount_euler_rad", mount_eul)
-        r_frd_cam = rotation_ned_from_euler(*mount_eul) @ CAM_TO_FRD
+        r_frd_cam = np.array(rotation_ned_from_frd(mount_eul)) @ CAM_TO_FRD
         object.__setattr__(self, "_r_frd_cam", r_frd_cam)
 
     @property
@@ -165,7 +165,7 @@ class PinholeCamera:
     def pose(self, pos_ned_m, euler_rad) -> CameraPose:
         """The camera's pose for a vehicle at ``pos_ned_m`` with attitude ``euler_rad``."""
         pos = np.asarray(as_ned(pos_ned_m), dtype=float)
-        r_nb = rotation_ned_from_euler(*as_euler(euler_rad))
+        r_nb = np.array(rotation_ned_from_frd(as_euler(euler_rad)))
         r_wc = r_nb @ self._r_frd_cam  # camera -> world
         centre = pos + r_nb @ np.asarray(self.mount_pos_frd_m, dtype=float)
         r_cw = r_wc.T

@@ -1,30 +1,15 @@
-"""Rotations and polygon clipping shared by the renderer and the ground truth.
+"""The camera axes and the polygon clipping shared by the renderer and the ground truth.
 
-Conventions: world NED (metres), body FRD, Euler roll/pitch/yaw 3-2-1
-(``aircraft.frames``); camera OpenCV (x right, y down, z forward). The matrix
-``R_ab`` maps vectors expressed in frame b into frame a.
+Conventions: world NED (metres), body FRD, Euler roll/pitch/yaw 3-2-1 and the body
+attitude's rotation matrix in ``aircraft.frames`` (``rotation_ned_from_frd``); camera
+OpenCV (x right, y down, z forward). The matrix ``R_ab`` maps vectors expressed in
+frame b into frame a.
 """
-
-import math
 
 import numpy as np
 
 # Camera (OpenCV x right, y down, z forward) -> body FRD: v_frd = CAM_TO_FRD @ v_cam.
 CAM_TO_FRD = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
-
-
-def rotation_ned_from_euler(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
-    """R_nb for the aerospace 3-2-1 sequence: R = Rz(yaw) @ Ry(pitch) @ Rx(roll)."""
-    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
-    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
-    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 def clip_quads_near(quads_c: np.ndarray, near_m: float) -> tuple[np.ndarray, np.ndarray]:

@@ -272,29 +272,37 @@ def _wrap_exact(angle_rad: float) -> Fraction:
     return a - 2 * _PI_EXACT * turns
 
 
+def _full_mantissa(rng: random.Random, exp_lo: int, exp_hi: int) -> float:
+    """A random float with all 52 mantissa bits random (uniform() draws on a coarser
+    grid, which hides rounding in sums like angle + pi)."""
+    mantissa = 1.0 + rng.getrandbits(52) / 2**52
+    return rng.choice((-1.0, 1.0)) * math.ldexp(mantissa, rng.randint(exp_lo, exp_hi))
+
+
 def test_wrap_angle_keeps_an_angle_in_range_unchanged():
     rng = random.Random(9)
     for _ in range(100_000):
-        a = rng.uniform(-math.pi, math.pi)
+        a = _full_mantissa(rng, -40, 1)
+        if abs(a) <= math.pi:
+            assert wrap_angle_rad(a) == a
+    for a in (0.0, 0.3, -0.3, 1e-300, math.pi, -math.pi, 3.0, -3.0):
         assert wrap_angle_rad(a) == a
-    assert wrap_angle_rad(0.0) == 0.0
-    assert wrap_angle_rad(-math.pi) == -math.pi
 
 
 def test_wrap_angle_range_and_error():
     rng = random.Random(10)
     for _ in range(20_000):
-        a = rng.uniform(-4 * math.pi, 4 * math.pi)
+        a = _full_mantissa(rng, 1, 3)  # up to 16 rad
         w = wrap_angle_rad(a)
-        assert -math.pi <= w < math.pi
+        assert -math.pi <= w <= math.pi
         err = abs(Fraction(w) - _wrap_exact(a))
         err = min(err, abs(err - 2 * _PI_EXACT))  # -pi and +pi are one angle
-        assert err < 1e-15
-    assert wrap_angle_rad(math.pi) == -math.pi
+        assert err < 2.5e-16 * (1 + abs(a) / (2 * math.pi))
     assert wrap_angle_rad(3 * math.pi) == -math.pi
     assert wrap_angle_rad(2 * math.pi) == 0.0
     assert wrap_angle_rad(-2 * math.pi) == 0.0
     assert wrap_angle_rad(7.0) == pytest.approx(7.0 - 2 * math.pi)
+    assert wrap_angle_rad(-7.0) == pytest.approx(2 * math.pi - 7.0)
 
 
 def test_headings():

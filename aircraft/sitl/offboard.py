@@ -19,7 +19,7 @@ import struct
 from dataclasses import dataclass
 
 from aircraft.errors import SetpointError
-from aircraft.frames import Frd, Ned
+from aircraft.frames import Frd, Ned, frd_to_ned_yaw, ned_to_frd_yaw, wrap_angle_rad
 from aircraft.setpoints import (
     AttitudeThrust,
     BodyRatesThrust,
@@ -100,20 +100,6 @@ def _check(values: tuple[float, ...], limit: float, what: str) -> None:
             raise SetpointDecodeError(f"{what} beyond {limit}: {values}")
 
 
-def _rotate_body_to_ned(forward: float, right: float, yaw_rad: float) -> tuple[float, float]:
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    return c * forward - s * right, s * forward + c * right
-
-
-def _rotate_ned_to_body(north: float, east: float, yaw_rad: float) -> tuple[float, float]:
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    return c * north + s * east, -s * north + c * east
-
-
-def _wrap_pi(angle_rad: float) -> float:
-    return math.atan2(math.sin(angle_rad), math.cos(angle_rad))
-
-
 def decode_target(fields: TargetFields, frame: int, pose: Pose) -> Setpoint:
     """The simulator setpoint a SET_POSITION_TARGET_LOCAL_NED asks for.
 
@@ -138,7 +124,7 @@ def decode_target(fields: TargetFields, frame: int, pose: Pose) -> Setpoint:
         _check((fields.yaw_rad,), 4 * math.pi, "yaw")
     if rate_used:
         _check((fields.yaw_rate_radps,), MAX_YAW_RATE_RADPS, "yaw rate")
-    yaw_rad = _wrap_pi(fields.yaw_rad) if yaw_used else pose.yaw_rad
+    yaw_rad = wrap_angle_rad(fields.yaw_rad) if yaw_used else pose.yaw_rad
     body = frame in (FRAME_BODY_NED, FRAME_BODY_OFFSET_NED)
     try:
         if pos_use == "all":
@@ -150,23 +136,22 @@ def decode_target(fields: TargetFields, frame: int, pose: Pose) -> Setpoint:
             elif frame == FRAME_LOCAL_OFFSET_NED:
                 target = Ned(here.north + x, here.east + y, here.down + z)
             else:
-                dn, de = _rotate_body_to_ned(x, y, pose.yaw_rad)
-                target = Ned(here.north + dn, here.east + de, here.down + z)
+                off = frd_to_ned_yaw(Frd(x, y, z), pose.yaw_rad)
+                target = Ned(here.north + off.north, here.east + off.east, here.down + off.down)
             return PositionNed(target, yaw_rad)
         if vel_use == "all":
             _check(fields.vel, MAX_SPEED_MPS, "velocity")
             vx, vy, vz = fields.vel
             if body:
                 if yaw_used:
-                    vn, ve = _rotate_body_to_ned(vx, vy, pose.yaw_rad)
-                    return VelocityNed(Ned(vn, ve, vz), yaw_rad)
+                    return VelocityNed(frd_to_ned_yaw(Frd(vx, vy, vz), pose.yaw_rad), yaw_rad)
                 rate = fields.yaw_rate_radps if rate_used else 0.0
                 return VelocityBody(Frd(vx, vy, vz), rate)
             if rate_used and not yaw_used:
                 # NED velocity with a yaw rate: body velocity at the present heading;
                 # clients re-send at 20 Hz, so the track stays on the NED direction.
-                fwd, right = _rotate_ned_to_body(vx, vy, pose.yaw_rad)
-                return VelocityBody(Frd(fwd, right, vz), fields.yaw_rate_radps)
+                vel_frd = ned_to_frd_yaw(Ned(vx, vy, vz), pose.yaw_rad)
+                return VelocityBody(vel_frd, fields.yaw_rate_radps)
             return VelocityNed(Ned(vx, vy, vz), yaw_rad)
     except SetpointError as exc:
         raise SetpointDecodeError(str(exc)) from exc

@@ -5,13 +5,13 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.frames import heading_deg
 from aircraft.sitl.geo import LocalFrame
 from aircraft.sitl.snapshot import (
     UINT16_MAX,
     Snapshot,
     clamp_int,
     deg_e7,
-    heading_deg,
     time_boot_ms,
 )
 
@@ -21,7 +21,7 @@ def gps_raw_int(local: LocalFrame, snap: Snapshot) -> mavlink.MAVLink_gps_raw_in
     geo = local.to_geodetic(state.pos_ned_m)
     vn, ve = state.vel_ned_mps.north, state.vel_ned_mps.east
     ground_speed_mps = math.hypot(vn, ve)
-    cog_cdeg = clamp_int(math.degrees(math.atan2(ve, vn)) % 360.0 * 100.0, 0, 35999)
+    cog_cdeg = clamp_int(heading_deg(math.atan2(ve, vn)) * 100.0, 0, 35999)
     return mavlink.MAVLink_gps_raw_int_message(
         int(state.time_s * 1e6),
         3,  # GPS_FIX_TYPE_3D_FIX

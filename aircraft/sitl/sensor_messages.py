@@ -5,6 +5,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.frames import Ned, ned_to_frd
 from aircraft.sitl.geo import LocalFrame
 from aircraft.sitl.snapshot import Snapshot, time_boot_ms
 
@@ -12,7 +13,7 @@ from aircraft.sitl.snapshot import Snapshot, time_boot_ms
 def odometry(snap: Snapshot) -> mavlink.MAVLink_odometry_message:
     """Pose in LOCAL_NED, velocity and rates in the body frame (BODY_FRD), as PX4."""
     s = snap.state
-    vel_frd = rotate_ned_to_body(s.quat_wxyz, tuple(s.vel_ned_mps))
+    vel_frd = ned_to_frd(s.vel_ned_mps, s.quat_wxyz)
     return mavlink.MAVLink_odometry_message(
         int(s.time_s * 1e6),
         mavlink.MAV_FRAME_LOCAL_NED,
@@ -42,7 +43,7 @@ def highres_imu(local: LocalFrame, snap: Snapshot) -> mavlink.MAVLink_highres_im
     """Accelerometer (specific force), gyro, magnetometer (the Earth's field turned into
     the body frame) and barometer (ISA) from the true state: noise-free."""
     s = snap.state
-    mag = rotate_ned_to_body(s.quat_wxyz, EARTH_FIELD_NED_GAUSS)
+    mag = ned_to_frd(EARTH_FIELD_NED_GAUSS, s.quat_wxyz)
     amsl_m = local.home.alt_amsl_m - s.pos_ned_m.down
     return mavlink.MAVLink_highres_imu_message(
         int(s.time_s * 1e6),
@@ -65,22 +66,8 @@ def scaled_pressure(local: LocalFrame, snap: Snapshot) -> mavlink.MAVLink_scaled
     )
 
 
-def rotate_ned_to_body(
-    quat_wxyz: tuple[float, float, float, float], v_ned: tuple[float, float, float]
-) -> tuple[float, float, float]:
-    """v in the body (FRD) frame: R(q)^T v, q the body-to-NED rotation (scalar first)."""
-    w, x, y, z = quat_wxyz
-    # Rows of R^T are the columns of R (body axes expressed in NED).
-    r = (
-        (1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)),
-        (2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)),
-        (2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)),
-    )
-    return tuple(sum(row[i] * v_ned[i] for i in range(3)) for row in r)  # type: ignore[return-value]
-
-
 # The Earth's field at home in gauss, NED (a mid-latitude figure: 0.21 north, 0.43 down).
-EARTH_FIELD_NED_GAUSS = (0.21, 0.0, 0.43)
+EARTH_FIELD_NED_GAUSS = Ned(0.21, 0.0, 0.43)
 
 
 def isa_pressure_hpa(alt_amsl_m: float) -> float:

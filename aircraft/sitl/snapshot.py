@@ -37,9 +37,5 @@ def deg_e7(deg: float) -> int:
     return clamp_int(deg * 1e7, -(2**31), 2**31 - 1)
 
 
-def heading_deg(yaw_rad: float) -> float:
-    return math.degrees(yaw_rad) % 360.0
-
-
 def time_boot_ms(snap: Snapshot) -> int:
     return int(snap.state.time_s * 1000.0) & 0xFFFFFFFF
