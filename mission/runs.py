@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from aircraft.simulator import Wind
 from mission.episode import DecisionCallback, EpisodeConfig, EpisodeResult, Outcome, run_episode
 from mission.inprocess import InProcessConfig, InProcessPlatform
+from mission.scenes import default_scene
 from pfcbg.learner import Learner
 from pfcbg.states import Task
-from sim_camera.scene import default_scene
 
 EpisodeCallback = Callable[[int, EpisodeResult], None]
 

@@ -25,9 +25,10 @@ import cv2
 from mission.episode import EpisodeConfig, EpisodeResult, run_episode
 from mission.inprocess import InProcessPlatform
 from mission.runs import summarise
+from mission.scenes import default_scene
 from pfcbg.registry import make_learner
 from pfcbg.states import Task
-from sim_camera.scene import default_scene, load_scene
+from sim_camera.scene import load_scene
 
 PHYSICS = ("take_off", "act", "fly_forward", "land")
 WINDOW_SCENE = Path(__file__).resolve().parent.parent / "sim_camera" / "scenes" / "window.toml"

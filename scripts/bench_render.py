@@ -18,11 +18,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import cv2
 import numpy as np
 
-from pfcbg.states import Task
+from evaluation.ground_truth_measures import obstacle_measures, target_measures
 from sim_camera.camera import PinholeCamera, StereoRig
-from sim_camera.ground_truth import obstacle_measures, target_measures
 from sim_camera.render import Renderer
-from sim_camera.scene import default_scene
+from sim_camera.scene import SceneTask, default_scene
 
 
 def poses(n: int, alt_m: float, seed: int):
@@ -62,7 +61,7 @@ def main() -> None:
     print(
         f"{'scene':10s} {'mono fps':>10s} {'mono+gt fps':>12s} {'stereo fps':>11s} {'stereo+gt fps':>14s}"
     )
-    for task in Task:
+    for task in SceneTask:
         scene = default_scene(task, args.seed)
         r = Renderer(scene, cam)
         ps = poses(args.frames, scene.decision_alt_m, args.seed)
@@ -77,7 +76,7 @@ def main() -> None:
     print("(depth_m and labels themselves are computed on first access, not timed here)")
     print()
     print(f"{'scene':10s} {'target_measures ms':>19s} {'obstacle_measures ms':>21s}")
-    for task in Task:
+    for task in SceneTask:
         scene = default_scene(task, args.seed)
         ps = poses(args.frames // 2, scene.decision_alt_m, args.seed)
         tm = 1e3 / rate(lambda p, s=scene: target_measures(s, cam, *p), ps, repeats=1)

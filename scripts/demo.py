@@ -34,9 +34,10 @@ from mission.errors import MissionError
 from mission.fly import decision_line, outcome_line, route_mavsdk_logs
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.runs import run_inprocess, summarise
+from mission.scenes import default_scene_text
 from pfcbg.registry import make_learner
 from pfcbg.states import Task
-from sim_camera.scene import default_scene_text, load_scene
+from sim_camera.scene import load_scene
 
 SPEED_FACTOR = 5.0
 RETURN_ALT_M = 6.5  # over the 5 m wall

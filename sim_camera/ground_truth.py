@@ -4,15 +4,20 @@ For tests and benchmarks only; the vision pipeline never uses it. The visible
 region of an object is computed exactly in the image plane: its camera-facing
 faces are clipped to the near plane and projected, clipped to the image, and
 every face of every box drawn after it in the renderer's back-to-front order
-(so possibly in front of it) is subtracted. Boxes returned are in the edge
-convention of ``pfcbg.measures`` (a box over the whole image is (0, 0, I_w, I_h)).
+(so possibly in front of it) is subtracted.
+
+The answers are geometric facts in this module's own types (``TargetView``,
+``ObstacleView``); turning them into the task contract's measures (pfcbg) is done
+above sim_camera, in ``evaluation.ground_truth_measures``. Boxes are in the edge
+convention: OpenCV x right, y down, origin at the top-left corner of the top-left
+pixel, so a box over the whole image is (0, 0, W, H).
 """
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures, corridor_band_px
 from sim_camera.camera import PinholeCamera, StereoRig, as_euler, as_ned
 from sim_camera.errors import CameraError
 from sim_camera.geometry import (
@@ -30,6 +35,66 @@ MIN_PIECE_AREA_PX2 = 1e-6
 _DISTORT_SAMPLES_PER_EDGE = 24
 
 _rasters: dict[PinholeCamera, _Raster] = {}
+
+
+@dataclass(frozen=True, slots=True)
+class PixelBox:
+    """An axis-aligned image box, pixels, edge convention (see the module)."""
+
+    x_min_px: float
+    y_min_px: float
+    x_max_px: float
+    y_max_px: float
+
+
+@dataclass(frozen=True, slots=True)
+class BorderCuts:
+    """Which image borders the visible region reaches (the object goes on beyond them)."""
+
+    left: bool
+    top: bool
+    right: bool
+    bottom: bool
+
+
+@dataclass(frozen=True, slots=True)
+class TargetView:
+    """What the camera sees of one object: its visible box, clipped to the image."""
+
+    image_w_px: int
+    image_h_px: int
+    box: PixelBox | None  # None: no part of the object is visible
+
+    @property
+    def in_view(self) -> bool:
+        return self.box is not None
+
+    @property
+    def cut(self) -> BorderCuts:
+        """The borders the box lies on, exactly (no margin: the contract's margin is above)."""
+        b = self.box
+        if b is None:
+            return BorderCuts(False, False, False, False)
+        return BorderCuts(
+            left=b.x_min_px <= 0.0,
+            top=b.y_min_px <= 0.0,
+            right=b.x_max_px >= self.image_w_px,
+            bottom=b.y_max_px >= self.image_h_px,
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class ObstacleView:
+    """The nearest visible obstacle nearer than the depth threshold, from the (left) camera.
+
+    With ``depth_m`` and ``fx_px`` the band a vehicle of half width w sweeps at the
+    obstacle is W/2 -+ fx_px * w / depth_m (the corridor of the obstacle task).
+    """
+
+    view: TargetView  # the obstacle's visible box; box None when no obstacle qualifies
+    name: str | None  # the obstacle's scene object, None when none qualifies
+    depth_m: float | None  # nearest point of its visible-side surface in the view frustum
+    fx_px: float  # the camera's horizontal focal length
 
 
 def _raster_of(cam: PinholeCamera) -> _Raster:
@@ -84,7 +149,7 @@ def visible_pieces(
     return [p for p in pieces if polygon_area(p) > MIN_PIECE_AREA_PX2]
 
 
-def _bbox_edges(camera: PinholeCamera, pieces: list[np.ndarray]) -> BoundingBox | None:
+def _bbox_edges(camera: PinholeCamera, pieces: list[np.ndarray]) -> PixelBox | None:
     """The bounding box (edge convention, clipped to the image) of canvas polygons."""
     if not pieces:
         return None
@@ -111,7 +176,7 @@ def _bbox_edges(camera: PinholeCamera, pieces: list[np.ndarray]) -> BoundingBox 
         pts = np.vstack(pieces)
     x_min, y_min = pts.min(axis=0) + 0.5
     x_max, y_max = pts.max(axis=0) + 0.5
-    return BoundingBox(
+    return PixelBox(
         float(min(max(x_min, 0.0), w)),
         float(min(max(y_min, 0.0), h)),
         float(min(max(x_max, 0.0), w)),
@@ -119,7 +184,8 @@ def _bbox_edges(camera: PinholeCamera, pieces: list[np.ndarray]) -> BoundingBox 
     )
 
 
-def _camera_of(rig_or_camera) -> PinholeCamera:
+def camera_of(rig_or_camera) -> PinholeCamera:
+    """The camera the ground truth is computed for: the camera, or a stereo rig's left."""
     if isinstance(rig_or_camera, StereoRig):
         return rig_or_camera.left
     if isinstance(rig_or_camera, PinholeCamera):
@@ -129,17 +195,14 @@ def _camera_of(rig_or_camera) -> PinholeCamera:
     )
 
 
-def target_measures(
+def target_view(
     scene: Scene, camera, pos_ned_m, euler_rad, target: str | None = None
-) -> ImageMeasures:
-    """The visible bounding box of ``target`` (default: the scene's) from geometry.
-
-    ``bbox`` is None when no part of the target is visible.
-    """
-    cam = _camera_of(camera)
+) -> TargetView:
+    """The visible box of ``target`` (default: the scene's) from geometry."""
+    cam = camera_of(camera)
     name = scene.target_name if target is None else target
     pieces = visible_pieces(scene, cam, pos_ned_m, euler_rad, name)
-    return ImageMeasures(cam.width_px, cam.height_px, _bbox_edges(cam, pieces))
+    return TargetView(cam.width_px, cam.height_px, _bbox_edges(cam, pieces))
 
 
 def nearest_depth_m(scene: Scene, camera: PinholeCamera, pos_ned_m, euler_rad, name: str) -> float:
@@ -172,20 +235,19 @@ def nearest_depth_m(scene: Scene, camera: PinholeCamera, pos_ned_m, euler_rad, n
     return best
 
 
-def obstacle_measures(
+def obstacle_view(
     scene: Scene,
     rig_or_camera,
     pos_ned_m,
     euler_rad,
     depth_threshold_m: float = DEPTH_THRESHOLD_M,
-    half_width_m: float = 0.5,
-) -> ObstacleMeasures:
+) -> ObstacleView:
     """The nearest visible obstacle nearer than ``depth_threshold_m`` (left camera of a rig).
 
     Depth is the nearest point of the obstacle's visible-side surface in the view
-    frustum (``nearest_depth_m``); the corridor is ``corridor_band_px`` at that depth.
+    frustum (``nearest_depth_m``).
     """
-    cam = _camera_of(rig_or_camera)
+    cam = camera_of(rig_or_camera)
     best = None
     for obj in scene.obstacles:
         pieces = visible_pieces(scene, cam, pos_ned_m, euler_rad, obj.name)
@@ -196,10 +258,9 @@ def obstacle_measures(
             continue
         bbox = _bbox_edges(cam, pieces)
         if bbox is not None and (best is None or depth < best[0]):
-            best = (depth, bbox)
-    w, h = cam.width_px, cam.height_px
+            best = (depth, bbox, obj.name)
+    w, h, fx = cam.width_px, cam.height_px, float(cam.fx_px)
     if best is None:
-        return ObstacleMeasures(ImageMeasures(w, h, None), None, None, None)
-    depth, bbox = best
-    c0, c1 = corridor_band_px(w, float(cam.fx_px), depth, half_width_m)
-    return ObstacleMeasures(ImageMeasures(w, h, bbox), depth, c0, c1)
+        return ObstacleView(TargetView(w, h, None), None, None, fx)
+    depth, bbox, name = best
+    return ObstacleView(TargetView(w, h, bbox), name, depth, fx)

@@ -31,7 +31,6 @@ from typing import Any
 import numpy as np
 
 from aircraft.frames import Ned
-from pfcbg.states import Task
 from sim_camera.errors import SceneError
 
 # The vehicle's collision box (spec: M100 class), forward x right x down, metres.
@@ -39,6 +38,18 @@ VEHICLE_BOX_FRD_M = (1.0, 1.0, 0.35)
 
 SKY_LABEL = 0
 FLOOR_LABEL = 1
+
+
+class SceneTask(Enum):
+    """The task a scene is built for (its file's ``task``).
+
+    The names are those of ``pfcbg.states.Task``; sim_camera does not import the task
+    contract, the layers above map one to the other (``mission.scenes``).
+    """
+
+    WINDOW = "window"
+    DOOR = "door"
+    OBSTACLE = "obstacle"
 
 
 class ObjectKind(Enum):
@@ -126,7 +137,7 @@ class Bounds:
 @dataclass(frozen=True)
 class Scene:
     name: str
-    task: Task | None
+    task: SceneTask | None
     objects: tuple[SceneObject, ...]  # solids, label order (labels 2, 3, ...)
     target_name: str
     decision_alt_m: float
@@ -526,10 +537,10 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
     task = None
     if task_s != "none":
         try:
-            task = Task(task_s)
+            task = SceneTask(task_s)
         except ValueError:
             raise _fail(
-                "task", f"must be one of {[t.value for t in Task]}, got {task_s!r}"
+                "task", f"must be one of {[t.value for t in SceneTask]}, got {task_s!r}"
             ) from None
     decision_alt = top.number("decision_altitude_m", positive=True)
     light = top.vector3("light_direction_ned")
@@ -611,13 +622,14 @@ def load_scene(path: str | Path, seed: int | None = None) -> Scene:
     return parse_scene(text, seed=seed, source=str(p))
 
 
-def default_scene_text(task: Task) -> str:
-    if not isinstance(task, Task):
-        raise SceneError(f"task: must be a pfcbg.states.Task, got {task!r}")
+def default_scene_text(task: SceneTask) -> str:
+    """The TOML text of the default scene of ``task``."""
+    if not isinstance(task, SceneTask):
+        raise SceneError(f"task: must be a sim_camera.scene.SceneTask, got {task!r}")
     return resources.files("sim_camera").joinpath(f"scenes/{task.value}.toml").read_text("utf-8")
 
 
-def default_scene(task: Task, seed: int) -> Scene:
+def default_scene(task: SceneTask, seed: int) -> Scene:
     """The spec's default scene of ``task`` (tasks.md, "Default scenes"), randomised by ``seed``."""
     return parse_scene(default_scene_text(task), seed=seed, source=f"scenes/{task.value}.toml")
 

@@ -4,12 +4,13 @@ import numpy as np
 import pytest
 
 from aircraft.frames import Euler, Ned
-from pfcbg.states import ObstacleState, Task, WindowState, classify_obstacle, classify_window
+from evaluation.ground_truth_measures import obstacle_measures, target_measures
+from pfcbg.states import ObstacleState, WindowState, classify_obstacle, classify_window
 from sim_camera.camera import PinholeCamera, StereoRig
 from sim_camera.geometry import clip_polygon_halfplane, polygon_area
-from sim_camera.ground_truth import obstacle_measures, target_measures, visible_pieces
+from sim_camera.ground_truth import BorderCuts, target_view, visible_pieces
 from sim_camera.render import Renderer
-from sim_camera.scene import default_scene
+from sim_camera.scene import SceneTask, default_scene
 
 
 def _label_box(mask: np.ndarray):
@@ -42,8 +43,8 @@ def _eroded_box(pieces, d_px: float = 0.5):
     return (*allp.min(axis=0), *allp.max(axis=0))
 
 
-@pytest.mark.parametrize("task", list(Task))
-def test_ground_truth_bbox_equals_the_label_bbox_on_random_poses(task: Task) -> None:
+@pytest.mark.parametrize("task", list(SceneTask))
+def test_ground_truth_bbox_equals_the_label_bbox_on_random_poses(task: SceneTask) -> None:
     scene = default_scene(task, 17)
     cam = PinholeCamera()
     r = Renderer(scene, cam)
@@ -81,7 +82,7 @@ def test_ground_truth_bbox_equals_the_label_bbox_on_random_poses(task: Task) -> 
 
 
 def test_measures_classify_the_default_views() -> None:
-    scene = default_scene(Task.WINDOW, 2)
+    scene = default_scene(SceneTask.WINDOW, 2)
     o = scene.opening()
     cam = PinholeCamera()
     # centred on the window at the standoff: the goal state
@@ -97,8 +98,24 @@ def test_measures_classify_the_default_views() -> None:
     assert classify_window(m) is WindowState.S13
 
 
+def test_the_view_says_whether_and_where_the_image_border_cuts_the_target() -> None:
+    scene = default_scene(SceneTask.WINDOW, 2)
+    o = scene.opening()
+    cam = PinholeCamera()
+    level = Euler(0.0, 0.0, 0.0)
+    centred = Ned(0.0, o.centre_east_m, -o.centre_height_m)
+    v = target_view(scene, cam, centred, level)
+    assert v.in_view and v.cut == BorderCuts(False, False, False, False)
+    # 1.8 m to the right of it the 1.9 m frame reaches past the left border of the 4 m view
+    v = target_view(scene, cam, centred._replace(east=o.centre_east_m + 1.8), level)
+    assert v.in_view and v.cut == BorderCuts(True, False, False, False)
+    assert v.box is not None and v.box.x_min_px == 0.0
+    v = target_view(scene, cam, centred, Euler(0.0, 0.0, np.pi))
+    assert not v.in_view and v.box is None
+
+
 def test_obstacle_measures_depth_corridor_and_threshold() -> None:
-    scene = default_scene(Task.OBSTACLE, 9)
+    scene = default_scene(SceneTask.OBSTACLE, 9)
     rig = StereoRig()
     pole = scene.target.boxes[0]
     pole_e = (pole.lo_ned_m.east + pole.hi_ned_m.east) / 2
@@ -118,8 +135,8 @@ def test_obstacle_measures_depth_corridor_and_threshold() -> None:
     assert near.found and near.depth_m == pytest.approx(6.5)
 
 
-@pytest.mark.parametrize("task", [Task.WINDOW, Task.DOOR])
-def test_the_goal_state_lies_inside_the_openings_clearance(task: Task) -> None:
+@pytest.mark.parametrize("task", [SceneTask.WINDOW, SceneTask.DOOR])
+def test_the_goal_state_lies_inside_the_openings_clearance(task: SceneTask) -> None:
     """Spec: at the default distance tau keeps the goal state inside the clearance of the
     opening (0.3 m each side for the 1.0 m wide vehicle in the 1.6 m opening)."""
     from pfcbg.states import DoorState, classify_door
@@ -129,14 +146,14 @@ def test_the_goal_state_lies_inside_the_openings_clearance(task: Task) -> None:
     for seed in range(4):
         scene = default_scene(task, seed)
         o = scene.opening()
-        alt = o.centre_height_m if task is Task.WINDOW else 1.2
+        alt = o.centre_height_m if task is SceneTask.WINDOW else 1.2
         goal_offsets = []
         for offset in np.linspace(-0.6, 0.6, 61):
             pos = Ned(0.0, o.centre_east_m + offset, -alt)
             m = target_measures(scene, cam, pos, level)
             goal = (
                 classify_window(m) is WindowState.S0
-                if task is Task.WINDOW
+                if task is SceneTask.WINDOW
                 else classify_door(m) is DoorState.S0
             )
             if goal:

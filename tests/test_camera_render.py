@@ -5,11 +5,10 @@ import numpy as np
 import pytest
 
 from aircraft.frames import Euler, Ned
-from pfcbg.states import Task
+from evaluation.ground_truth_measures import obstacle_measures, target_measures
 from sim_camera.camera import PinholeCamera
-from sim_camera.ground_truth import obstacle_measures, target_measures
 from sim_camera.render import Renderer, SensorEffects
-from sim_camera.scene import default_scene, parse_scene
+from sim_camera.scene import SceneTask, default_scene, parse_scene
 
 LEVEL = Euler(0.0, 0.0, 0.0)
 
@@ -56,7 +55,7 @@ def _green_mask(img: np.ndarray) -> np.ndarray:
 
 
 def test_window_green_area_matches_the_projected_frame_polygon() -> None:
-    scene = default_scene(Task.WINDOW, 21)
+    scene = default_scene(SceneTask.WINDOW, 21)
     o = scene.opening()
     cam = PinholeCamera()
     r = Renderer(scene, cam)
@@ -126,7 +125,7 @@ def test_a_box_crossing_the_near_plane_is_clipped_correctly() -> None:
 
 
 def test_a_wall_hides_an_obstacle_behind_it() -> None:
-    scene = default_scene(Task.WINDOW, 4)
+    scene = default_scene(SceneTask.WINDOW, 4)
     o = scene.opening()
     text = HEADER.format(target="hidden")
     wall = f"""
@@ -179,7 +178,7 @@ frame_colour_bgr = [40, 190, 40]
 
 
 def test_depth_is_camera_z_of_the_surface_and_inf_for_sky() -> None:
-    scene = default_scene(Task.WINDOW, 8)
+    scene = default_scene(SceneTask.WINDOW, 8)
     cam = PinholeCamera()
     r = Renderer(scene, cam)
     pos = Ned(0.0, 8.0, -2.0)  # in front of solid wall
@@ -202,7 +201,7 @@ def test_depth_is_camera_z_of_the_surface_and_inf_for_sky() -> None:
 
 
 def test_sensor_effects_are_seeded_and_do_what_they_say() -> None:
-    scene = default_scene(Task.DOOR, 1)
+    scene = default_scene(SceneTask.DOOR, 1)
     pose = (Ned(0.0, 0.0, -1.5), LEVEL)
     clean = Renderer(scene).render(*pose).image_bgr.astype(float)
     noisy_a = Renderer(scene).render(*pose, SensorEffects(noise_sigma=6.0, seed=3)).image_bgr
@@ -225,7 +224,7 @@ def test_sensor_effects_are_seeded_and_do_what_they_say() -> None:
 
 
 def test_distorted_camera_agrees_with_its_projection() -> None:
-    scene = default_scene(Task.OBSTACLE, 5)
+    scene = default_scene(SceneTask.OBSTACLE, 5)
     cam = PinholeCamera(k1=-0.25, k2=0.06)
     r = Renderer(scene, cam)
     pole = scene.target.boxes[0]
@@ -246,7 +245,7 @@ def test_distorted_camera_agrees_with_its_projection() -> None:
 
 
 def test_distorted_depth_and_labels_follow_the_remap() -> None:
-    scene = default_scene(Task.WINDOW, 8)
+    scene = default_scene(SceneTask.WINDOW, 8)
     cam = PinholeCamera(k1=-0.2, k2=0.03)
     f = Renderer(scene, cam).render(Ned(-3.0, 5.0, -2.0), LEVEL)  # facing solid wall
     wall = f.labels == scene.label_of("wall")
@@ -260,7 +259,7 @@ def test_distorted_depth_and_labels_follow_the_remap() -> None:
 def test_any_finite_pose_renders_without_error() -> None:
     rng = np.random.default_rng(99)
     cam = PinholeCamera(width_px=160, height_px=120)
-    for task in Task:
+    for task in SceneTask:
         scene = default_scene(task, 5)
         r = Renderer(scene, cam)
         names = set(scene.label_names.values())

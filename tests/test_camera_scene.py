@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 
 from aircraft.frames import Ned
-from pfcbg.states import Task
 from sim_camera.errors import SceneError
 from sim_camera.scene import (
     ObjectKind,
+    SceneTask,
     default_scene,
     default_scene_text,
     load_scene,
     parse_scene,
 )
 
-WINDOW = default_scene_text(Task.WINDOW)
+WINDOW = default_scene_text(SceneTask.WINDOW)
 
 
 def _aperture(scene):
@@ -31,7 +31,7 @@ def _aperture(scene):
 
 
 def test_the_opening_is_the_clear_aperture_inside_the_frame() -> None:
-    scene = default_scene(Task.WINDOW, 5)
+    scene = default_scene(SceneTask.WINDOW, 5)
     e0, e1, h0, h1 = _aperture(scene)
     bars = scene.target.boxes
     assert min(b.lo_ned_m.east for b in bars) == pytest.approx(e0 - 0.15)
@@ -47,7 +47,7 @@ def test_the_opening_is_the_clear_aperture_inside_the_frame() -> None:
 
 def test_default_scenes_follow_the_spec() -> None:
     for seed in range(40):
-        w = default_scene(Task.WINDOW, seed)
+        w = default_scene(SceneTask.WINDOW, seed)
         e0, e1, h0, h1 = _aperture(w)
         assert w.target.kind is ObjectKind.WINDOW_FRAME and w.target_name == "window_frame"
         assert (e1 - e0, h1 - h0) == (pytest.approx(1.6), pytest.approx(1.4))
@@ -55,12 +55,12 @@ def test_default_scenes_follow_the_spec() -> None:
         assert w.decision_alt_m == 2.0
         wall = w.object("wall")
         assert min(b.lo_ned_m.north for b in wall.boxes) == 3.5
-        d = default_scene(Task.DOOR, seed)
+        d = default_scene(SceneTask.DOOR, seed)
         e0, e1, h0, h1 = _aperture(d)
         assert d.target.kind is ObjectKind.DOOR_FRAME
         assert (e1 - e0, h0, h1) == (pytest.approx(1.6), 0.0, pytest.approx(2.2))
         assert -2.5 <= (e0 + e1) / 2 <= 2.5 and 0.8 <= d.decision_alt_m <= 2.5
-        o = default_scene(Task.OBSTACLE, seed)
+        o = default_scene(SceneTask.OBSTACLE, seed)
         pole = o.target.boxes[0]
         assert o.target.kind is ObjectKind.POLE and o.decision_alt_m == 1.5
         assert pole.hi_ned_m.east - pole.lo_ned_m.east == pytest.approx(0.6)
@@ -69,11 +69,11 @@ def test_default_scenes_follow_the_spec() -> None:
 
 
 def test_seeds_randomise_reproducibly() -> None:
-    a, b, c = (default_scene(Task.WINDOW, s) for s in (3, 3, 4))
+    a, b, c = (default_scene(SceneTask.WINDOW, s) for s in (3, 3, 4))
     assert a == b and a != c
-    offsets = [_aperture(default_scene(Task.DOOR, s))[0] for s in range(30)]
+    offsets = [_aperture(default_scene(SceneTask.DOOR, s))[0] for s in range(30)]
     assert np.std(offsets) > 0.5  # spread over [-2.5, 2.5], not stuck
-    alts = [default_scene(Task.DOOR, s).decision_alt_m for s in range(30)]
+    alts = [default_scene(SceneTask.DOOR, s).decision_alt_m for s in range(30)]
     assert min(alts) < 1.2 and max(alts) > 2.1
 
 
@@ -142,7 +142,7 @@ def test_missing_file_is_a_scene_error(tmp_path) -> None:
 
 
 def test_collision_inside_the_opening_versus_touching_the_frame() -> None:
-    scene = default_scene(Task.WINDOW, 11)
+    scene = default_scene(SceneTask.WINDOW, 11)
     e0, e1, h0, h1 = _aperture(scene)
     centre = Ned(3.6, (e0 + e1) / 2, -(h0 + h1) / 2)  # in the wall's thickness
     assert scene.first_collision(centre, 0.0) is None
@@ -169,7 +169,7 @@ def test_collision_inside_the_opening_versus_touching_the_frame() -> None:
 
 
 def test_collision_with_the_pole_and_bounds() -> None:
-    scene = default_scene(Task.OBSTACLE, 2)
+    scene = default_scene(SceneTask.OBSTACLE, 2)
     pole = scene.target.boxes[0]
     east = (pole.lo_ned_m.east + pole.hi_ned_m.east) / 2
     assert scene.first_collision(Ned(3.49, east, -1.5), 0.0) is None  # pole face at 4 m
@@ -181,3 +181,13 @@ def test_collision_with_the_pole_and_bounds() -> None:
     assert scene.first_collision(Ned(4.3, east + 1.01, -1.5), math.radians(45.0)) is None
     assert scene.bounds.contains(Ned(0.0, 0.0, -1.5))
     assert not scene.bounds.contains(Ned(0.0, 30.0, -1.5))
+
+
+def test_every_task_of_the_contract_has_its_default_scene() -> None:
+    from mission.scenes import default_scene as task_scene
+    from pfcbg.states import Task
+
+    for task in Task:
+        scene = task_scene(task, 0)
+        assert scene.task is not None and scene.task.value == task.value
+        assert scene == default_scene(SceneTask(task.value), 0)

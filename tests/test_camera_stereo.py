@@ -5,15 +5,14 @@ import numpy as np
 import pytest
 
 from aircraft.frames import Euler, Ned
-from pfcbg.states import Task
+from evaluation.ground_truth_measures import obstacle_measures
 from sim_camera.camera import PinholeCamera, StereoRig
-from sim_camera.ground_truth import obstacle_measures
 from sim_camera.render import Renderer
-from sim_camera.scene import default_scene, default_scene_text, parse_scene
+from sim_camera.scene import SceneTask, default_scene, default_scene_text, parse_scene
 
 
 def _plane_scene(depth_m: float):
-    text = default_scene_text(Task.OBSTACLE).split("[[obstacles]]")[0]
+    text = default_scene_text(SceneTask.OBSTACLE).split("[[obstacles]]")[0]
     text += f"""
 [[walls]]
 name = "plane"
@@ -58,7 +57,7 @@ def test_sgbm_disparity_of_a_textured_plane_is_f_b_over_z(depth_m: float) -> Non
 
 def test_rectified_pair_has_no_vertical_disparity_and_right_sees_left_shifted() -> None:
     rig = StereoRig(PinholeCamera())
-    scene = default_scene(Task.OBSTACLE, 3)
+    scene = default_scene(SceneTask.OBSTACLE, 3)
     pos, eul = Ned(0.0, 0.0, -1.5), Euler(0.02, 0.01, 0.05)
     pair = Renderer(scene).render_stereo(rig, pos, eul)
     pole = scene.label_of("pole")
@@ -73,7 +72,7 @@ def test_rectified_pair_has_no_vertical_disparity_and_right_sees_left_shifted() 
 
 def test_sgbm_finds_the_default_pole_at_its_depth() -> None:
     rig = StereoRig(PinholeCamera())
-    scene = default_scene(Task.OBSTACLE, 6)
+    scene = default_scene(SceneTask.OBSTACLE, 6)
     pole = scene.target.boxes[0]
     east = (pole.lo_ned_m.east + pole.hi_ned_m.east) / 2
     pos, eul = Ned(0.0, east + 0.1, -1.5), Euler(0.0, 0.0, 0.0)  # facing the pole's south face

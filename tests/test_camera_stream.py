@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 from aircraft.frames import Euler, Ned
-from pfcbg.states import Task
 from sim_camera.errors import StreamError
 from sim_camera.render import Renderer
-from sim_camera.scene import default_scene
+from sim_camera.scene import SceneTask, default_scene
 from sim_camera.stream import BOUNDARY, CameraStream
 
 LEVEL = Euler(0.0, 0.0, 0.0)
@@ -23,7 +22,7 @@ def _pose_at(t_s: float) -> Ned:
 
 @pytest.fixture(scope="module")
 def renders():
-    scene = default_scene(Task.WINDOW, 3)
+    scene = default_scene(SceneTask.WINDOW, 3)
     r = Renderer(scene)
     times = [round(STEP_S * k, 6) for k in range(1, 81)]
     return {t: r.render(_pose_at(t), LEVEL, ground_truth=False).image_bgr for t in times}

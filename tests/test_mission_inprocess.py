@@ -14,11 +14,12 @@ from mission.errors import MissionConfigError, PlatformError
 from mission.inprocess import InProcessPlatform
 from mission.platform import Platform, StepConfig, forward_carrot
 from mission.runs import run_inprocess, summarise
+from mission.scenes import default_scene, default_scene_text
 from mission.sweep import RunJob, sweep
 from pfcbg.actions import Action
 from pfcbg.registry import make_learner
 from pfcbg.states import Task, WindowState, is_goal
-from sim_camera.scene import default_scene, default_scene_text, parse_scene
+from sim_camera.scene import parse_scene
 
 
 @pytest.mark.parametrize(("task", "seed"), [(Task.WINDOW, 3), (Task.DOOR, 4), (Task.OBSTACLE, 1)])

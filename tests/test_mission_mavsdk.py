@@ -15,9 +15,10 @@ from mission.episode import EpisodeConfig, Outcome, run_episode
 from mission.errors import PlatformError
 from mission.fly import fly_task
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+from mission.scenes import default_scene_text
 from pfcbg.registry import make_learner
 from pfcbg.states import Task, is_goal
-from sim_camera.scene import Scene, default_scene_text, load_scene
+from sim_camera.scene import Scene, load_scene
 
 REPO = Path(__file__).resolve().parent.parent
 SPEED = 5.0

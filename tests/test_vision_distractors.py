@@ -10,10 +10,11 @@ target. Only frames with the distractor in view are scored.
 import cv2
 import pytest
 
+from evaluation.ground_truth_measures import target_measures
+from mission.scenes import default_scene, default_scene_text
 from mission.vision.agreement import DEFAULT_SPREADS, Harness, sample_poses, target_centre_ned_m
 from pfcbg.states import Task
-from sim_camera import ground_truth
-from sim_camera.scene import default_scene, default_scene_text, parse_scene
+from sim_camera.scene import parse_scene
 
 cv2.setNumThreads(1)
 
@@ -59,7 +60,7 @@ def test_distractor_does_not_change_the_state(task: Task) -> None:
 
     def distractor_visible(pose) -> bool:
         scene = harness.scenes[pose.scene_index]
-        m = ground_truth.target_measures(
+        m = target_measures(
             scene, harness.camera, pose.pos_ned_m, pose.euler_rad, target="distractor"
         )
         return m.found and m.w_px > 10 and m.h_px > 10

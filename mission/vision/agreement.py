@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from evaluation.ground_truth_measures import obstacle_measures, target_measures
+from mission.scenes import default_scene
 from mission.vision.boundary import near_state_boundary
 from mission.vision.config import StereoCalibration
 from mission.vision.door import recognise_door
@@ -29,10 +31,9 @@ from mission.vision.result import VisionResult
 from mission.vision.window import recognise_window
 from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures
 from pfcbg.states import Task, classify_door, classify_obstacle, classify_window
-from sim_camera import ground_truth
 from sim_camera.camera import PinholeCamera, StereoRig
 from sim_camera.render import Renderer, SensorEffects
-from sim_camera.scene import Scene, default_scene
+from sim_camera.scene import Scene, SceneTask
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,7 +80,7 @@ class Pose:
 
 def target_centre_ned_m(scene: Scene) -> tuple[float, float, float]:
     """The centre of the target's (window, door) or first obstacle's boxes, NED metres."""
-    obj = scene.target if scene.task is not Task.OBSTACLE else scene.obstacles[0]
+    obj = scene.target if scene.task is not SceneTask.OBSTACLE else scene.obstacles[0]
     lo = np.min([b.lo_ned_m for b in obj.boxes], axis=0)
     hi = np.max([b.hi_ned_m for b in obj.boxes], axis=0)
     c = (lo + hi) / 2.0
@@ -196,8 +197,8 @@ class Harness:
     def truth(self, pose: Pose) -> ImageMeasures | ObstacleMeasures:
         scene = self.scenes[pose.scene_index]
         if self.task is Task.OBSTACLE:
-            return ground_truth.obstacle_measures(scene, self.rig, pose.pos_ned_m, pose.euler_rad)
-        return ground_truth.target_measures(scene, self.camera, pose.pos_ned_m, pose.euler_rad)
+            return obstacle_measures(scene, self.rig, pose.pos_ned_m, pose.euler_rad)
+        return target_measures(scene, self.camera, pose.pos_ned_m, pose.euler_rad)
 
     def images(self, pose: Pose, effects: SensorEffects | None = None) -> tuple[np.ndarray, ...]:
         """The pose's BGR frame, or (left, right) for the obstacle task; pixels only."""

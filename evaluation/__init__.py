@@ -1,0 +1,7 @@
+"""The evaluation layer, above everything else: the vision scored against the geometry.
+
+- ``evaluation.ground_truth_measures``: sim_camera's geometric ground truth as the task
+  contract's measures (pfcbg.measures).
+- ``evaluation.vision_agreement``: the harness that renders hovering poses, runs the
+  vision pipelines and compares their states with the ground truth's (docs/vision.md).
+"""
