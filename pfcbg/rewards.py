@@ -218,13 +218,21 @@ def task_reward(
     config: RewardConfig = DEFAULT_REWARD_CONFIG,
     state: TaskState | None = None,
 ) -> Reward:
-    """The reward of one observation of ``task`` (dispatch to the three functions above)."""
+    """The reward of one observation of ``task`` (dispatch to the three functions above).
+
+    ``state``, when given, must be one of ``task``'s states: the window's and the door's
+    are IntEnums, so a door state would otherwise pass for the window state of its number.
+    """
     if task is Task.OBSTACLE:
         if not isinstance(measures, ObstacleMeasures):
             raise MeasureError("the obstacle task needs ObstacleMeasures")
-        return obstacle_reward(measures, config, state)  # type: ignore[arg-type]
-    if not isinstance(measures, ImageMeasures):
+        if state is None or isinstance(state, ObstacleState):
+            return obstacle_reward(measures, config, state)
+    elif not isinstance(measures, ImageMeasures):
         raise MeasureError(f"the {task.value} task needs ImageMeasures")
-    if task is Task.WINDOW:
-        return window_reward(measures, config, state)  # type: ignore[arg-type]
-    return door_reward(measures, config, state)  # type: ignore[arg-type]
+    elif task is Task.WINDOW:
+        if state is None or isinstance(state, WindowState):
+            return window_reward(measures, config, state)
+    elif state is None or isinstance(state, DoorState):
+        return door_reward(measures, config, state)
+    raise MeasureError(f"{state!r} is not a state of the {task.value} task")

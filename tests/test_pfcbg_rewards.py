@@ -95,6 +95,18 @@ def test_task_reward_refuses_the_wrong_measures():
         task_reward(Task.WINDOW, ObstacleMeasures(image(0, 0, 10, 10), 1.0, 0.0, 10.0))
 
 
+def test_task_reward_refuses_another_tasks_state():
+    # DoorState.S2 == WindowState.S2 (both IntEnums of value 2): it must not pass for it
+    m = image(0, 100, 200, 300)
+    with pytest.raises(MeasureError):
+        task_reward(Task.WINDOW, m, state=DoorState.S2)
+    with pytest.raises(MeasureError):
+        task_reward(Task.DOOR, m, state=WindowState.S2)
+    with pytest.raises(MeasureError):
+        task_reward(Task.OBSTACLE, ObstacleMeasures(m, 1.0, 0.0, 10.0), state=WindowState.S0)
+    assert task_reward(Task.DOOR, m, state=DoorState.S2) == task_reward(Task.DOOR, m)
+
+
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 2e9, "1", True])
 def test_non_finite_or_absurd_rewards_are_refused(bad):
     with pytest.raises(RewardError):
