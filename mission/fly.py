@@ -1,8 +1,11 @@
-"""The mission scripts' shared body (scripts/fly_window.py, fly_door.py, fly_obstacle.py).
+"""The fly command: ``pfcbg-fly TASK [options]`` (and scripts/fly_window.py, fly_door.py,
+fly_obstacle.py, which call ``fly_task`` with their task).
 
-    fly_window.py --connect udpin://0.0.0.0:14540 --episodes 3          # a PX4 vehicle / the SITL
-    fly_window.py --connect udpin://0.0.0.0:14540 --camera rtsp://CAMERA_HOST:8554/cam
-    fly_window.py --in-process --episodes 50 --learner q-learning        # simulated time
+    pfcbg-fly window --connect udpin://0.0.0.0:14540 --episodes 3      # a PX4 vehicle / the SITL
+    pfcbg-fly window --connect udpin://0.0.0.0:14540 --camera rtsp://CAMERA_HOST:8554/cam
+    pfcbg-fly window --in-process --episodes 50 --learner q-learning   # simulated time
+    pfcbg-fly --help                                                   # the tasks
+    pfcbg-fly obstacle --help                                          # a task's options
 
 Over MAVSDK the vehicle must start on the ground at the task's start point, facing the
 target; between episodes it flies back over the scene (``--return-alt``) and lands
@@ -11,7 +14,9 @@ there. A crash ends the run. ``--load``/``--save`` keep a learner across runs
 """
 
 import argparse
+import asyncio
 import math
+import sys
 from pathlib import Path
 
 from mission.episode import (
@@ -22,7 +27,7 @@ from mission.episode import (
     Outcome,
     run_episode,
 )
-from mission.errors import MissionError
+from mission.errors import CameraError, MissionConfigError, MissionError
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.runs import run_inprocess, summarise
 from mission.vision import StereoCalibration
@@ -80,8 +85,17 @@ def outcome_line(episode: int, r: EpisodeResult) -> str:
     )
 
 
-def parser(task: Task) -> argparse.ArgumentParser:
+COMMAND = "pfcbg-fly"
+TASK_SUMMARY = {
+    Task.WINDOW: "centre on the green window frame, then fly through it",
+    Task.DOOR: "centre on the door frame, then fly through it",
+    Task.OBSTACLE: "pass the pole on its clearer side (needs a stereo camera)",
+}
+
+
+def parser(task: Task, prog: str | None = None) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
+        prog=prog,
         description=f"Fly the {task.value} task with a learner (PFC-BG by default).",
     )
     p.add_argument(
@@ -160,9 +174,9 @@ def _learner(task: Task, args: argparse.Namespace) -> Learner:
     return make_learner(args.learner, task=task, seed=args.seed)
 
 
-async def fly_task(task: Task, argv: list[str] | None = None) -> int:
+async def fly_task(task: Task, argv: list[str] | None = None, prog: str | None = None) -> int:
     """Parse ``argv``, fly, print; the process exit status (0: no crash and no error)."""
-    args = parser(task).parse_args(argv)
+    args = parser(task, prog).parse_args(argv)
     if args.episodes < 1:
         print("--episodes must be at least 1")
         return 2
@@ -211,23 +225,22 @@ async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) ->
     stereo = None
     if args.right_camera is not None:
         if args.camera is None or args.stereo_fx_px is None:
-            raise MissionError(
+            raise MissionConfigError(
                 "a stereo camera needs --camera (left), --right-camera and --stereo-fx-px"
             )
         stereo = StereoCalibration(args.stereo_fx_px, args.stereo_baseline_m)
     # Without --right-camera the obstacle task uses the vehicle's own stereo pair, if its
     # camera advertises one (m100-sitl --scene ... --stereo); else its first frame fails.
     if not (math.isfinite(args.speed_factor) and args.speed_factor > 0):
-        raise MissionError("--speed-factor must be positive")
+        raise MissionConfigError("--speed-factor must be positive")
     alt_m = DEFAULT_ALT_M[task] if args.altitude is None else args.altitude
-    config = MavsdkConfig(
+    config = MavsdkConfig.at_speed_factor(
         args.connect,
+        args.speed_factor,
         camera_url=args.camera,
         camera_latency_s=args.camera_latency_s,
         right_camera_url=args.right_camera,
         stereo=stereo,
-        wall_per_vehicle_s=1.0 / args.speed_factor,
-        telemetry_hz=100.0 if args.speed_factor > 1.0 else 50.0,
     )
     episode_config = EpisodeConfig(task, alt_m, max_decisions=args.max_decisions)
     results: list[EpisodeResult] = []
@@ -237,7 +250,7 @@ async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) ->
         if hfov is not None and abs(hfov - SPEC_HFOV_DEG) > 3.0 and not args.any_fov:
             # tau is a fraction of the image: at 90 deg the goal state allows 0.42 m of
             # sideways error at 3.5 m, more than the window's 0.3 m clearance.
-            raise MissionError(
+            raise CameraError(
                 f"the camera's field of view is {hfov:g} deg; the vision and the goal "
                 f"tolerance assume {SPEC_HFOV_DEG:g} deg (pass --any-fov to fly anyway)"
             )
@@ -260,4 +273,36 @@ async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) ->
     return any(r.outcome is Outcome.CRASH for r in results)
 
 
-__all__ = ["EpisodeConfig", "decision_line", "fly_task", "outcome_line", "parser"]
+def _usage() -> str:
+    tasks = "\n".join(f"  {t.value:9s} {TASK_SUMMARY[t]}" for t in Task)
+    return (
+        f"usage: {COMMAND} TASK [options]\n\n"
+        "Fly a task of the PFC-BG paper with a learner, over MAVSDK (a PX4 vehicle or\n"
+        "m100-sitl) or in-process in simulated time (--in-process).\n\n"
+        f"tasks:\n{tasks}\n\n"
+        f"'{COMMAND} TASK --help' lists the options (connection and camera URLs, learner,\n"
+        "episodes, altitude, persistence)."
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The ``pfcbg-fly`` console command: the task, then ``fly_task``'s options."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in ("-h", "--help"):
+        print(_usage())
+        return 0
+    names = ", ".join(t.value for t in Task)
+    if not argv or argv[0].startswith("-"):
+        print(
+            f"{COMMAND}: the first argument must be the task ({names}); see --help", file=sys.stderr
+        )
+        return 2
+    try:
+        task = Task(argv[0])
+    except ValueError:
+        print(f"{COMMAND}: unknown task {argv[0]!r}; the tasks are {names}", file=sys.stderr)
+        return 2
+    return asyncio.run(fly_task(task, argv[1:], prog=f"{COMMAND} {task.value}"))
+
+
+__all__ = ["EpisodeConfig", "decision_line", "fly_task", "main", "outcome_line", "parser"]

@@ -144,6 +144,25 @@ class MavsdkConfig:
         if self.bounds is not None and not callable(getattr(self.bounds, "contains", None)):
             raise MissionConfigError("MavsdkConfig.bounds needs a contains(pos_ned_m) method")
 
+    @classmethod
+    def at_speed_factor(
+        cls, connect_url: str, speed_factor: float, **fields: Any
+    ) -> "MavsdkConfig":
+        """For a vehicle whose clock runs ``speed_factor`` times the wall clock (a SITL at
+        that speed factor; 1 for a real vehicle): wall-clock timeouts scaled by 1/F and,
+        above F = 1, telemetry requested at 100 Hz instead of 50. ``fields`` set the rest."""
+        if (
+            isinstance(speed_factor, bool)
+            or not isinstance(speed_factor, int | float)
+            or not (math.isfinite(speed_factor) and speed_factor > 0)
+        ):
+            raise MissionConfigError(f"speed_factor must be positive, got {speed_factor!r}")
+        paced = {
+            "wall_per_vehicle_s": 1.0 / speed_factor,
+            "telemetry_hz": 100.0 if speed_factor > 1.0 else 50.0,
+        }
+        return cls(connect_url, **{**paced, **fields})
+
 
 def _vehicle_call(fn: Callable[..., Awaitable[T]]) -> Callable[..., Awaitable[T]]:
     """Turn what MAVSDK raises (ActionError, OffboardError, ...) and timeouts into the
