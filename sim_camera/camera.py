@@ -15,10 +15,12 @@ camera x axis is body right, y body down and z body forward.
 """
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from aircraft.frames import Euler, Frd, Ned, rotation_ned_from_frd
 from sim_camera.errors import CameraError
@@ -35,7 +37,7 @@ def _finite(name: str, value: float) -> float:
     return v
 
 
-def as_ned(pos_ned_m) -> Ned:
+def as_ned(pos_ned_m: Iterable[float]) -> Ned:
     """Validate a position (any 3-sequence, metres, NED) and return it as ``Ned``."""
     try:
         n, e, d = (float(x) for x in pos_ned_m)
@@ -46,7 +48,7 @@ def as_ned(pos_ned_m) -> Ned:
     return Ned(n, e, d)
 
 
-def as_euler(euler_rad) -> Euler:
+def as_euler(euler_rad: Iterable[float]) -> Euler:
     """Validate Euler angles (roll, pitch, yaw; radians) and return them as ``Euler``."""
     try:
         r, p, y = (float(x) for x in euler_rad)
@@ -61,12 +63,13 @@ def as_euler(euler_rad) -> Euler:
 class CameraPose:
     """Where one camera is: X_cam = r_cw @ X_ned + t_cw; ``centre_ned_m`` is the optical centre."""
 
-    r_cw: np.ndarray  # (3, 3) world NED -> camera
-    t_cw: np.ndarray  # (3,)
-    centre_ned_m: np.ndarray  # (3,)
+    r_cw: NDArray[np.float64]  # (3, 3) world NED -> camera
+    t_cw: NDArray[np.float64]  # (3,)
+    centre_ned_m: NDArray[np.float64]  # (3,)
 
-    def to_camera(self, points_ned_m: np.ndarray) -> np.ndarray:
-        return points_ned_m @ self.r_cw.T + self.t_cw
+    def to_camera(self, points_ned_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        points_cam: NDArray[np.float64] = points_ned_m @ self.r_cw.T + self.t_cw
+        return points_cam
 
 
 class Intrinsics(NamedTuple):
@@ -96,7 +99,7 @@ class PinholeCamera:
     mount_pos_frd_m: Frd = _MOUNT_AT_ORIGIN
     mount_euler_rad: Euler = _MOUNT_FORWARD
     near_m: float = 0.05  # near clipping plane (camera z)
-    _r_frd_cam: np.ndarray = field(init=False, repr=False, compare=False)
+    _r_frd_cam: NDArray[np.float64] = field(init=False, repr=False, compare=False)
     # fx_px..cy_px as floats: the fields say None for "derive", typed code reads these
     _intrinsics: Intrinsics = field(init=False, repr=False, compare=False)
 
@@ -139,7 +142,7 @@ class PinholeCamera:
         object.__setattr__(self, "_r_frd_cam", r_frd_cam)
 
     @property
-    def K(self) -> np.ndarray:
+    def K(self) -> NDArray[np.float64]:
         return np.array(
             [[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]]
         )
@@ -150,7 +153,7 @@ class PinholeCamera:
         return self._intrinsics
 
     @property
-    def dist_coeffs(self) -> np.ndarray:
+    def dist_coeffs(self) -> NDArray[np.float64]:
         """OpenCV order (k1, k2, p1, p2, k3)."""
         return np.array([self.k1, self.k2, 0.0, 0.0, 0.0])
 
@@ -162,7 +165,7 @@ class PinholeCamera:
     def size_px(self) -> tuple[int, int]:
         return self.width_px, self.height_px
 
-    def pose(self, pos_ned_m, euler_rad) -> CameraPose:
+    def pose(self, pos_ned_m: Iterable[float], euler_rad: Iterable[float]) -> CameraPose:
         """The camera's pose for a vehicle at ``pos_ned_m`` with attitude ``euler_rad``."""
         pos = np.asarray(as_ned(pos_ned_m), dtype=float)
         r_nb = np.array(rotation_ned_from_frd(as_euler(euler_rad)))
@@ -171,38 +174,43 @@ class PinholeCamera:
         r_cw = r_wc.T
         return CameraPose(r_cw=r_cw, t_cw=-r_cw @ centre, centre_ned_m=centre)
 
-    def distort_normalised(self, xy: np.ndarray) -> np.ndarray:
+    def distort_normalised(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
         """Apply the radial model to normalised image coordinates (N, 2)."""
         if not self.distorted:
             return xy
         r2 = np.sum(xy * xy, axis=-1, keepdims=True)
-        return xy * (1.0 + self.k1 * r2 + self.k2 * r2 * r2)
+        distorted: NDArray[np.float64] = xy * (1.0 + self.k1 * r2 + self.k2 * r2 * r2)
+        return distorted
 
-    def project_camera(self, points_cam: np.ndarray) -> np.ndarray:
+    def project_camera(self, points_cam: ArrayLike) -> NDArray[np.float64]:
         """Project camera-frame points (N, 3) to OpenCV pixels (N, 2); NaN where z <= 0."""
         p = np.asarray(points_cam, dtype=float).reshape(-1, 3)
         z = p[:, 2:3]
         with np.errstate(divide="ignore", invalid="ignore"):
             xy = np.where(z > 0.0, p[:, :2] / z, np.nan)
         xy = self.distort_normalised(xy)
-        return np.column_stack(
-            (self.fx_px * xy[:, 0] + self.cx_px, self.fy_px * xy[:, 1] + self.cy_px)
-        )
+        fx, fy, cx, cy = self.intrinsics
+        return np.column_stack((fx * xy[:, 0] + cx, fy * xy[:, 1] + cy))
 
-    def project(self, points_ned_m, pos_ned_m, euler_rad) -> np.ndarray:
+    def project(
+        self, points_ned_m: ArrayLike, pos_ned_m: Iterable[float], euler_rad: Iterable[float]
+    ) -> NDArray[np.float64]:
         """Project world points (N, 3), NED metres, to OpenCV pixels (N, 2); NaN behind the camera."""
         pts = np.asarray(points_ned_m, dtype=float).reshape(-1, 3)
         return self.project_camera(self.pose(pos_ned_m, euler_rad).to_camera(pts))
 
-    def rvec_tvec(self, pos_ned_m, euler_rad) -> tuple[np.ndarray, np.ndarray]:
+    def rvec_tvec(
+        self, pos_ned_m: Iterable[float], euler_rad: Iterable[float]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The pose as OpenCV's (rvec, tvec) for ``cv2.projectPoints`` of NED points."""
         import cv2
 
         pose = self.pose(pos_ned_m, euler_rad)
         rvec, _ = cv2.Rodrigues(pose.r_cw)
-        return rvec.reshape(3), pose.t_cw.copy()
+        # Rodrigues keeps the input's float64; OpenCV's stubs say "some numeric array"
+        return cast(NDArray[np.float64], rvec.reshape(3)), pose.t_cw.copy()
 
-    def with_mount_offset(self, offset_cam_m: np.ndarray) -> "PinholeCamera":
+    def with_mount_offset(self, offset_cam_m: ArrayLike) -> "PinholeCamera":
         """The same camera moved by ``offset_cam_m`` along its own axes (x right, y down, z fwd)."""
         shift_frd = self._r_frd_cam @ np.asarray(offset_cam_m, dtype=float)
         mount = np.asarray(self.mount_pos_frd_m, dtype=float) + shift_frd
@@ -249,7 +257,7 @@ class StereoRig:
 
     @property
     def fx_px(self) -> float:
-        return float(self.camera.fx_px)
+        return self.camera.intrinsics.fx_px
 
     def disparity_px(self, depth_m: float) -> float:
         return self.fx_px * self.baseline_m / depth_m
