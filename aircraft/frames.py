@@ -100,8 +100,9 @@ def euler_to_quaternion(att: Euler) -> Quaternion:
     )
 
 
-def quaternion_to_euler(q: Quaternion) -> Euler:
-    """3-2-1 Euler angles of a unit quaternion (w, x, y, z): roll and yaw in [-pi, pi],
+def quaternion_to_euler(q: tuple[float, float, float, float]) -> Euler:
+    """3-2-1 Euler angles of a unit quaternion (w, x, y, z; a Quaternion or a plain 4-tuple
+    in that order): roll and yaw in [-pi, pi],
     pitch in [-pi/2, pi/2].
 
     Pitch comes from its sine (asin of -R_nb[2][0], clamped to [-1, 1]), so within a few
@@ -144,8 +145,9 @@ def ned_down_in_frd(roll_rad: float, pitch_rad: float) -> Frd:
     return Frd(-math.sin(pitch_rad), cp * math.sin(roll_rad), cp * math.cos(roll_rad))
 
 
-def ned_to_frd(vec_ned: Ned, att: Quaternion) -> Frd:
-    """A NED vector in body axes: R(q)^T @ v, q the body-to-NED rotation."""
+def ned_to_frd(vec_ned: tuple[float, float, float], att: tuple[float, float, float, float]) -> Frd:
+    """A NED vector in body axes: R(q)^T @ v, ``att`` the body-to-NED rotation q (w, x, y,
+    z; a Quaternion or a plain 4-tuple in that order)."""
     w, x, y, z = att
     n, e, d = vec_ned
     # The rows of R^T are the columns of R: the body axes expressed in NED.
@@ -157,14 +159,14 @@ def ned_to_frd(vec_ned: Ned, att: Quaternion) -> Frd:
 
 
 # --- the heading frame ------------------------------------------------------------------
-def frd_to_ned_yaw(vec_frd: Frd, yaw_rad: float) -> Ned:
+def frd_to_ned_yaw(vec_frd: tuple[float, float, float], yaw_rad: float) -> Ned:
     """A heading-frame vector (forward, right, down) in NED: turned by the yaw about down."""
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     forward, right, down = vec_frd
     return Ned(c * forward - s * right, s * forward + c * right, down)
 
 
-def ned_to_frd_yaw(vec_ned: Ned, yaw_rad: float) -> Frd:
+def ned_to_frd_yaw(vec_ned: tuple[float, float, float], yaw_rad: float) -> Frd:
     """A NED vector in the heading frame (forward, right, down): turned by -yaw about down."""
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     north, east, down = vec_ned

@@ -102,7 +102,7 @@ class AttitudeThrust:
     attitude mode, body roll and pitch rates are not part of the setpoint.
     """
 
-    quat_wxyz: Quaternion
+    quat_wxyz: tuple[float, float, float, float]  # stored as a unit Quaternion
     thrust_norm: float
     yaw_rate_radps: float = 0.0
 
