@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from mission.vision.agreement import DEFAULT_SPREADS, Harness, sample_poses
+from evaluation.vision_agreement import DEFAULT_SPREADS, Harness, sample_poses
 from mission.vision.door import recognise_door
 from mission.vision.obstacle import recognise_obstacle
 from mission.vision.window import recognise_window

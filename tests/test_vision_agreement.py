@@ -9,7 +9,7 @@ confusion matrix (rows: ground truth, columns: vision).
 import cv2
 import pytest
 
-from mission.vision.agreement import Harness
+from evaluation.vision_agreement import Harness
 from pfcbg.states import DoorState, ObstacleState, Task, WindowState
 
 cv2.setNumThreads(1)

@@ -11,8 +11,8 @@ import cv2
 import pytest
 
 from evaluation.ground_truth_measures import target_measures
+from evaluation.vision_agreement import DEFAULT_SPREADS, Harness, sample_poses, target_centre_ned_m
 from mission.scenes import default_scene, default_scene_text
-from mission.vision.agreement import DEFAULT_SPREADS, Harness, sample_poses, target_centre_ned_m
 from pfcbg.states import Task
 from sim_camera.scene import parse_scene
 

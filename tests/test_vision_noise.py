@@ -9,7 +9,7 @@ docs/vision.md also reports sigma 3 px.
 import cv2
 import pytest
 
-from mission.vision.agreement import Harness
+from evaluation.vision_agreement import Harness
 from pfcbg.states import Task
 from sim_camera.render import SensorEffects
 

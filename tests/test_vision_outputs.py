@@ -9,8 +9,8 @@ import cv2
 import numpy as np
 import pytest
 
+from evaluation.vision_agreement import Harness, Pose
 from mission.errors import MissionError, VisionError
-from mission.vision.agreement import Harness, Pose
 from mission.vision.boundary import near_state_boundary
 from mission.vision.config import (
     DoorConfig,

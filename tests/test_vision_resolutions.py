@@ -7,7 +7,7 @@ ground-truth scoring as tests/test_vision_agreement.py, fewer poses.
 import cv2
 import pytest
 
-from mission.vision.agreement import Harness
+from evaluation.vision_agreement import Harness
 from pfcbg.states import Task
 from sim_camera.camera import PinholeCamera
 
