@@ -102,15 +102,14 @@ def euler_to_quaternion(att: Euler) -> Quaternion:
 
 def quaternion_to_euler(q: tuple[float, float, float, float]) -> Euler:
     """3-2-1 Euler angles of a unit quaternion (w, x, y, z; a Quaternion or a plain 4-tuple
-    in that order): roll and yaw in [-pi, pi],
-    pitch in [-pi/2, pi/2].
+    in that order): roll and yaw in [-pi, pi], pitch in [-pi/2, pi/2].
 
-    Pitch comes from its sine (asin of -R_nb[2][0], clamped to [-1, 1]), so within a few
-    degrees of +-90 deg it carries an error of up to 3e-8 rad. Roll and yaw come from
+    Pitch comes from its sine (asin of -R_nb[2][0], clamped to [-1, 1]), so its error grows
+    near +-90 deg: 3e-12 rad at 89.99 deg, up to 3e-8 at 90. Roll and yaw come from
     R_nb's cos(pitch)-scaled terms; once cos(pitch) < _GIMBAL_LOCK_COS those are rounding
     noise (at exactly +-90 deg they gave any rotation about the locked axis) and only
     yaw - roll (pitch up) or yaw + roll (down) is defined: then roll is 0 and yaw that.
-    Either way the angles give R_nb back to within 3e-8.
+    Either way the angles give R_nb back to about 3e-8 (4e-8 is what the tests allow).
     """
     w, x, y, z = q
     r00 = 1.0 - 2.0 * (y * y + z * z)
