@@ -7,12 +7,15 @@ frame b into frame a.
 """
 
 import numpy as np
+from numpy.typing import NDArray
 
 # Camera (OpenCV x right, y down, z forward) -> body FRD: v_frd = CAM_TO_FRD @ v_cam.
 CAM_TO_FRD = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
-def clip_quads_near(quads_c: np.ndarray, near_m: float) -> tuple[np.ndarray, np.ndarray]:
+def clip_quads_near(
+    quads_c: NDArray[np.float64], near_m: float
+) -> tuple[NDArray[np.float64], NDArray[np.int_]]:
     """Clip a batch of convex quads (M, 4, 3), camera coordinates, to the half space z >= near_m.
 
     Sutherland-Hodgman against one plane, vectorised: every output polygon has
@@ -50,7 +53,9 @@ _NEXT = {c: (np.arange(c) + 1) % c for c in (3, 4, 5)}
 _PREV = {c: (np.arange(c) - 1) % c for c in (3, 4, 5)}
 
 
-def inset_polygons(pix: np.ndarray, counts: np.ndarray, keep_edge: np.ndarray | None = None):
+def inset_polygons(
+    pix: NDArray[np.float64], counts: NDArray[np.int_], keep_edge: NDArray[np.bool_] | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Move the edges of convex 2-D polygons inward to undo OpenCV's fill growth.
 
     ``pix`` (N, 5, 2) with ``counts`` real vertices (the last repeated up to 5); edge i
@@ -104,7 +109,9 @@ def inset_polygons(pix: np.ndarray, counts: np.ndarray, keep_edge: np.ndarray | 
     return out, ok
 
 
-def clip_polygon_halfplane(poly: np.ndarray, a: float, b: float, c: float) -> np.ndarray:
+def clip_polygon_halfplane(
+    poly: NDArray[np.float64], a: float, b: float, c: float
+) -> NDArray[np.float64]:
     """Keep the part of a convex 2-D polygon (N, 2) where a*x + b*y + c >= 0."""
     if len(poly) == 0:
         return poly
@@ -128,7 +135,9 @@ def clip_polygon_halfplane(poly: np.ndarray, a: float, b: float, c: float) -> np
     return np.array(out)
 
 
-def clip_polygon_rect(poly: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+def clip_polygon_rect(
+    poly: NDArray[np.float64], x0: float, y0: float, x1: float, y1: float
+) -> NDArray[np.float64]:
     """Clip a convex 2-D polygon to the rectangle [x0, x1] x [y0, y1]."""
     poly = clip_polygon_halfplane(poly, 1.0, 0.0, -x0)
     poly = clip_polygon_halfplane(poly, -1.0, 0.0, x1)
@@ -136,14 +145,14 @@ def clip_polygon_rect(poly: np.ndarray, x0: float, y0: float, x1: float, y1: flo
     return clip_polygon_halfplane(poly, 0.0, -1.0, y1)
 
 
-def polygon_area(poly: np.ndarray) -> float:
+def polygon_area(poly: NDArray[np.float64]) -> float:
     """Absolute area of a simple 2-D polygon (shoelace)."""
     if len(poly) < 3:
         return 0.0
     return abs(_signed_area(poly))
 
 
-def subtract_convex(p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
+def subtract_convex(p: NDArray[np.float64], q: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     """P minus Q for convex 2-D polygons: a list of convex pieces covering P outside Q."""
     if len(p) < 3 or len(q) < 3:
         return [p] if len(p) >= 3 else []
@@ -171,12 +180,14 @@ def subtract_convex(p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
     return pieces
 
 
-def _signed_area(poly: np.ndarray) -> float:
+def _signed_area(poly: NDArray[np.float64]) -> float:
     x, y = poly[:, 0], poly[:, 1]
     return 0.5 * float(x[:-1] @ y[1:] - y[:-1] @ x[1:] + x[-1] * y[0] - y[-1] * x[0])
 
 
-def clip_polygon_plane_3d(poly: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+def clip_polygon_plane_3d(
+    poly: NDArray[np.float64], normal: NDArray[np.float64], offset: float
+) -> NDArray[np.float64]:
     """Keep the part of a convex 3-D polygon (N, 3) where normal . x + offset >= 0."""
     if len(poly) == 0:
         return poly

@@ -14,9 +14,11 @@ pixel, so a box over the whole image is (0, 0, W, H).
 """
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from sim_camera.camera import PinholeCamera, StereoRig, as_euler, as_ned
 from sim_camera.errors import CameraError
@@ -107,15 +109,20 @@ def _raster_of(cam: PinholeCamera) -> _Raster:
     return r
 
 
-def _unique_face_poly(poly5: np.ndarray) -> np.ndarray:
+def _unique_face_poly(poly5: NDArray[np.float64]) -> NDArray[np.float64]:
     """Drop the repeated vertices that pad a clipped polygon to 5."""
     same_as_next = np.all(np.abs(poly5 - np.roll(poly5, -1, axis=0)) <= 1e-12, axis=1)
-    return poly5[~same_as_next]
+    unique: NDArray[np.float64] = poly5[~same_as_next]
+    return unique
 
 
 def visible_pieces(
-    scene: Scene, camera: PinholeCamera, pos_ned_m, euler_rad, name: str
-) -> list[np.ndarray]:
+    scene: Scene,
+    camera: PinholeCamera,
+    pos_ned_m: Iterable[float],
+    euler_rad: Iterable[float],
+    name: str,
+) -> list[NDArray[np.float64]]:
     """Convex polygons (canvas pixels, OpenCV convention) covering the visible part of ``name``.
 
     Without distortion the canvas is the image; with distortion it is the
@@ -131,7 +138,7 @@ def visible_pieces(
     visible &= ok
     pix = _project(polys, ras.fx, ras.fy, ras.cx, ras.cy)
     x0, y0, x1, y1 = -0.5, -0.5, ras.w - 0.5, ras.h - 0.5
-    pieces: list[np.ndarray] = []
+    pieces: list[NDArray[np.float64]] = []
     for b in geo.order(centre):
         own = geo.box_obj[b] == obj_index
         for f in geo.box_faces[b]:
@@ -149,7 +156,7 @@ def visible_pieces(
     return [p for p in pieces if polygon_area(p) > MIN_PIECE_AREA_PX2]
 
 
-def _bbox_edges(camera: PinholeCamera, pieces: list[np.ndarray]) -> PixelBox | None:
+def _bbox_edges(camera: PinholeCamera, pieces: list[NDArray[np.float64]]) -> PixelBox | None:
     """The bounding box (edge convention, clipped to the image) of canvas polygons."""
     if not pieces:
         return None
@@ -163,9 +170,8 @@ def _bbox_edges(camera: PinholeCamera, pieces: list[np.ndarray]) -> PixelBox | N
             dense = (p[:, None, :] + t[None] * (q - p)[:, None, :]).reshape(-1, 2)
             xy = np.column_stack(((dense[:, 0] - ras.cx) / ras.fx, (dense[:, 1] - ras.cy) / ras.fy))
             xy = camera.distort_normalised(xy)
-            img = np.column_stack(
-                (camera.fx_px * xy[:, 0] + camera.cx_px, camera.fy_px * xy[:, 1] + camera.cy_px)
-            )
+            fx, fy, cx, cy = camera.intrinsics
+            img = np.column_stack((fx * xy[:, 0] + cx, fy * xy[:, 1] + cy))
             clipped = clip_polygon_rect(img, -0.5, -0.5, w - 0.5, h - 0.5)
             if len(clipped) >= 3 and polygon_area(clipped) > MIN_PIECE_AREA_PX2:
                 pts_list.append(clipped)
@@ -184,7 +190,7 @@ def _bbox_edges(camera: PinholeCamera, pieces: list[np.ndarray]) -> PixelBox | N
     )
 
 
-def camera_of(rig_or_camera) -> PinholeCamera:
+def camera_of(rig_or_camera: PinholeCamera | StereoRig) -> PinholeCamera:
     """The camera the ground truth is computed for: the camera, or a stereo rig's left."""
     if isinstance(rig_or_camera, StereoRig):
         return rig_or_camera.left
@@ -196,7 +202,11 @@ def camera_of(rig_or_camera) -> PinholeCamera:
 
 
 def target_view(
-    scene: Scene, camera, pos_ned_m, euler_rad, target: str | None = None
+    scene: Scene,
+    camera: PinholeCamera | StereoRig,
+    pos_ned_m: Iterable[float],
+    euler_rad: Iterable[float],
+    target: str | None = None,
 ) -> TargetView:
     """The visible box of ``target`` (default: the scene's) from geometry."""
     cam = camera_of(camera)
@@ -205,7 +215,13 @@ def target_view(
     return TargetView(cam.width_px, cam.height_px, _bbox_edges(cam, pieces))
 
 
-def nearest_depth_m(scene: Scene, camera: PinholeCamera, pos_ned_m, euler_rad, name: str) -> float:
+def nearest_depth_m(
+    scene: Scene,
+    camera: PinholeCamera,
+    pos_ned_m: Iterable[float],
+    euler_rad: Iterable[float],
+    name: str,
+) -> float:
     """The smallest camera z of the object's camera-facing surface inside the view frustum.
 
     Occlusion is not considered; inf when no part is inside the frustum.
@@ -237,9 +253,9 @@ def nearest_depth_m(scene: Scene, camera: PinholeCamera, pos_ned_m, euler_rad, n
 
 def obstacle_view(
     scene: Scene,
-    rig_or_camera,
-    pos_ned_m,
-    euler_rad,
+    rig_or_camera: PinholeCamera | StereoRig,
+    pos_ned_m: Iterable[float],
+    euler_rad: Iterable[float],
     depth_threshold_m: float = DEPTH_THRESHOLD_M,
 ) -> ObstacleView:
     """The nearest visible obstacle nearer than ``depth_threshold_m`` (left camera of a rig).
@@ -248,18 +264,19 @@ def obstacle_view(
     frustum (``nearest_depth_m``).
     """
     cam = camera_of(rig_or_camera)
+    pos, eul = as_ned(pos_ned_m), as_euler(euler_rad)  # once: the pose is read per obstacle
     best = None
     for obj in scene.obstacles:
-        pieces = visible_pieces(scene, cam, pos_ned_m, euler_rad, obj.name)
+        pieces = visible_pieces(scene, cam, pos, eul, obj.name)
         if not pieces:
             continue
-        depth = nearest_depth_m(scene, cam, pos_ned_m, euler_rad, obj.name)
+        depth = nearest_depth_m(scene, cam, pos, eul, obj.name)
         if depth > depth_threshold_m:
             continue
         bbox = _bbox_edges(cam, pieces)
         if bbox is not None and (best is None or depth < best[0]):
             best = (depth, bbox, obj.name)
-    w, h, fx = cam.width_px, cam.height_px, float(cam.fx_px)
+    w, h, fx = cam.width_px, cam.height_px, cam.intrinsics.fx_px
     if best is None:
         return ObstacleView(TargetView(w, h, None), None, None, fx)
     depth, bbox, name = best

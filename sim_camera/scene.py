@@ -261,7 +261,14 @@ class _Table:
         self.used.add(key)
         return self.data[key]
 
-    def number(self, key: str, default: float | None = None, *, positive=False, min_value=None):
+    def number(
+        self,
+        key: str,
+        default: float | None = None,
+        *,
+        positive: bool = False,
+        min_value: float | None = None,
+    ) -> float:
         value = default if key not in self.data and default is not None else self.raw(key)
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise _fail(self._p(key), f"must be a number, got {type(value).__name__} {value!r}")
@@ -451,7 +458,7 @@ def _obstacle(t: _Table, label: int) -> SceneObject:
     return SceneObject(name, kind, label, colour, (box,), pattern, t.path)
 
 
-def _set_path(data: dict, path: str, value: float, where: str) -> None:
+def _set_path(data: dict[str, Any], path: str, value: float, where: str) -> None:  # TOML tables
     node: Any = data
     parts = path.split(".")
     for k, part in enumerate(parts):
