@@ -13,12 +13,8 @@ Usage: .venv/bin/python scripts/bench_sim.py [--quick]
 
 import argparse
 import math
-import sys
 import time
 from dataclasses import replace
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # also from a bare checkout
 
 from aircraft.controller import G_MPS2
 from aircraft.frames import Frd, Ned
@@ -26,7 +22,7 @@ from aircraft.model import load_fdm
 from aircraft.properties import IC_H_AGL_M, PropertyIO
 from aircraft.setpoints import PositionNed, Takeoff, VelocityBody, VelocityNed
 from aircraft.simulator import GEAR_HEIGHT_M, SimConfig, Simulator
-from aircraft.state import VehicleState
+from aircraft.trials import hovering, record, tilt_deg
 
 PHYSICS_HZ = 400.0
 ROUNDS = 3
@@ -65,24 +61,9 @@ def closed_loop_steps_per_s(sim_s: float, slice_s: float | None) -> float:
     return n_steps / (time.perf_counter() - t0)
 
 
-def hovering(physics_hz: float = PHYSICS_HZ) -> Simulator:
-    sim = Simulator(SimConfig(physics_hz=physics_hz))
-    sim.arm()
-    sim.set_setpoint(Takeoff(alt_m=2.0))
-    sim.step(8.0)
-    return sim
-
-
-def record(sim: Simulator, duration_s: float, dt_s: float = 0.01) -> list[VehicleState]:
-    return [sim.step(dt_s) for _ in range(round(duration_s / dt_s))]
-
-
-def tilt_deg(s: VehicleState) -> float:
-    return math.degrees(math.acos(math.cos(s.euler_rad.roll) * math.cos(s.euler_rad.pitch)))
-
-
 def print_responses() -> None:
-    sim = hovering()
+    physics = SimConfig(physics_hz=PHYSICS_HZ)
+    sim = hovering(physics)
     held = record(sim, 20.0)
     err_m = max(math.dist(s.pos_ned_m, (0.0, 0.0, -2.0)) for s in held)
     thrust_ratio = sum(sim.motor_thrust_n()) / (sim.mass_kg() * G_MPS2)
@@ -91,7 +72,7 @@ def print_responses() -> None:
         f" thrust / weight {thrust_ratio:.4f}"
     )
     for v_mps, span_s in ((1.0, 5.0), (5.0, 6.0)):
-        sim = hovering()
+        sim = hovering(physics)
         d0 = sim.state.pos_ned_m.down
         t0 = sim.time_s
         sim.set_setpoint(VelocityNed(Ned(v_mps, 0.0, 0.0), yaw_rad=0.0))
@@ -105,7 +86,7 @@ def print_responses() -> None:
             f" max tilt {max(tilt_deg(s) for s in tr):.1f} deg,"
             f" after {span_s:.0f} s {tr[-1].vel_ned_mps.north:.2f} m/s"
         )
-    sim = hovering()
+    sim = hovering(physics)
     t0 = sim.time_s
     sim.set_setpoint(PositionNed(Ned(0.0, 0.0, -2.0), yaw_rad=math.radians(90.0)))
     tr = record(sim, 5.0)
@@ -117,7 +98,7 @@ def print_responses() -> None:
         f"  yaw step 0 -> 90 deg: max {max(yaws):.1f} deg, within 2 deg after {settle_s:.2f} s,"
         f" max yaw rate {max(math.degrees(s.rate_frd_radps.down) for s in tr):.0f} deg/s"
     )
-    sim = hovering()
+    sim = hovering(physics)
     sim.set_controller_config(replace(sim.controller_config, xy_vel_max_mps=30.0))
     sim.set_setpoint(VelocityNed(Ned(30.0, 0.0, 0.0), yaw_rad=0.0))
     top = sim.step(20.0)
@@ -127,7 +108,7 @@ def print_responses() -> None:
     )
     runs = []
     for hz in (400.0, 1000.0):
-        sim = hovering(hz)
+        sim = hovering(SimConfig(physics_hz=hz))
         sim.set_setpoint(VelocityNed(Ned(2.0, -1.0, -0.5), yaw_rad=0.7))
         tr = record(sim, 3.0, 0.1)
         sim.set_setpoint(VelocityBody(Frd(1.0, 1.0, 0.3), yaw_rate_radps=-0.5))

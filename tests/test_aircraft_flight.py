@@ -11,24 +11,7 @@ from aircraft.frames import Frd, Ned
 from aircraft.setpoints import Land, PositionNed, Takeoff, VelocityBody, VelocityNed
 from aircraft.simulator import SimConfig, Simulator, Wind
 from aircraft.state import VehicleState
-
-
-def tilt_deg(s: VehicleState) -> float:
-    return math.degrees(math.acos(math.cos(s.euler_rad.roll) * math.cos(s.euler_rad.pitch)))
-
-
-def hovering(cfg: SimConfig | None = None, seed: int = 0, wind: Wind | None = None) -> Simulator:
-    """A simulator that has taken off to 2 m and settled there."""
-    sim = Simulator(cfg or SimConfig())
-    sim.reset(seed=seed, wind=wind)
-    sim.arm()
-    sim.set_setpoint(Takeoff(alt_m=2.0))
-    sim.step(8.0)
-    return sim
-
-
-def record(sim: Simulator, duration_s: float, dt_s: float = 0.01) -> list[VehicleState]:
-    return [sim.step(dt_s) for _ in range(round(duration_s / dt_s))]
+from aircraft.trials import hovering, record, tilt_deg
 
 
 def test_takeoff_to_2_m_and_hold_within_5_cm_for_20_s():
