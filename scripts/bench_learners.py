@@ -12,11 +12,7 @@ printed for the mission layer's budget (informative only).
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pfcbg.actions import Action
 from pfcbg.learner import Transition

@@ -9,14 +9,12 @@ In-process, in simulated time (the spec's default scenes)::
 
     .venv/bin/python scripts/fly_door.py --in-process --episodes 20 --learner pfcbg
 
-``--help`` lists the options (camera URL, learner, seed, altitude, persistence).
+``--help`` lists the options (camera URL, learner, seed, altitude, persistence). The
+installed command ``pfcbg-fly door ...`` is the same.
 """
 
 import asyncio
 import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # also from a bare checkout
 
 from mission.fly import fly_task
 from pfcbg.states import Task
