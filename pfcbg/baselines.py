@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pfcbg.actions import Action
 from pfcbg.critic_actor import CriticActorLearner
 from pfcbg.learner import (
+    Measures,
     TableLearner,
     Transition,
     argmax_set,
@@ -24,7 +25,7 @@ from pfcbg.learner import (
     sample_index,
 )
 from pfcbg.rewards import Reward, RewardSignal
-from pfcbg.states import allowed_actions
+from pfcbg.states import Task
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,7 +44,7 @@ class QLearningConfig:
         check_bool("QLearningConfig", "relative", self.relative)
 
 
-class QLearner(TableLearner):
+class QLearner(TableLearner[QLearningConfig]):
     """Q(s, a) <- Q(s, a) + alpha (r + gamma max_a' Q(s', a') - Q(s, a))   (Eq. 16).
 
     The max runs over the actions allowed in s' (from the task), or over the
@@ -55,16 +56,20 @@ class QLearner(TableLearner):
     config_type = QLearningConfig
     action_table_names = ("Q",)
 
-    def __init__(self, name, task, seed, config: QLearningConfig) -> None:
+    def __init__(self, name: str, task: Task | None, seed: int, config: QLearningConfig) -> None:
         super().__init__(name, task, seed, config)
         self.Q = self._action_tables["Q"]
 
-    def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
+    def _choose(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> Action:
         if self.rng.random() < self.config.epsilon:
             return allowed[self.rng.randrange(len(allowed))]
         return greedy_choice(self.Q.get(state, {}), allowed, self.rng)
 
-    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset:
+    def _best(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> frozenset[Action]:
         return argmax_set(self.Q.get(state, {}), allowed)
 
     def _max_next(self, t: Transition) -> float:
@@ -72,7 +77,7 @@ class QLearner(TableLearner):
             return 0.0
         row = self.Q.get(t.next_state, {})
         if self.task is not None:
-            return max(row.get(a, 0.0) for a in allowed_actions(self.task, t.next_state))
+            return max(row.get(a, 0.0) for a in self.allowed(t.next_state, None))
         return max(row.values(), default=0.0)
 
     def _update(self, t: Transition, prev: Reward) -> None:
@@ -104,7 +109,7 @@ class ActorCriticConfig:
         check_bool("ActorCriticConfig", "relative", self.relative)
 
 
-class ActorCriticLearner(CriticActorLearner):
+class ActorCriticLearner(CriticActorLearner[ActorCriticConfig]):
     """delta = r + gamma V(s') - V(s) (Eq. 1); P(s, a) += beta delta (Eq. 3);
     V(s) += alpha delta (Eq. 4); the action is drawn from the Gibbs softmax of
     P(s, .) / temperature (Eq. 2), one ``rng.random()`` per choice."""
@@ -115,7 +120,9 @@ class ActorCriticLearner(CriticActorLearner):
     def temperature(self) -> float:
         return self.config.temperature
 
-    def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
+    def _choose(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> Action:
         return allowed[sample_index(self.gibbs(state, allowed), self.rng)]
 
     def _update(self, t: Transition, prev: Reward) -> None:

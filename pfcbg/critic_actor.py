@@ -10,16 +10,25 @@ they choose.
 from collections.abc import Hashable, Sequence
 
 from pfcbg.actions import Action
-from pfcbg.learner import TableLearner, Transition, argmax_set, finite_or_raise, softmax
+from pfcbg.learner import (
+    ConfigT,
+    Measures,
+    TableLearner,
+    Transition,
+    argmax_set,
+    finite_or_raise,
+    softmax,
+)
+from pfcbg.states import Task
 
 
-class CriticActorLearner(TableLearner):
+class CriticActorLearner(TableLearner[ConfigT]):
     """V(s) (the critic; the paper's ventral striatum) and P(s, a) (the actor; dorsal)."""
 
     state_table_names = ("V",)
     action_table_names = ("P",)
 
-    def __init__(self, name, task, seed, config) -> None:
+    def __init__(self, name: str, task: Task | None, seed: int, config: ConfigT) -> None:
         super().__init__(name, task, seed, config)
         self.V = self._state_tables["V"]
         self.P = self._action_tables["P"]
@@ -34,12 +43,16 @@ class CriticActorLearner(TableLearner):
         row = self.P.get(state, {})
         return softmax([row.get(a, 0.0) for a in acts], self.temperature)
 
-    def action_probabilities(self, state: Hashable, allowed=None) -> dict[Action, float]:
+    def action_probabilities(
+        self, state: Hashable, allowed: Sequence[Action] | None = None
+    ) -> dict[Action, float]:
         """The Gibbs softmax of P over ``allowed`` (Eq. 2)."""
         acts = self.allowed(state, allowed)
         return dict(zip(acts, self.gibbs(state, acts), strict=True))
 
-    def _best(self, state: Hashable, allowed: tuple[Action, ...], measures) -> frozenset:
+    def _best(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> frozenset[Action]:
         return argmax_set(self.P.get(state, {}), allowed)
 
     def values(self, t: Transition) -> tuple[float, float]:

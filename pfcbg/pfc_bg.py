@@ -21,8 +21,16 @@ from dataclasses import dataclass
 
 from pfcbg.actions import Action
 from pfcbg.critic_actor import CriticActorLearner
-from pfcbg.learner import Transition, check_bool, check_real, check_signal, greedy_choice
+from pfcbg.learner import (
+    Measures,
+    Transition,
+    check_bool,
+    check_real,
+    check_signal,
+    greedy_choice,
+)
 from pfcbg.rewards import Reward, RewardSignal
+from pfcbg.states import Task
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,15 +54,17 @@ class PfcbgConfig:
         check_bool("PfcbgConfig", "working_memory", self.working_memory)
 
 
-class PfcbgLearner(CriticActorLearner):
+class PfcbgLearner(CriticActorLearner[PfcbgConfig]):
     config_type = PfcbgConfig
 
-    def __init__(self, name, task, seed, config: PfcbgConfig) -> None:
+    def __init__(self, name: str, task: Task | None, seed: int, config: PfcbgConfig) -> None:
         super().__init__(name, task, seed, config)
         self.last_delta_v = 0.0  # of the latest learn(), for inspection
         self.last_delta_p = 0.0
 
-    def _choose(self, state: Hashable, allowed: tuple[Action, ...], measures) -> Action:
+    def _choose(
+        self, state: Hashable, allowed: tuple[Action, ...], measures: Measures | None
+    ) -> Action:
         return greedy_choice(self.P.get(state, {}), allowed, self.rng)
 
     def _update(self, t: Transition, prev: Reward) -> None:
