@@ -11,8 +11,12 @@ costs a fraction of a microsecond.
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from aircraft.errors import ModelLoadError
+
+if TYPE_CHECKING:  # jsbsim is imported by aircraft.model, after its debug setting
+    import jsbsim
 
 FT_TO_M = 0.3048
 LBF_TO_N = 4.4482216152605
@@ -141,12 +145,12 @@ class PropertyIO:
 
     __slots__ = ("_fdm", "_nodes", "_pm")
 
-    def __init__(self, fdm: object) -> None:
+    def __init__(self, fdm: "jsbsim.FGFDMExec") -> None:
         self._fdm = fdm
-        self._pm = fdm.get_property_manager()  # type: ignore[attr-defined]
-        self._nodes: dict[str, object] = {}
+        self._pm = fdm.get_property_manager()
+        self._nodes: dict[str, jsbsim.FGPropertyNode] = {}
 
-    def _node(self, prop: JsbProperty) -> object:
+    def _node(self, prop: JsbProperty) -> "jsbsim.FGPropertyNode":
         node = self._nodes.get(prop.name)
         if node is None:
             node = self._pm.get_node(prop.name, False)
@@ -156,26 +160,27 @@ class PropertyIO:
         return node
 
     def read(self, prop: JsbProperty) -> float:
-        return self._node(prop).get_double_value() * prop.to_si  # type: ignore[attr-defined]
+        return self._node(prop).get_double_value() * prop.to_si
 
     def write(self, prop: JsbProperty, value_si: float) -> None:
         if not prop.writable:
             raise ModelLoadError(f"JSBSim property {prop.name!r} is read-only here")
-        self._node(prop).set_double_value(value_si / prop.to_si)  # type: ignore[attr-defined]
+        self._node(prop).set_double_value(value_si / prop.to_si)
 
     def reader(self, prop: JsbProperty) -> Callable[[], float]:
         """A bound getter returning the SI value, for hot loops (no lookup per call)."""
-        get = self._node(prop).get_double_value  # type: ignore[attr-defined]
+        get = self._node(prop).get_double_value
         k = prop.to_si
         if k == 1.0:
             return get
         return lambda: get() * k
 
-    def writer(self, prop: JsbProperty) -> Callable[[float], None]:
-        """A bound setter taking the SI value, for hot loops (no lookup per call)."""
+    def writer(self, prop: JsbProperty) -> Callable[[float], object]:
+        """A bound setter taking the SI value, for hot loops (no lookup per call). What it
+        returns (JSBSim's success flag) is not used."""
         if not prop.writable:
             raise ModelLoadError(f"JSBSim property {prop.name!r} is read-only here")
-        put = self._node(prop).set_double_value  # type: ignore[attr-defined]
+        put = self._node(prop).set_double_value
         k = prop.to_si
         if k == 1.0:
             return put

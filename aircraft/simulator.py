@@ -19,6 +19,7 @@ worker thread).
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 from aircraft import properties as P
 from aircraft.battery import Battery, BatteryConfig
@@ -37,6 +38,9 @@ from aircraft.ground_contact import resting_on_ground
 from aircraft.model import load_fdm
 from aircraft.setpoints import Setpoint, check_setpoint
 from aircraft.state import VehicleState
+
+if TYPE_CHECKING:  # jsbsim is imported by aircraft.model, after its debug setting
+    import jsbsim
 
 EMPTY_MASS_KG = 2.355  # with the TB47D battery, as in m100.xml
 MAX_TAKEOFF_MASS_KG = 3.6
@@ -137,7 +141,8 @@ class Simulator:
         self._ctrl_dt_s = 1.0 / cfg.ctrl_hz
         mass_kg = EMPTY_MASS_KG + cfg.payload_kg
         self._ctrl_cfg = replace(cfg.controller, hover_thrust_norm=hover_thrust_norm(mass_kg))
-        self._fdm = None
+        self._fdm: jsbsim.FGFDMExec | None = None
+        self._io: P.PropertyIO | None = None
         self.reset(seed=0)
 
     # --- lifecycle --------------------------------------------------------------------
@@ -249,7 +254,7 @@ class Simulator:
         self._require_open()
         if not isinstance(wind, Wind):
             raise ConfigError("set_wind needs a Wind")
-        _write_wind(self._io, wind)
+        _write_wind(self._require_open()[1], wind)
         self._wind = wind
 
     @property
@@ -295,7 +300,7 @@ class Simulator:
             self._step_count += n
             self._state = None
             return self.state
-        run = self._fdm.run
+        run = self._require_open()[0].run
         left = self._steps_to_ctrl
         remaining = n
         while remaining > 0:
@@ -314,12 +319,14 @@ class Simulator:
         return self.state
 
     # --- internals --------------------------------------------------------------------
-    def _require_open(self) -> None:
-        if self._fdm is None:
+    def _require_open(self) -> "tuple[jsbsim.FGFDMExec, P.PropertyIO]":
+        """The live JSBSim instance and its properties; raises when closed."""
+        if self._fdm is None or self._io is None:
             raise SimulatorStateError("the simulator is closed; call reset() first")
+        return self._fdm, self._io
 
     def _bind_hot_properties(self) -> None:
-        io = self._io
+        io = self._require_open()[1]
         self._get_n = io.reader(P.POS_NORTH_M)
         self._get_e = io.reader(P.POS_EAST_M)
         self._get_d = io.reader(P.POS_DOWN_M)
@@ -354,7 +361,7 @@ class Simulator:
         self._set_rate_r = io.writer(P.RATE_R_SP_RADPS)
 
     def _write_gains(self, cfg: ControllerConfig) -> None:
-        io = self._io
+        io = self._require_open()[1]
         io.write(P.GAIN_ATT_RP_P_PER_S, cfg.att_rp_p_per_s)
         io.write(P.GAIN_RATE_RP_P, cfg.rate_rp_p)
         io.write(P.GAIN_RATE_RP_I, cfg.rate_rp_i)
@@ -487,9 +494,9 @@ class Simulator:
     # --- diagnostics for tests and benchmarks ------------------------------------------
     def motor_thrust_n(self) -> tuple[float, float, float, float]:
         """Each propeller's thrust now (N), PX4 motor order."""
-        self._require_open()
-        return tuple(self._io.read(P.motor_thrust_n(i)) for i in range(4))  # type: ignore[return-value]
+        io = self._require_open()[1]
+        t0, t1, t2, t3 = (io.read(P.motor_thrust_n(i)) for i in range(4))
+        return t0, t1, t2, t3
 
     def mass_kg(self) -> float:
-        self._require_open()
-        return self._io.read(P.MASS_KG)
+        return self._require_open()[1].read(P.MASS_KG)
