@@ -39,7 +39,8 @@ from aircraft.sitl.params import (
     encode_param_value,
     param_id_to_str,
 )
-from aircraft.sitl.streams import StreamSchedule, pack_protocol_version
+from aircraft.sitl.streams import StreamSchedule
+from aircraft.sitl.telemetry import pack_protocol_version
 from aircraft.sitl.tlog import TlogWriter, read_tlog
 
 # ----- modes ---------------------------------------------------------------------------

@@ -1,5 +1,8 @@
 """The physics runner's pacing and request handling, with small real step functions."""
 
+import subprocess
+import sys
+import textwrap
 import threading
 import time
 
@@ -93,3 +96,43 @@ def test_bad_speed_factor_and_setup_failure() -> None:
     runner = PhysicsRunner(broken_setup, chunk_s=0.02, speed_factor=1.0)
     with pytest.raises(SitlConfigError, match="no model"):
         runner.start()
+
+
+def test_jsbsim_is_first_imported_in_the_main_thread_or_not_at_all() -> None:
+    """A fresh interpreter: importing the SITL does not import jsbsim; the physics host's
+    first import of the simulator refuses a worker thread, then goes through in the main
+    thread, after which a worker may use it."""
+    code = textwrap.dedent(
+        """
+        import sys, threading
+        from aircraft.sitl.errors import SimulatorImportError
+        from aircraft.sitl.physics_host import import_simulator
+        import aircraft.sitl.vehicle
+        assert "jsbsim" not in sys.modules
+        outcome = []
+
+        def first_import_in_a_worker():
+            try:
+                import_simulator()
+                outcome.append("imported")
+            except SimulatorImportError as exc:
+                outcome.append(str(exc))
+
+        worker = threading.Thread(target=first_import_in_a_worker)
+        worker.start()
+        worker.join()
+        assert "main thread" in outcome[0] and "jsbsim" not in sys.modules, outcome
+        import_simulator()
+        assert "jsbsim" in sys.modules
+        worker = threading.Thread(target=first_import_in_a_worker)
+        worker.start()
+        worker.join()
+        assert outcome[1] == "imported", outcome
+        print("ok")
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"

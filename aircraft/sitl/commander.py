@@ -1,34 +1,33 @@
 """PX4-like arming, flight modes and failsafes on top of the simulator's setpoints.
 
 Runs in the physics thread only (it calls the Simulator): requests come from the
-MAVLink side as closures through the physics runner. Times: ``sim_s`` is simulated
+MAVLink side as closures through the physics host. Times: ``sim_s`` is simulated
 time (used for what PX4 measures in its own, lockstepped, time: landing and preflight
 disarm); ``wall_s`` is time.monotonic() (used for link-loss timeouts, because clients
 time out on the wall clock).
+
+The commander's state is the mode and three small frozen records, each replaced whole:
+``Arming`` (armed, and the flight since arming), ``ModeProgress`` (how far the current
+mode has got; a fresh one with every mode change) and ``ClientInputs`` (the clients'
+last offboard setpoint and ground-station heartbeat). The failsafes
+(aircraft.sitl.failsafes) keep their own latches and act through the commander's
+public ``trigger_failsafe`` and ``announce``.
 """
 
 import logging
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from enum import Enum
+from typing import Protocol
 
 from aircraft.errors import AircraftError
 from aircraft.frames import Ned
 from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityNed
-from aircraft.sitl.commander_types import (
-    CollisionChecker,
-    Event,
-    LandedState,
-    MavResult,
-    Severity,
-    SimControl,
-    StatusEvent,
-    VehicleChanged,
-)
-from aircraft.sitl.failsafes import Latches, check_crash, check_failsafes, check_ground
+from aircraft.sitl.failsafes import CollisionChecker, FailsafeAction, Failsafes, detect_crash
 from aircraft.sitl.modes import Px4Mode
-from aircraft.sitl.params import ParamStore
+from aircraft.sitl.params import ParamValues
+from aircraft.sitl.protocol import LandedState, MavResult, Severity
 from aircraft.state import VehicleState
 
 log = logging.getLogger(__name__)
@@ -42,95 +41,221 @@ OFFBOARD_FRESH_MIN_S = 0.5
 HOLD_BRAKE_DONE_MPS = 0.3
 
 
+@dataclass(frozen=True, slots=True)
+class StatusEvent:
+    severity: Severity
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleChanged:
+    """Mode or arming changed: send a HEARTBEAT at once."""
+
+
+Event = StatusEvent | VehicleChanged
+
+
+class SimControl(Protocol):
+    """The part of aircraft.simulator.Simulator the commander drives."""
+
+    def arm(self) -> None: ...
+    def disarm(self) -> None: ...
+    def set_setpoint(self, sp: Setpoint) -> None: ...
+    def crash(self, reason: str) -> None: ...
+
+
+@dataclass(frozen=True, slots=True)
+class Snapshot:
+    """What the physics thread last published; read by the MAVLink side."""
+
+    state: VehicleState
+    mode: Px4Mode
+    armed: bool
+    crashed: bool
+    landed_state: LandedState
+    wall_s: float  # time.monotonic() at publication
+
+
 class RtlPhase(Enum):
     CLIMB = "climb"
     RETURN = "return"
     LAND = "land"
 
 
-@dataclass
-class Commander:
-    sim: SimControl
-    params: ParamStore
-    emit: Callable[[Event], None]
-    collision_checker: CollisionChecker | None = None
+@dataclass(frozen=True, slots=True)
+class Arming:
+    """Armed or not, and the flight since arming (simulated s).
 
-    mode: Px4Mode = Px4Mode.HOLD
+    ``Arming.at(sim_s)`` starts every flight; disarmed is ``Arming()``, with no flight.
+    """
+
     armed: bool = False
-    crashed: bool = False
-    landed_state: LandedState = LandedState.ON_GROUND
-    state: VehicleState | None = None
-    _setpoint: Setpoint | None = None
-    _armed_sim_s: float = 0.0
-    _taken_off: bool = False
-    _ground_since_sim_s: float | None = None
-    _takeoff_alt_m: float = 0.0
-    _hold_braking: bool = False
-    _rtl_phase: RtlPhase = RtlPhase.CLIMB
-    _rtl_alt_m: float = 0.0
-    _offboard_sp: Setpoint | None = None
-    _offboard_sp_wall_s: float = -math.inf
-    _last_gcs_heartbeat_wall_s: float | None = None
-    _latches: Latches = field(default_factory=Latches)
+    armed_sim_s: float = 0.0
+    taken_off: bool = False  # has left the ground since arming
+    landed_sim_s: float | None = None  # back on the ground after taking off, since
+
+    @classmethod
+    def at(cls, sim_s: float) -> "Arming":
+        return cls(armed=True, armed_sim_s=sim_s)
+
+
+@dataclass(frozen=True, slots=True)
+class ModeProgress:
+    """How far the current mode has got (heights above home, m).
+
+    TAKEOFF climbs to ``takeoff_alt_m``; HOLD or POSCTL entered moving brakes to a stop
+    first (``hold_braking``); RTL climbs to ``rtl_alt_m``, returns, lands (``rtl_phase``).
+    """
+
+    takeoff_alt_m: float = 0.0
+    hold_braking: bool = False
+    rtl_phase: RtlPhase = RtlPhase.CLIMB
+    rtl_alt_m: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class ClientInputs:
+    """What the clients last sent, with its wall time."""
+
+    offboard_sp: Setpoint | None = None
+    offboard_sp_wall_s: float = -math.inf
+    gcs_heartbeat_wall_s: float | None = None  # None: no ground station heard yet
+
+
+class Commander:
+    """See the module docstring. ``emit`` receives the events for the MAVLink side."""
+
+    def __init__(
+        self,
+        sim: SimControl,
+        params: ParamValues,
+        emit: Callable[[Event], None],
+        collision_checker: CollisionChecker | None = None,
+    ) -> None:
+        self._sim = sim
+        self._params = params
+        self._emit = emit
+        self._collision_checker = collision_checker
+        self._failsafes = Failsafes()
+        self._mode = Px4Mode.HOLD
+        self._arming = Arming()
+        self._progress = ModeProgress()
+        self._inputs = ClientInputs()
+        self._crashed = False
+        self._state: VehicleState | None = None  # the latest, from tick()
+        self._landed_state = LandedState.ON_GROUND  # as of the latest tick()
+        self._applied_sp: Setpoint | None = None  # what the simulator flies now
+
+    # ----- what others read ------------------------------------------------------------
+
+    @property
+    def mode(self) -> Px4Mode:
+        return self._mode
+
+    @property
+    def armed(self) -> bool:
+        return self._arming.armed
+
+    @property
+    def params(self) -> ParamValues:
+        return self._params
+
+    def snapshot(self, wall_s: float) -> Snapshot | None:
+        """What to publish (None before the first tick)."""
+        if self._state is None:
+            return None
+        return Snapshot(
+            self._state, self._mode, self.armed, self._crashed, self._landed_state, wall_s
+        )
+
+    def offboard_setpoint_age_s(self, wall_s: float) -> float:
+        return wall_s - self._inputs.offboard_sp_wall_s
+
+    def gcs_heartbeat_age_s(self, wall_s: float) -> float | None:
+        heard_s = self._inputs.gcs_heartbeat_wall_s
+        return None if heard_s is None else wall_s - heard_s
+
+    # ----- what others tell it -----------------------------------------------------------
+
+    def use_params(self, params: ParamValues) -> None:
+        """The parameters from now on (a parameter was set)."""
+        self._params = params
+
+    def announce(self, severity: Severity, text: str) -> None:
+        """A STATUSTEXT to every client."""
+        log.info("STATUSTEXT %s: %s", severity.name, text)
+        self._emit(StatusEvent(severity, text))
+
+    def trigger_failsafe(self, action: FailsafeAction, reason: str) -> None:
+        """Switch to the failsafe's mode, announcing ``reason``."""
+        if action == FailsafeAction.HOLD:
+            self._enter_hold(reason)
+        elif action == FailsafeAction.RETURN:
+            self._enter_rtl(reason)
+        else:
+            self._enter_land(reason)
 
     # ----- helpers -------------------------------------------------------------------
 
-    def _say(self, severity: Severity, text: str) -> None:
-        log.info("STATUSTEXT %s: %s", severity.name, text)
-        self.emit(StatusEvent(severity, text))
-
     def _apply(self, sp: Setpoint) -> None:
-        if sp == self._setpoint:
+        if sp == self._applied_sp:
             return
         try:
-            self.sim.set_setpoint(sp)
+            self._sim.set_setpoint(sp)
         except AircraftError as exc:  # e.g. refused after a crash: keep the commander going
             log.warning("setpoint %r refused: %s", sp, exc)
             return
-        self._setpoint = sp
+        self._applied_sp = sp
 
     def _pose(self) -> tuple[Ned, float]:
-        if self.state is None:
+        if self._state is None:
             return Ned(0.0, 0.0, 0.0), 0.0
-        return self.state.pos_ned_m, self.state.euler_rad.yaw
+        return self._state.pos_ned_m, self._state.euler_rad.yaw
 
     def _on_ground(self) -> bool:
-        return self.state is None or self.state.on_ground
+        return self._state is None or self._state.on_ground
 
     def _height_m(self) -> float:
-        return 0.0 if self.state is None else -self.state.pos_ned_m.down
+        return 0.0 if self._state is None else -self._state.pos_ned_m.down
+
+    def _flying(self) -> bool:
+        return self.armed and not self._on_ground()
 
     def _hold_here(self) -> None:
         """Hold where the vehicle stops: brake first if moving (as PX4's Hold), then hold."""
-        self._hold_braking = False
-        if self.armed and not self._on_ground():
+        braking = False
+        if self._flying():
             pos, yaw = self._pose()
-            vel = self.state.vel_ned_mps if self.state is not None else Ned(0.0, 0.0, 0.0)
+            vel = self._state.vel_ned_mps if self._state is not None else Ned(0.0, 0.0, 0.0)
             if math.hypot(vel.north, vel.east) > HOLD_BRAKE_DONE_MPS:
-                self._hold_braking = True
+                braking = True
                 self._apply(VelocityNed(Ned(0.0, 0.0, 0.0), yaw))
             else:
                 self._apply(PositionNed(pos, yaw))
         else:
             self._apply(Idle())
+        self._progress = replace(self._progress, hold_braking=braking)
 
     def _set_mode(self, mode: Px4Mode, reason: str | None = None) -> None:
-        if mode == self.mode:
+        if mode == self._mode:
             return
-        previous, self.mode = self.mode, mode
+        previous, self._mode = self._mode, mode
+        self._progress = ModeProgress()
         if reason:
-            self._say(Severity.WARNING, f"{reason}: {mode.name}")
+            self.announce(Severity.WARNING, f"{reason}: {mode.name}")
         else:
-            self._say(Severity.INFO, f"Mode {previous.name} -> {mode.name}")
-        if mode != Px4Mode.HOLD:
-            self._latches.offboard_lost_wall_s = None
-        self.emit(VehicleChanged())
+            self.announce(Severity.INFO, f"Mode {previous.name} -> {mode.name}")
+        self._failsafes.on_mode_change(mode)
+        self._emit(VehicleChanged())
 
     def _offboard_fresh(self, wall_s: float) -> bool:
-        window_s = max(OFFBOARD_FRESH_MIN_S, self.params.get_float("COM_OF_LOSS_T"))
-        return self._offboard_sp is not None and wall_s - self._offboard_sp_wall_s <= window_s
+        window_s = max(OFFBOARD_FRESH_MIN_S, self._params.get_float("COM_OF_LOSS_T"))
+        return (
+            self._inputs.offboard_sp is not None
+            and self.offboard_setpoint_age_s(wall_s) <= window_s
+        )
 
-    # ----- mode entries (also used by failsafes) --------------------------------------
+    # ----- mode entries (also the failsafes') -------------------------------------------
 
     def _enter_hold(self, reason: str | None = None) -> None:
         self._set_mode(Px4Mode.HOLD, reason)
@@ -138,83 +263,84 @@ class Commander:
 
     def _enter_land(self, reason: str | None = None) -> None:
         self._set_mode(Px4Mode.LAND, reason)
-        if self.armed and not self._on_ground():
+        if self._flying():
             self._apply(Land())
 
     def _enter_rtl(self, reason: str | None = None) -> None:
         self._set_mode(Px4Mode.RTL, reason)
         pos, yaw = self._pose()
-        self._rtl_alt_m = max(self._height_m(), self.params.get_float("RTL_RETURN_ALT"))
-        horizontal_m = math.hypot(pos.north, pos.east)
-        if horizontal_m <= self.params.get_float("RTL_MIN_DIST"):
-            self._rtl_phase = RtlPhase.LAND
+        rtl_alt_m = max(self._height_m(), self._params.get_float("RTL_RETURN_ALT"))
+        if math.hypot(pos.north, pos.east) <= self._params.get_float("RTL_MIN_DIST"):
+            self._progress = replace(self._progress, rtl_phase=RtlPhase.LAND, rtl_alt_m=rtl_alt_m)
             self._apply(Land())
         else:
-            self._rtl_phase = RtlPhase.CLIMB
-            self._apply(PositionNed(Ned(pos.north, pos.east, -self._rtl_alt_m), yaw))
+            self._progress = replace(self._progress, rtl_phase=RtlPhase.CLIMB, rtl_alt_m=rtl_alt_m)
+            self._apply(PositionNed(Ned(pos.north, pos.east, -rtl_alt_m), yaw))
 
     # ----- requests from MAVLink (each idempotent) ------------------------------------
 
     def request_arm(self, force: bool = False) -> MavResult:
         if self.armed:
             return MavResult.ACCEPTED
-        if self.crashed:
-            self._say(Severity.CRITICAL, "Arming denied: vehicle crashed")
+        if self._crashed:
+            self.announce(Severity.CRITICAL, "Arming denied: vehicle crashed")
             return MavResult.DENIED
         if not force:
-            if not self._on_ground():
-                self._say(Severity.CRITICAL, "Arming denied: not landed")
-                return MavResult.DENIED
-            if self.mode in (Px4Mode.MISSION, Px4Mode.RTL, Px4Mode.LAND):
-                self._say(Severity.CRITICAL, f"Arming denied: not in {self.mode.name}")
-                return MavResult.DENIED
-            if self.mode == Px4Mode.OFFBOARD and self._offboard_sp is None:
-                self._say(Severity.CRITICAL, "Arming denied: no offboard setpoint")
-                return MavResult.DENIED
-            battery = None if self.state is None else self.state.battery.remaining_frac
-            if battery is not None and battery <= self.params.get_float("BAT_CRIT_THR"):
-                self._say(Severity.CRITICAL, "Arming denied: battery critical")
+            denied = self._arming_denied()
+            if denied is not None:
+                self.announce(Severity.CRITICAL, f"Arming denied: {denied}")
                 return MavResult.DENIED
         try:
-            self.sim.arm()
+            self._sim.arm()
         except AircraftError as exc:
-            self._say(Severity.CRITICAL, f"Arming failed: {exc}")
+            self.announce(Severity.CRITICAL, f"Arming failed: {exc}")
             return MavResult.FAILED
-        self.armed = True
-        self._armed_sim_s = 0.0 if self.state is None else self.state.time_s
-        self._taken_off = False
-        self._ground_since_sim_s = None
-        self._latches = Latches()
-        self._setpoint = None
-        if self.mode == Px4Mode.OFFBOARD and self._offboard_sp is not None:
-            self._apply(self._offboard_sp)
+        self._arming = Arming.at(0.0 if self._state is None else self._state.time_s)
+        self._failsafes.reset()
+        self._applied_sp = None
+        offboard_sp = self._inputs.offboard_sp
+        if self._mode == Px4Mode.OFFBOARD and offboard_sp is not None:
+            self._apply(offboard_sp)
         else:
             self._apply(Idle())
-        self._say(Severity.INFO, "Armed by external command")
-        self.emit(VehicleChanged())
+        self.announce(Severity.INFO, "Armed by external command")
+        self._emit(VehicleChanged())
         return MavResult.ACCEPTED
+
+    def _arming_denied(self) -> str | None:
+        """Why the preflight checks refuse to arm, or None."""
+        if not self._on_ground():
+            return "not landed"
+        if self._mode in (Px4Mode.MISSION, Px4Mode.RTL, Px4Mode.LAND):
+            return f"not in {self._mode.name}"
+        if self._mode == Px4Mode.OFFBOARD and self._inputs.offboard_sp is None:
+            return "no offboard setpoint"
+        battery = None if self._state is None else self._state.battery.remaining_frac
+        if battery is not None and battery <= self._params.get_float("BAT_CRIT_THR"):
+            return "battery critical"
+        return None
 
     def request_disarm(self, force: bool = False, reason: str = "external command") -> MavResult:
         if not self.armed:
             return MavResult.ACCEPTED
         if not force and not self._on_ground():
-            self._say(Severity.CRITICAL, "Disarming denied: not landed")
+            self.announce(Severity.CRITICAL, "Disarming denied: not landed")
             return MavResult.DENIED
         return self._disarm(reason)
 
     def _disarm(self, reason: str) -> MavResult:
         try:
-            self.sim.disarm()
+            self._sim.disarm()
         except AircraftError as exc:
-            self._say(Severity.CRITICAL, f"Disarming failed: {exc}")
+            self.announce(Severity.CRITICAL, f"Disarming failed: {exc}")
             return MavResult.FAILED
-        self.armed = False
-        self._setpoint = None
-        self._say(Severity.INFO, f"Disarmed by {reason}")
+        self._arming = Arming()
+        self._applied_sp = None
+        self.announce(Severity.INFO, f"Disarmed by {reason}")
         # Like PX4 after landing, leave the auto modes so the next arm() is accepted.
-        if self.mode in (Px4Mode.TAKEOFF, Px4Mode.LAND, Px4Mode.RTL):
+        if self._mode in (Px4Mode.TAKEOFF, Px4Mode.LAND, Px4Mode.RTL):
             self._set_mode(Px4Mode.HOLD)
-        self.emit(VehicleChanged())
+        self._emit(VehicleChanged())
         return MavResult.ACCEPTED
 
     def request_takeoff(self, alt_m: float | None = None) -> MavResult:
@@ -224,29 +350,32 @@ class Commander:
         minimum takeoff altitude"), and a vehicle already higher does not descend.
         """
         if not self.armed:
-            self._say(Severity.CRITICAL, "Takeoff denied: disarmed")
+            self.announce(Severity.CRITICAL, "Takeoff denied: disarmed")
             return MavResult.DENIED
-        min_alt_m = self.params.get_float("MIS_TAKEOFF_ALT")
+        min_alt_m = self._params.get_float("MIS_TAKEOFF_ALT")
         if alt_m is not None and not (math.isfinite(alt_m) and alt_m <= 500.0):
-            self._say(Severity.CRITICAL, f"Takeoff denied: altitude {alt_m} m")
+            self.announce(Severity.CRITICAL, f"Takeoff denied: altitude {alt_m} m")
             return MavResult.DENIED
+        in_takeoff = self._mode == Px4Mode.TAKEOFF
         if alt_m is None:
             target_m = min_alt_m
-            if self.mode != Px4Mode.TAKEOFF:
-                self._say(Severity.INFO, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
+            if not in_takeoff:
+                self.announce(Severity.INFO, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
         elif alt_m < min_alt_m:
             target_m = min_alt_m
-            if alt_m < min_alt_m - 0.1 and self.mode != Px4Mode.TAKEOFF:
-                self._say(Severity.CRITICAL, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
+            if alt_m < min_alt_m - 0.1 and not in_takeoff:
+                self.announce(
+                    Severity.CRITICAL, f"Using minimum takeoff altitude: {min_alt_m:.2f} m"
+                )
         else:
             target_m = alt_m
         if not self._on_ground() and self._height_m() > target_m:
             target_m = self._height_m()
-            self._say(Severity.CRITICAL, "Already higher than takeoff altitude")
-        if self.mode == Px4Mode.TAKEOFF and abs(target_m - self._takeoff_alt_m) < 1e-6:
+            self.announce(Severity.CRITICAL, "Already higher than takeoff altitude")
+        if in_takeoff and abs(target_m - self._progress.takeoff_alt_m) < 1e-6:
             return MavResult.ACCEPTED
-        self._takeoff_alt_m = target_m
         self._set_mode(Px4Mode.TAKEOFF)
+        self._progress = replace(self._progress, takeoff_alt_m=target_m)
         if self._on_ground():
             self._apply(Takeoff(target_m))
         else:
@@ -255,27 +384,27 @@ class Commander:
         return MavResult.ACCEPTED
 
     def request_land(self) -> MavResult:
-        if not self.armed or self._on_ground():
-            self._say(Severity.WARNING, "Land denied: already landed")
+        if not self._flying():
+            self.announce(Severity.WARNING, "Land denied: already landed")
             return MavResult.DENIED
         self._enter_land()
         return MavResult.ACCEPTED
 
     def request_rtl(self) -> MavResult:
-        if not self.armed or self._on_ground():
-            self._say(Severity.WARNING, "Return denied: landed")
+        if not self._flying():
+            self.announce(Severity.WARNING, "Return denied: landed")
             return MavResult.DENIED
-        if self.mode != Px4Mode.RTL:
+        if self._mode != Px4Mode.RTL:
             self._enter_rtl()
         return MavResult.ACCEPTED
 
     def request_hold(self) -> MavResult:
-        if self.mode != Px4Mode.HOLD:
+        if self._mode != Px4Mode.HOLD:
             self._enter_hold()
         return MavResult.ACCEPTED
 
     def request_mode(self, mode: Px4Mode, wall_s: float) -> MavResult:
-        if mode == self.mode:
+        if mode == self._mode:
             return MavResult.ACCEPTED
         if mode in (Px4Mode.HOLD, Px4Mode.POSCTL):
             self._set_mode(mode)
@@ -283,11 +412,12 @@ class Commander:
             return MavResult.ACCEPTED
         if mode == Px4Mode.OFFBOARD:
             if not self._offboard_fresh(wall_s):
-                self._say(Severity.CRITICAL, "Offboard denied: no recent setpoint")
+                self.announce(Severity.CRITICAL, "Offboard denied: no recent setpoint")
                 return MavResult.DENIED
             self._set_mode(Px4Mode.OFFBOARD)
-            if self.armed and self._offboard_sp is not None:
-                self._apply(self._offboard_sp)
+            offboard_sp = self._inputs.offboard_sp
+            if self.armed and offboard_sp is not None:
+                self._apply(offboard_sp)
             return MavResult.ACCEPTED
         if mode == Px4Mode.TAKEOFF:
             return self.request_takeoff()
@@ -295,83 +425,120 @@ class Commander:
             return self.request_land()
         if mode == Px4Mode.RTL:
             return self.request_rtl()
-        self._say(Severity.CRITICAL, f"Mode {mode.name} not available")
+        self.announce(Severity.CRITICAL, f"Mode {mode.name} not available")
         return MavResult.DENIED
 
     def request_reposition(self, pos_ned_m: Ned, yaw_rad: float | None) -> MavResult:
         """DO_REPOSITION: fly to a point and hold there (PX4 switches to HOLD)."""
-        if not self.armed or self._on_ground():
-            self._say(Severity.WARNING, "Reposition denied: not flying")
+        if not self._flying():
+            self.announce(Severity.WARNING, "Reposition denied: not flying")
             return MavResult.DENIED
         _, yaw_now = self._pose()
         self._set_mode(Px4Mode.HOLD)
-        self._hold_braking = False
+        self._progress = replace(self._progress, hold_braking=False)
         self._apply(PositionNed(pos_ned_m, yaw_now if yaw_rad is None else yaw_rad))
         return MavResult.ACCEPTED
 
     def offer_offboard_setpoint(self, sp: Setpoint, wall_s: float) -> None:
-        self._offboard_sp = sp
-        self._offboard_sp_wall_s = wall_s
-        if self.mode == Px4Mode.OFFBOARD and self.armed:
+        self._inputs = replace(self._inputs, offboard_sp=sp, offboard_sp_wall_s=wall_s)
+        if self._mode == Px4Mode.OFFBOARD and self.armed:
             self._apply(sp)
 
     def note_gcs_heartbeat(self, wall_s: float) -> None:
-        self._last_gcs_heartbeat_wall_s = wall_s
+        self._inputs = replace(self._inputs, gcs_heartbeat_wall_s=wall_s)
 
     # ----- the periodic update ----------------------------------------------------------
 
     def tick(self, state: VehicleState, wall_s: float) -> None:
         """After each physics chunk: landing/crash detection, mode progress, failsafes."""
-        self.state = state
-        if state.armed != self.armed and self.armed:
+        self._state = state
+        if self.armed and not state.armed:
             # The simulator disarmed by itself (e.g. after a crash).
-            self.armed = False
-            self._setpoint = None
-            self.emit(VehicleChanged())
-        check_crash(self, state)
+            self._arming = Arming()
+            self._applied_sp = None
+            self._emit(VehicleChanged())
+        self._detect_crash(state)
         if self.armed:
-            if not state.on_ground:
-                self._taken_off = True
-            check_ground(self, state)
+            self._detect_landing(state)
         if self.armed:
             self._progress_mode(state)
-            check_failsafes(self, state, wall_s)
-        self.landed_state = self._landed_state(state)
+            self._failsafes.check(self, state, wall_s)
+        self._landed_state = self._landed_state_of(state)
+
+    def _detect_crash(self, state: VehicleState) -> None:
+        if self._crashed:
+            return
+        reason = detect_crash(state, self._params, self._collision_checker, self.armed)
+        if reason is None:
+            return
+        self._crashed = True
+        if not state.crashed:
+            try:
+                self._sim.crash(reason)
+            except AircraftError:
+                log.exception("sim.crash failed")
+        self.announce(Severity.EMERGENCY, f"Crash detected: {reason}")
+        if self.armed:
+            self._disarm("crash detection")
+
+    def _detect_landing(self, state: VehicleState) -> None:
+        """Auto-disarm COM_DISARM_LAND s after landing, or COM_DISARM_PRFLT s after arming
+        if the vehicle never took off (simulated s; < 0: never)."""
+        arming = self._arming
+        if not state.on_ground:
+            if not arming.taken_off or arming.landed_sim_s is not None:
+                self._arming = replace(arming, taken_off=True, landed_sim_s=None)
+            return
+        if arming.taken_off:
+            landed_sim_s = arming.landed_sim_s
+            if landed_sim_s is None:
+                landed_sim_s = state.time_s
+                self._arming = replace(arming, landed_sim_s=landed_sim_s)
+                self.announce(Severity.INFO, "Landing detected")
+            delay_s = self._params.get_float("COM_DISARM_LAND")
+            if delay_s >= 0 and state.time_s - landed_sim_s >= delay_s:
+                self._disarm("auto disarm on land")
+            return
+        delay_s = self._params.get_float("COM_DISARM_PRFLT")
+        if delay_s >= 0 and state.time_s - arming.armed_sim_s >= delay_s:
+            self._disarm(f"auto disarm: no takeoff within {delay_s:g} s")
 
     def _progress_mode(self, state: VehicleState) -> None:
         pos, yaw = state.pos_ned_m, state.euler_rad.yaw
         height_m = -pos.down
-        if self._hold_braking:
-            if self.mode not in (Px4Mode.HOLD, Px4Mode.POSCTL):
-                self._hold_braking = False
-            elif math.hypot(state.vel_ned_mps.north, state.vel_ned_mps.east) <= HOLD_BRAKE_DONE_MPS:
-                self._hold_braking = False
-                self._apply(PositionNed(pos, yaw))
-        if self.mode == Px4Mode.TAKEOFF:
-            if height_m >= self._takeoff_alt_m - TAKEOFF_REACHED_TOL_M:
+        progress = self._progress
+        if progress.hold_braking and (
+            math.hypot(state.vel_ned_mps.north, state.vel_ned_mps.east) <= HOLD_BRAKE_DONE_MPS
+        ):
+            self._progress = replace(progress, hold_braking=False)
+            self._apply(PositionNed(pos, yaw))
+        if self._mode == Px4Mode.TAKEOFF:
+            alt_m = progress.takeoff_alt_m
+            if height_m >= alt_m - TAKEOFF_REACHED_TOL_M:
                 self._set_mode(Px4Mode.HOLD)
-                self._apply(PositionNed(Ned(pos.north, pos.east, -self._takeoff_alt_m), yaw))
-        elif self.mode == Px4Mode.RTL:
-            if self._rtl_phase == RtlPhase.CLIMB:
-                if height_m >= self._rtl_alt_m - RTL_ALT_REACHED_TOL_M:
-                    self._rtl_phase = RtlPhase.RETURN
-                    self._say(Severity.INFO, "RTL: returning home")
+                self._apply(PositionNed(Ned(pos.north, pos.east, -alt_m), yaw))
+        elif self._mode == Px4Mode.RTL:
+            alt_m = progress.rtl_alt_m
+            if progress.rtl_phase == RtlPhase.CLIMB:
+                if height_m >= alt_m - RTL_ALT_REACHED_TOL_M:
+                    self._progress = replace(progress, rtl_phase=RtlPhase.RETURN)
+                    self.announce(Severity.INFO, "RTL: returning home")
                     bearing_rad = math.atan2(-pos.east, -pos.north)
-                    self._apply(PositionNed(Ned(0.0, 0.0, -self._rtl_alt_m), bearing_rad))
-            elif self._rtl_phase == RtlPhase.RETURN and math.hypot(
+                    self._apply(PositionNed(Ned(0.0, 0.0, -alt_m), bearing_rad))
+            elif progress.rtl_phase == RtlPhase.RETURN and math.hypot(
                 pos.north, pos.east
-            ) <= self.params.get_float("NAV_ACC_RAD"):
-                self._rtl_phase = RtlPhase.LAND
-                self._say(Severity.INFO, "RTL: landing at home")
+            ) <= self._params.get_float("NAV_ACC_RAD"):
+                self._progress = replace(progress, rtl_phase=RtlPhase.LAND)
+                self.announce(Severity.INFO, "RTL: landing at home")
                 self._apply(Land())
 
-    def _landed_state(self, state: VehicleState) -> LandedState:
+    def _landed_state_of(self, state: VehicleState) -> LandedState:
         if not self.armed or state.on_ground:
             return LandedState.ON_GROUND
-        if self.mode == Px4Mode.TAKEOFF:
+        if self._mode == Px4Mode.TAKEOFF:
             return LandedState.TAKEOFF
-        if self.mode == Px4Mode.LAND or (
-            self.mode == Px4Mode.RTL and self._rtl_phase == RtlPhase.LAND
+        if self._mode == Px4Mode.LAND or (
+            self._mode == Px4Mode.RTL and self._progress.rtl_phase == RtlPhase.LAND
         ):
             return LandedState.LANDING
         return LandedState.IN_AIR

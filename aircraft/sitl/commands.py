@@ -16,20 +16,14 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.frames import Ned
 from aircraft.sitl.camera_component import CameraComponent
-from aircraft.sitl.commander import MavResult, Severity
 from aircraft.sitl.geo import GeoPoint, LocalFrame
 from aircraft.sitl.links import Address, UdpLink
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.outbox import AUTOPILOT_COMPONENT_ID, Outbox
 from aircraft.sitl.physics_host import PhysicsHost
-from aircraft.sitl.streams import (
-    AUTOPILOT_VERSION,
-    PROTOCOL_VERSION,
-    MessageFactory,
-    StreamSchedule,
-    pack_protocol_version,
-    time_boot_ms,
-)
+from aircraft.sitl.protocol import AUTOPILOT_VERSION, PROTOCOL_VERSION, MavResult, Severity
+from aircraft.sitl.streams import MessageFactory, StreamSchedule
+from aircraft.sitl.telemetry import pack_protocol_version, time_boot_ms
 from sim_camera.protocol import CAMERA_COMPONENT_ID
 
 FORCE_ARM_MAGIC = 21196  # ARM_DISARM param2 that forces (PX4, MAVSDK kill/arm_force)

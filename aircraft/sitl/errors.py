@@ -17,3 +17,7 @@ class ParamError(SitlError, ValueError):
 
 class SetpointDecodeError(SitlError, ValueError):
     """A MAVLink setpoint message cannot be turned into a simulator setpoint."""
+
+
+class SimulatorImportError(SitlError, RuntimeError):
+    """The simulator (jsbsim) would be imported first outside the main thread."""

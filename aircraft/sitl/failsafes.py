@@ -1,30 +1,92 @@
-"""Crash and landing detection and the failsafes (offboard loss, data link loss, battery).
+"""Crash detection and the failsafes: offboard setpoint loss, data link loss, battery.
 
-Plain functions over the commander, run from Commander.tick in the physics thread;
-they act through the commander's own mode entries and disarm. Times as in
-aircraft.sitl.commander: ``state.time_s`` simulated, ``wall_s`` time.monotonic().
+Run by the commander after each physics chunk (physics thread). The failsafes keep
+their own latches and see the commander only through :class:`CommanderView`: its mode,
+its parameters, how old the clients' inputs are, and two actions (switch to a failsafe
+mode, announce). Times: ``state.time_s`` simulated, ``wall_s`` time.monotonic().
 """
 
 import logging
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from enum import Enum
+from typing import Protocol
 
-from aircraft.errors import AircraftError
-from aircraft.sitl.commander_types import Severity
+from aircraft.frames import Ned
 from aircraft.sitl.modes import Px4Mode
+from aircraft.sitl.params import ParamValues
+from aircraft.sitl.protocol import Severity
 from aircraft.state import VehicleState
 
-if TYPE_CHECKING:
-    from aircraft.sitl.commander import Commander
-
-# The commander's logger: these messages were the commander's before the split.
-log = logging.getLogger("aircraft.sitl.commander")
+log = logging.getLogger(__name__)
 
 
-@dataclass
+class FailsafeAction(Enum):
+    """What a failsafe switches the vehicle to."""
+
+    HOLD = "hold"
+    RETURN = "return"  # RTL
+    LAND = "land"
+
+
+# NAV_DLL_ACT (PX4): 0 warn only, 1 hold, 2 return, 3 land.
+LINK_LOSS_ACTIONS = {1: FailsafeAction.HOLD, 2: FailsafeAction.RETURN, 3: FailsafeAction.LAND}
+
+
+class CommanderView(Protocol):
+    """What the failsafes read of the commander and ask it to do."""
+
+    @property
+    def mode(self) -> Px4Mode: ...
+
+    @property
+    def params(self) -> ParamValues: ...
+
+    def offboard_setpoint_age_s(self, wall_s: float) -> float:
+        """Wall seconds since the last offboard setpoint (inf if none came)."""
+        ...
+
+    def gcs_heartbeat_age_s(self, wall_s: float) -> float | None:
+        """Wall seconds since the last ground-station heartbeat (None if none came)."""
+        ...
+
+    def trigger_failsafe(self, action: FailsafeAction, reason: str) -> None: ...
+
+    def announce(self, severity: Severity, text: str) -> None: ...
+
+
+CollisionChecker = Callable[[Ned, float], str | None]
+"""(position NED m, yaw rad) -> what the vehicle touches there, or None."""
+
+
+def detect_crash(
+    state: VehicleState,
+    params: ParamValues,
+    collision_checker: CollisionChecker | None,
+    armed: bool,
+) -> str | None:
+    """Why the vehicle has crashed (impact, attitude beyond FD_FAIL_R/P, or armed in the
+    air touching what ``collision_checker`` reports), or None."""
+    if state.crashed:
+        return "impact"
+    roll_deg = abs(math.degrees(state.euler_rad.roll))
+    pitch_deg = abs(math.degrees(state.euler_rad.pitch))
+    if roll_deg > params.get_float("FD_FAIL_R") or pitch_deg > params.get_float("FD_FAIL_P"):
+        return f"attitude failure (roll {roll_deg:.0f}, pitch {pitch_deg:.0f} deg)"
+    if collision_checker is None or not armed or state.on_ground:
+        return None
+    try:
+        touched = collision_checker(state.pos_ned_m, state.euler_rad.yaw)
+    except Exception:  # a broken checker must not stop the physics thread
+        log.exception("collision checker failed")
+        return None
+    return None if touched is None else f"collision: {touched}"
+
+
+@dataclass(frozen=True, slots=True)
 class Latches:
-    """Failsafes already acted on (reset when the cause goes away or on arming)."""
+    """Failsafes already acted on (cleared when the cause goes away, or on arming)."""
 
     battery_low: bool = False
     battery_critical: bool = False
@@ -32,112 +94,85 @@ class Latches:
     offboard_lost_wall_s: float | None = None  # when the offboard-loss HOLD began
 
 
-def check_crash(cmd: "Commander", state: VehicleState) -> None:
-    if cmd.crashed:
-        return
-    reason = None
-    roll_deg = abs(math.degrees(state.euler_rad.roll))
-    pitch_deg = abs(math.degrees(state.euler_rad.pitch))
-    if state.crashed:
-        reason = "impact"
-    elif roll_deg > cmd.params.get_float("FD_FAIL_R") or pitch_deg > cmd.params.get_float(
-        "FD_FAIL_P"
-    ):
-        reason = f"attitude failure (roll {roll_deg:.0f}, pitch {pitch_deg:.0f} deg)"
-    elif cmd.collision_checker is not None and cmd.armed and not state.on_ground:
-        try:
-            reason = cmd.collision_checker(state.pos_ned_m, state.euler_rad.yaw)
-        except Exception:  # a broken checker must not stop the physics thread
-            log.exception("collision checker failed")
-            reason = None
-        if reason:
-            reason = f"collision: {reason}"
-    if reason is None:
-        return
-    cmd.crashed = True
-    if not state.crashed:
-        try:
-            cmd.sim.crash(reason)
-        except AircraftError:
-            log.exception("sim.crash failed")
-    cmd._say(Severity.EMERGENCY, f"Crash detected: {reason}")
-    if cmd.armed:
-        cmd._disarm("crash detection")
+class Failsafes:
+    """The failsafes of one commander; ``check`` after each chunk while armed."""
 
+    def __init__(self) -> None:
+        self.latches = Latches()
 
-def check_ground(cmd: "Commander", state: VehicleState) -> None:
-    if state.on_ground and cmd._taken_off:
-        if cmd._ground_since_sim_s is None:
-            cmd._ground_since_sim_s = state.time_s
-            cmd._say(Severity.INFO, "Landing detected")
-        delay_s = cmd.params.get_float("COM_DISARM_LAND")
-        if delay_s >= 0 and state.time_s - cmd._ground_since_sim_s >= delay_s:
-            cmd._disarm("auto disarm on land")
-        return
-    if not state.on_ground:
-        cmd._ground_since_sim_s = None
-        return
-    delay_s = cmd.params.get_float("COM_DISARM_PRFLT")
-    if not cmd._taken_off and delay_s >= 0 and state.time_s - cmd._armed_sim_s >= delay_s:
-        cmd._disarm(f"auto disarm: no takeoff within {delay_s:g} s")
+    def reset(self) -> None:
+        """On arming: every failsafe may act again."""
+        self.latches = Latches()
 
+    def on_mode_change(self, mode: Px4Mode) -> None:
+        """Any mode but HOLD ends an offboard-loss HOLD (no LAND follows it then)."""
+        if mode != Px4Mode.HOLD and self.latches.offboard_lost_wall_s is not None:
+            self.latches = replace(self.latches, offboard_lost_wall_s=None)
 
-def check_failsafes(cmd: "Commander", state: VehicleState, wall_s: float) -> None:
-    flying = not state.on_ground
-    latches = cmd._latches
-    # Offboard setpoint loss -> HOLD, then LAND if nobody takes over.
-    if cmd.mode == Px4Mode.OFFBOARD:
-        lost_after_s = cmd.params.get_float("COM_OF_LOSS_T")
-        if wall_s - cmd._offboard_sp_wall_s > lost_after_s:
-            cmd._enter_hold("Failsafe: offboard setpoints lost")
-            latches.offboard_lost_wall_s = wall_s
-    elif (
-        cmd.mode == Px4Mode.HOLD
-        and latches.offboard_lost_wall_s is not None
-        and wall_s - latches.offboard_lost_wall_s > cmd.params.get_float("SIM_OBL_LAND_T")
-    ):
-        latches.offboard_lost_wall_s = None
-        if flying:
-            cmd._enter_land("Failsafe: no offboard control")
-    # Ground-station link loss.
-    last_hb_s = cmd._last_gcs_heartbeat_wall_s
-    if last_hb_s is not None:
-        lost = wall_s - last_hb_s > cmd.params.get("COM_DL_LOSS_T")
-        if lost and not latches.gcs_lost:
-            latches.gcs_lost = True
-            _act_on_link_loss(cmd, flying)
-        elif not lost and latches.gcs_lost:
-            latches.gcs_lost = False
-            cmd._say(Severity.INFO, "Data link regained")
-    # Battery.
-    remaining = state.battery.remaining_frac
-    if cmd.params.get("COM_LOW_BAT_ACT") == 0:
-        if remaining <= cmd.params.get_float("BAT_LOW_THR") and not latches.battery_low:
-            latches.battery_low = True
-            cmd._say(Severity.WARNING, f"Low battery: {remaining:.0%}")
-        return
-    if remaining <= cmd.params.get_float("BAT_CRIT_THR") and not latches.battery_critical:
-        latches.battery_critical = latches.battery_low = True
-        if flying and cmd.mode != Px4Mode.LAND:
-            cmd._enter_land(f"Failsafe: battery critical ({remaining:.0%})")
-        else:
-            cmd._say(Severity.CRITICAL, f"Battery critical: {remaining:.0%}")
-    elif remaining <= cmd.params.get_float("BAT_LOW_THR") and not latches.battery_low:
-        latches.battery_low = True
-        if flying and cmd.mode not in (Px4Mode.RTL, Px4Mode.LAND):
-            cmd._enter_rtl(f"Failsafe: battery low ({remaining:.0%})")
-        else:
-            cmd._say(Severity.WARNING, f"Low battery: {remaining:.0%}")
+    def check(self, cmd: CommanderView, state: VehicleState, wall_s: float) -> None:
+        flying = not state.on_ground
+        self._check_offboard(cmd, flying, wall_s)
+        self._check_link(cmd, flying, wall_s)
+        self._check_battery(cmd, flying, state.battery.remaining_frac)
 
+    def _check_offboard(self, cmd: CommanderView, flying: bool, wall_s: float) -> None:
+        """Offboard setpoint loss -> HOLD, then LAND if nobody takes over."""
+        params = cmd.params
+        if cmd.mode == Px4Mode.OFFBOARD:
+            if cmd.offboard_setpoint_age_s(wall_s) > params.get_float("COM_OF_LOSS_T"):
+                cmd.trigger_failsafe(FailsafeAction.HOLD, "Failsafe: offboard setpoints lost")
+                self.latches = replace(self.latches, offboard_lost_wall_s=wall_s)
+            return
+        lost_wall_s = self.latches.offboard_lost_wall_s
+        if (
+            cmd.mode == Px4Mode.HOLD
+            and lost_wall_s is not None
+            and wall_s - lost_wall_s > params.get_float("SIM_OBL_LAND_T")
+        ):
+            self.latches = replace(self.latches, offboard_lost_wall_s=None)
+            if flying:
+                cmd.trigger_failsafe(FailsafeAction.LAND, "Failsafe: no offboard control")
 
-def _act_on_link_loss(cmd: "Commander", flying: bool) -> None:
-    action = cmd.params.get("NAV_DLL_ACT")
-    if not flying or action == 0 or cmd.mode in (Px4Mode.LAND, Px4Mode.RTL):
-        cmd._say(Severity.WARNING, "Data link lost")
-        return
-    if action == 1:
-        cmd._enter_hold("Failsafe: data link lost")
-    elif action == 2:
-        cmd._enter_rtl("Failsafe: data link lost")
-    else:
-        cmd._enter_land("Failsafe: data link lost")
+    def _check_link(self, cmd: CommanderView, flying: bool, wall_s: float) -> None:
+        """Ground-station link loss -> NAV_DLL_ACT (once per loss)."""
+        age_s = cmd.gcs_heartbeat_age_s(wall_s)
+        if age_s is None:
+            return
+        lost = age_s > cmd.params.get("COM_DL_LOSS_T")
+        if lost and not self.latches.gcs_lost:
+            self.latches = replace(self.latches, gcs_lost=True)
+            action = LINK_LOSS_ACTIONS.get(int(cmd.params.get("NAV_DLL_ACT")))
+            if not flying or action is None or cmd.mode in (Px4Mode.LAND, Px4Mode.RTL):
+                cmd.announce(Severity.WARNING, "Data link lost")
+            else:
+                cmd.trigger_failsafe(action, "Failsafe: data link lost")
+        elif not lost and self.latches.gcs_lost:
+            self.latches = replace(self.latches, gcs_lost=False)
+            cmd.announce(Severity.INFO, "Data link regained")
+
+    def _check_battery(self, cmd: CommanderView, flying: bool, remaining: float) -> None:
+        """COM_LOW_BAT_ACT 0: warn at BAT_LOW_THR; otherwise RTL at low, LAND at critical."""
+        params = cmd.params
+        latches = self.latches
+        low = remaining <= params.get_float("BAT_LOW_THR")
+        if params.get("COM_LOW_BAT_ACT") == 0:
+            if low and not latches.battery_low:
+                self.latches = replace(latches, battery_low=True)
+                cmd.announce(Severity.WARNING, f"Low battery: {remaining:.0%}")
+            return
+        if remaining <= params.get_float("BAT_CRIT_THR") and not latches.battery_critical:
+            self.latches = replace(latches, battery_low=True, battery_critical=True)
+            if flying and cmd.mode != Px4Mode.LAND:
+                cmd.trigger_failsafe(
+                    FailsafeAction.LAND, f"Failsafe: battery critical ({remaining:.0%})"
+                )
+            else:
+                cmd.announce(Severity.CRITICAL, f"Battery critical: {remaining:.0%}")
+        elif low and not latches.battery_low:
+            self.latches = replace(latches, battery_low=True)
+            if flying and cmd.mode not in (Px4Mode.RTL, Px4Mode.LAND):
+                cmd.trigger_failsafe(
+                    FailsafeAction.RETURN, f"Failsafe: battery low ({remaining:.0%})"
+                )
+            else:
+                cmd.announce(Severity.WARNING, f"Low battery: {remaining:.0%}")

@@ -10,8 +10,8 @@ from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from aircraft.sitl.commander import MavResult, Severity
 from aircraft.sitl.links import Address, Encoder, UdpLink
+from aircraft.sitl.protocol import MavResult, Severity
 from aircraft.sitl.tlog import TlogWriter
 from sim_camera.protocol import CAMERA_COMPONENT_ID
 

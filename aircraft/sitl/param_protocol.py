@@ -10,11 +10,11 @@ import logging
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from aircraft.sitl.commander import Severity
 from aircraft.sitl.errors import ParamError
 from aircraft.sitl.links import Address, UdpLink
 from aircraft.sitl.outbox import Outbox, addressed_to
 from aircraft.sitl.params import ParamStore, param_id_to_str
+from aircraft.sitl.protocol import Severity
 
 log = logging.getLogger(__name__)
 

@@ -9,9 +9,10 @@ Names are at most 16 characters (the PARAM_VALUE.param_id field).
 
 import math
 import struct
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from enum import IntEnum
+from types import MappingProxyType
 
 from aircraft.sitl.errors import ParamError
 
@@ -134,12 +135,33 @@ class ParamChange:
     new_value: float | int
 
 
+class ParamValues:
+    """A read-only copy of a ParamStore's values: what another thread is handed."""
+
+    __slots__ = ("_values",)
+
+    def __init__(self, values: Mapping[str, float | int]) -> None:
+        self._values = MappingProxyType(dict(values))
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._values
+
+    def get(self, name: str) -> float | int:
+        try:
+            return self._values[name]
+        except KeyError:
+            raise ParamError(f"unknown parameter {name!r}") from None
+
+    def get_float(self, name: str) -> float:
+        return float(self.get(name))
+
+
 class ParamStore:
     """An ordered set of parameters (the index is the PARAM_VALUE.param_index).
 
-    Thread-safe enough for one writer: values are replaced, never mutated in place.
-    ``on_change`` listeners run synchronously after a successful set; a listener that
-    raises ParamError rolls the change back.
+    Not thread-safe: one thread (the event loop) owns it; others get ``values()``.
+    Listeners run synchronously after a successful set; a listener that raises
+    ParamError rolls the change back.
     """
 
     def __init__(self, specs: Iterable[ParamSpec]) -> None:
@@ -193,6 +215,10 @@ class ParamStore:
 
     def get_float(self, name: str) -> float:
         return float(self.get(name))
+
+    def values(self) -> ParamValues:
+        """A read-only copy of every value now."""
+        return ParamValues(self._values)
 
     def add_listener(self, listener: Callable[[ParamChange], None]) -> None:
         self._listeners.append(listener)

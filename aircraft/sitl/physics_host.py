@@ -1,70 +1,173 @@
 """The physics-thread side of a SITL vehicle: the Simulator and the Commander, the
 snapshot they publish, requests from the event loop, and waits on simulated time.
 
-The Simulator lives in the physics thread (aircraft.sitl.runner): the loop never calls
-it, it submits closures (``call``) and reads the published ``snapshot``. Events the
-commander raises are queued here and handed to the loop after each chunk or request.
+Each structure has one owner thread, and what crosses between them crosses by message:
+
+- the physics thread (aircraft.sitl.runner) owns the Simulator, the Commander, the
+  events the commander raises and the simulated times at which the loop waits;
+- the event loop owns the ParamStore, the controller config it last sent and the
+  futures of its waits on simulated time;
+- the loop sends closures through the runner's queue (``call``) and gets their
+  results as futures; the physics thread sends the loop events and wake-ups with
+  ``call_soon_threadsafe`` and publishes the latest snapshot in a ``Latest`` slot; a
+  parameter change reaches the physics thread as a read-only copy of every value.
+
+Start: the physics thread builds the simulator; the loop then adds the controller's
+parameters (their defaults are the simulator's), applies the overrides and sends the
+values and the controller config; the first chunk runs after that.
 """
 
 import asyncio
 import contextlib
 import dataclasses
 import gc
+import heapq
+import sys
+import threading
 import time
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 from aircraft.errors import AircraftError
 from aircraft.frames import Ned
-
-# Imported here, in the importing (main) thread: importing the jsbsim extension first in a
-# worker thread made the process crash at exit (SIGSEGV in about 1 run in 8).
-from aircraft.simulator import SimConfig, Simulator
-from aircraft.sitl.commander import CollisionChecker, Commander, Event
-from aircraft.sitl.config import SitlConfig
-from aircraft.sitl.errors import ParamError, SitlConfigError
+from aircraft.sitl.commander import Commander, Event, Snapshot
+from aircraft.sitl.errors import ParamError, SimulatorImportError, SitlConfigError
+from aircraft.sitl.failsafes import CollisionChecker
 from aircraft.sitl.offboard import Pose
-from aircraft.sitl.params import CONTROLLER_PARAMS, ParamChange, ParamStore, controller_param_specs
-from aircraft.sitl.runner import PhysicsRunner
-from aircraft.sitl.streams import Snapshot
+from aircraft.sitl.params import (
+    CONTROLLER_PARAMS,
+    ParamChange,
+    ParamStore,
+    ParamValues,
+    controller_param_specs,
+)
+from aircraft.sitl.runner import Latest, PhysicsRunner
+
+if TYPE_CHECKING:
+    from aircraft.controller import ControllerConfig
+    from aircraft.simulator import Simulator
+    from aircraft.state import VehicleState
+
+
+def import_simulator() -> ModuleType:
+    """aircraft.simulator, importing it (and the jsbsim extension) if need be.
+
+    jsbsim imported first in a worker thread made the process crash at exit (SIGSEGV in
+    about 1 run in 8), so its first import must be in the main thread: elsewhere this
+    raises SimulatorImportError instead.
+    """
+    if "jsbsim" not in sys.modules and threading.current_thread() is not threading.main_thread():
+        raise SimulatorImportError(
+            "jsbsim must be imported in the main thread first (import aircraft.simulator "
+            f"there, or create the SITL vehicle there); this is {threading.current_thread().name}"
+        )
+    import aircraft.simulator
+
+    return aircraft.simulator
+
+
+@dataclass(frozen=True, slots=True)
+class PhysicsConfig:
+    """What the physics side starts with (from aircraft.sitl.vehicle.SitlConfig)."""
+
+    sim_config: Any  # aircraft.simulator.SimConfig, or None for its defaults
+    seed: int
+    wind: Any  # aircraft.simulator.Wind or None
+    chunk_s: float  # simulated time per physics chunk
+    speed_factor: float  # simulated seconds per wall second
+    param_overrides: Mapping[str, float]  # set (forced) before the first chunk
 
 
 class PhysicsHost:
-    """Owns the physics runner once ``create_runner`` is called (in the event loop);
-    ``runner.start()`` then runs the setup in the physics thread."""
+    """The physics side of one vehicle. ``start`` (in the event loop) starts its thread."""
 
     def __init__(
         self,
-        config: SitlConfig,
+        config: PhysicsConfig,
         params: ParamStore,
         deliver_events: Callable[[list[Event]], None],
         collision_checker: CollisionChecker | None = None,
     ) -> None:
+        self._simulator_module = import_simulator()  # here, in the creating thread
         self.config = config
+        # event loop
         self.params = params
-        self._deliver_events = deliver_events  # called in the loop
-        self.snapshot: Snapshot | None = None
-        self.sim: Any = None  # the Simulator: touched in the physics thread only
-        self._commander: Commander | None = None
-        self._ctrl_cfg: Any = None
-        # read when the physics thread starts: the vehicle may set it until then
-        self.collision_checker = collision_checker
+        self._deliver_events = deliver_events
+        self.collision_checker = collision_checker  # the vehicle may set it until start()
         self._runner: PhysicsRunner | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
-        self._pending_events: list[Event] = []  # physics thread only
-        self._sim_waiters: list[tuple[float, asyncio.Future]] = []  # (sim time s, future)
+        self._ctrl_cfg: ControllerConfig | None = None  # as last sent to the simulator
+        self._sim_waiters: list[tuple[float, asyncio.Future[None]]] = []  # (sim time s, fut)
+        # physics thread
+        self._sim: Simulator | None = None
+        self._initial_state: VehicleState | None = None
+        self._commander: Commander | None = None
+        self._pending_events: list[Event] = []
+        self._wake_times_s: list[float] = []  # a heap of the loop's sim-time waits
+        # physics thread -> everyone
+        self._snapshot: Latest[Snapshot | None] = Latest(None)
 
     # ----- event loop ----------------------------------------------------------------------
 
-    def create_runner(self) -> PhysicsRunner:
+    async def start(self) -> None:
+        """Start the physics thread and configure it (SitlConfigError if it cannot)."""
         self._loop = asyncio.get_running_loop()
-        self._runner = PhysicsRunner(
+        runner = PhysicsRunner(
             self._setup,
             chunk_s=self.config.chunk_s,
             speed_factor=self.config.speed_factor,
             teardown=self._teardown,
         )
-        return self._runner
+        self._runner = runner
+        await asyncio.to_thread(runner.start, paused=True)
+        defaults = await asyncio.wrap_future(runner.submit(self._controller_defaults))
+        for spec in controller_param_specs(defaults):
+            self.params.add(spec)
+        for name, value in self.config.param_overrides.items():
+            try:
+                self.params.set(name, value, force=True)
+            except ParamError as exc:
+                raise SitlConfigError(f"parameter override {name}={value}: {exc}") from exc
+        ctrl_cfg = self._controller_config(defaults)
+        values = self.params.values()
+        checker = self.collision_checker
+        await asyncio.wrap_future(runner.submit(lambda: self._configure(values, ctrl_cfg, checker)))
+        self._ctrl_cfg = ctrl_cfg if ctrl_cfg is not None else defaults
+        self.params.add_listener(self._on_param_change)
+        runner.resume()
+
+    def _controller_config(self, defaults: "ControllerConfig") -> "ControllerConfig | None":
+        """The controller config the parameters ask for (None: no controller parameter)."""
+        updates = {
+            field_name: self.params.get_float(name)
+            for name, (field_name, _, _) in CONTROLLER_PARAMS.items()
+            if name in self.params
+        }
+        if not updates:
+            return None
+        try:
+            return dataclasses.replace(defaults, **updates)
+        except AircraftError as exc:
+            raise SitlConfigError(f"controller parameters: {exc}") from exc
+
+    def _on_param_change(self, change: ParamChange) -> None:
+        """ParamStore listener: a controller parameter is validated here (a ParamError
+        rolls the change back); the physics thread gets every value, and the new
+        controller config if it changed."""
+        entry = CONTROLLER_PARAMS.get(change.name)
+        ctrl_cfg = None
+        if entry is not None and self._ctrl_cfg is not None:
+            try:
+                ctrl_cfg = dataclasses.replace(
+                    self._ctrl_cfg, **{entry[0]: float(change.new_value)}
+                )
+            except AircraftError as exc:
+                raise ParamError(str(exc)) from exc
+            self._ctrl_cfg = ctrl_cfg
+        values = self.params.values()
+        self.runner.submit(lambda: self._use_params(values, ctrl_cfg))
 
     @property
     def started(self) -> bool:
@@ -75,6 +178,16 @@ class PhysicsHost:
         if self._runner is None:
             raise SitlConfigError("vehicle not started")
         return self._runner
+
+    @property
+    def snapshot(self) -> Snapshot | None:
+        """What the physics thread last published (None before it started)."""
+        return self._snapshot.get()
+
+    @property
+    def sim(self) -> Any:
+        """The Simulator: for code running in the physics thread only."""
+        return self._sim
 
     async def shutdown(self) -> None:
         if self._runner is not None:
@@ -111,9 +224,11 @@ class PhysicsHost:
             raise SitlConfigError("vehicle not started")
         if timeout_s is None:
             timeout_s = duration_s / self.runner.speed_factor * 3.0 + 5.0
-        fut = asyncio.get_running_loop().create_future()
-        entry = (snap.state.time_s + duration_s, fut)
+        until_s = snap.state.time_s + duration_s
+        fut: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+        entry = (until_s, fut)
         self._sim_waiters.append(entry)
+        self.runner.submit(lambda: heapq.heappush(self._wake_times_s, until_s))
         try:
             async with asyncio.timeout(timeout_s):
                 await fut
@@ -126,97 +241,86 @@ class PhysicsHost:
             if sim_s >= until_s and not fut.done():
                 fut.set_result(None)
 
-    def on_param_change(self, change: ParamChange) -> None:
-        """ParamStore listener: apply controller parameters (validated here, in the
-        caller's thread; applied in the physics thread)."""
-        entry = CONTROLLER_PARAMS.get(change.name)
-        if entry is None or self._ctrl_cfg is None:
-            return
-        try:
-            new_cfg = dataclasses.replace(self._ctrl_cfg, **{entry[0]: float(change.new_value)})
-        except AircraftError as exc:
-            raise ParamError(str(exc)) from exc
-        self._ctrl_cfg = new_cfg
-        sim = self.sim
-        self.runner.submit(lambda: sim.set_controller_config(new_cfg))
-
     # ----- physics thread ------------------------------------------------------------------
 
     def _setup(self) -> Callable[[float], float]:
         cfg = self.config
-        sim = Simulator(cfg.sim_config if cfg.sim_config is not None else SimConfig())
-        state = sim.reset(seed=cfg.seed, wind=cfg.wind)
-        self.sim = sim
-        self._ctrl_cfg = sim.controller_config
-        for spec in controller_param_specs(self._ctrl_cfg):
-            self.params.add(spec)
-        for name, value in cfg.param_overrides.items():
-            try:
-                self.params.set(name, value, force=True)
-            except ParamError as exc:
-                raise SitlConfigError(f"parameter override {name}={value}: {exc}") from exc
-        self._apply_controller_params(sim)
-        self.params.add_listener(self.on_param_change)
-        commander = Commander(
-            sim, self.params, self._queue_event, collision_checker=self.collision_checker
-        )
+        simulator = self._simulator_module
+        sim_config = cfg.sim_config if cfg.sim_config is not None else simulator.SimConfig()
+        sim = simulator.Simulator(sim_config)
+        self._initial_state = sim.reset(seed=cfg.seed, wind=cfg.wind)
+        self._sim = sim
+        return self._step
+
+    def _controller_defaults(self) -> "ControllerConfig":
+        if self._sim is None:
+            raise SitlConfigError("simulator not started")
+        return self._sim.controller_config
+
+    def _configure(
+        self,
+        values: ParamValues,
+        ctrl_cfg: "ControllerConfig | None",
+        collision_checker: CollisionChecker | None,
+    ) -> None:
+        """Before the first chunk: the parameters, the controller config, the commander."""
+        sim, state = self._sim, self._initial_state
+        if sim is None or state is None:
+            raise SitlConfigError("simulator not started")
+        if ctrl_cfg is not None:
+            sim.set_controller_config(ctrl_cfg)
+        commander = Commander(sim, values, self._queue_event, collision_checker)
         self._commander = commander
         commander.tick(state, time.monotonic())
-        chunk_s = cfg.chunk_s
-
-        def step(wall_s: float) -> float:
-            new_state = sim.step(chunk_s)
-            commander.tick(new_state, wall_s)
-            self._publish()
-            return new_state.time_s
-
         self._publish()
-        return step
+
+    def _use_params(self, values: ParamValues, ctrl_cfg: "ControllerConfig | None") -> None:
+        if ctrl_cfg is not None and self._sim is not None:
+            self._sim.set_controller_config(ctrl_cfg)
+        if self._commander is not None:
+            self._commander.use_params(values)
+
+    def _step(self, wall_s: float) -> float:
+        sim, commander = self._sim, self._commander
+        if sim is None or commander is None:
+            raise SitlConfigError("simulator not configured")
+        new_state = sim.step(self.config.chunk_s)
+        commander.tick(new_state, wall_s)
+        self._publish()
+        return new_state.time_s
 
     def _teardown(self) -> None:
         """Close the simulator and drop every reference to it here."""
-        sim = self.sim
+        sim = self._sim
         if sim is not None:
             sim.close()
-        self.sim = None
-        if self._commander is not None:
-            self._commander.sim = None  # type: ignore[assignment]
+        self._sim = None
+        self._commander = None
         del sim
         gc.collect()
-
-    def _apply_controller_params(self, sim: Any) -> None:
-        updates = {
-            field_name: self.params.get_float(name)
-            for name, (field_name, _, _) in CONTROLLER_PARAMS.items()
-            if name in self.params
-        }
-        if updates:
-            self._ctrl_cfg = dataclasses.replace(self._ctrl_cfg, **updates)
-            sim.set_controller_config(self._ctrl_cfg)
 
     def _queue_event(self, event: Event) -> None:
         self._pending_events.append(event)
 
     def _publish(self) -> None:
-        """Publish the snapshot, then hand the queued events to the loop."""
+        """Publish the snapshot, then wake the loop's due sim-time waits and hand it the
+        queued events."""
         commander = self._commander
-        if commander is None or commander.state is None:
+        snap = None if commander is None else commander.snapshot(time.monotonic())
+        if snap is None:
             return
-        self.snapshot = Snapshot(
-            commander.state,
-            commander.mode,
-            commander.armed,
-            commander.crashed,
-            commander.landed_state,
-            time.monotonic(),
-        )
-        waiters = self._sim_waiters
-        if waiters and self._loop is not None:
-            sim_s = commander.state.time_s
-            if any(sim_s >= until_s for until_s, _ in list(waiters)):
-                with contextlib.suppress(RuntimeError):
-                    self._loop.call_soon_threadsafe(self._wake_sim_waiters, sim_s)
-        if self._pending_events and self._loop is not None:
-            events, self._pending_events = self._pending_events, []
+        self._snapshot.put(snap)
+        loop = self._loop
+        if loop is None:
+            return
+        wake_times_s = self._wake_times_s
+        sim_s = snap.state.time_s
+        if wake_times_s and wake_times_s[0] <= sim_s:
+            while wake_times_s and wake_times_s[0] <= sim_s:
+                heapq.heappop(wake_times_s)
             with contextlib.suppress(RuntimeError):  # loop closed during shutdown
-                self._loop.call_soon_threadsafe(self._deliver_events, events)
+                loop.call_soon_threadsafe(self._wake_sim_waiters, sim_s)
+        if self._pending_events:
+            events, self._pending_events = self._pending_events, []
+            with contextlib.suppress(RuntimeError):
+                loop.call_soon_threadsafe(self._deliver_events, events)

@@ -5,6 +5,10 @@ wall clock by the speed factor (sim seconds per wall second). Between chunks it 
 requests (closures) queued by the event loop, at once, so a command is answered within
 one chunk's compute time whatever the speed factor. If the machine cannot keep up, the
 pacing anchor is moved (the sim slows down) instead of bursting to catch up.
+
+What crosses between the thread and its callers crosses by message: requests and
+speed changes through the request queue, results through futures, the pacing
+statistics through a :class:`Latest` slot. Nothing else is shared.
 """
 
 import concurrent.futures
@@ -15,7 +19,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 from aircraft.sitl.errors import SitlConfigError
 
@@ -35,6 +39,37 @@ def check_speed_factor(speed_factor: float) -> float:
     return float(speed_factor)
 
 
+T = TypeVar("T")
+
+
+class Latest(Generic[T]):
+    """The latest of the values one thread publishes for others to read (immutable
+    values only: a reader keeps what it got)."""
+
+    def __init__(self, value: T) -> None:
+        self._lock = threading.Lock()
+        self._value = value
+
+    def put(self, value: T) -> None:
+        with self._lock:
+            self._value = value
+
+    def get(self) -> T:
+        with self._lock:
+            return self._value
+
+
+@dataclass(frozen=True, slots=True)
+class _Progress:
+    """What the physics thread publishes after each chunk, for stats()."""
+
+    start_wall_s: float = 0.0  # time.monotonic() when stepping began; 0 before
+    sim_s: float = 0.0
+    chunks: int = 0
+    reanchors: int = 0
+    step_errors: int = 0
+
+
 @dataclass(frozen=True, slots=True)
 class PacingStats:
     sim_s: float  # simulated time since start
@@ -49,7 +84,8 @@ class PhysicsRunner:
 
     ``setup()`` runs in the thread and returns the per-chunk callable ``step(wall_s)``
     that advances the simulation by ``chunk_s`` of simulated time and returns the new
-    simulated time. Requests are callables run in the thread between chunks.
+    simulated time. Requests are callables run in the thread between chunks. Started
+    ``paused``, the thread serves requests but steps only after ``resume()``.
     """
 
     def __init__(
@@ -65,38 +101,50 @@ class PhysicsRunner:
         self._setup = setup
         self._teardown = teardown
         self.chunk_s = chunk_s
+        # The caller's view of the speed factor; the thread paces by its own copy,
+        # which set_speed_factor changes by a request.
         self._speed_factor = check_speed_factor(speed_factor)
-        self._requests: queue.SimpleQueue[tuple[Callable[[], Any], concurrent.futures.Future]] = (
-            queue.SimpleQueue()
-        )
+        self._requests: queue.SimpleQueue[
+            tuple[Callable[[], Any], concurrent.futures.Future[Any]]
+        ] = queue.SimpleQueue()
         self._stop = threading.Event()
-        self._ready = threading.Event()
-        self._setup_error: BaseException | None = None
+        self._resumed = threading.Event()
+        self._started: concurrent.futures.Future[None] = concurrent.futures.Future()
+        self._progress = Latest(_Progress())
         self._thread: threading.Thread | None = None
-        self._sim_s = 0.0
-        self._start_wall_s = 0.0
-        self._chunks = 0
-        self._reanchors = 0
-        self._step_errors = 0
+        # The physics thread's own (set before it starts, then touched by it alone).
+        self._pace_speed_factor = self._speed_factor
         self._reanchor_requested = False
 
     # ----- control from other threads ---------------------------------------------------
 
-    def start(self, timeout_s: float = 30.0) -> None:
+    def start(self, timeout_s: float = 30.0, *, paused: bool = False) -> None:
+        """Start the thread and wait until ``setup`` has run there (SitlConfigError if it
+        failed or took longer than ``timeout_s``)."""
+        if not paused:
+            self._resumed.set()
         self._thread = threading.Thread(target=self._run, name="sitl-physics", daemon=True)
         self._thread.start()
-        if not self._ready.wait(timeout_s):
+        try:
+            self._started.result(timeout_s)
+        except concurrent.futures.TimeoutError:
             self.stop()
-            raise SitlConfigError(f"simulator did not start within {timeout_s} s")
-        if self._setup_error is not None:
+            raise SitlConfigError(f"simulator did not start within {timeout_s} s") from None
+        except Exception as exc:
             self.join(timeout_s)
-            raise SitlConfigError(f"simulator failed to start: {self._setup_error}") from (
-                self._setup_error
-            )
+            raise SitlConfigError(f"simulator failed to start: {exc}") from exc
+
+    def resume(self) -> None:
+        """Begin stepping (after ``start(paused=True)``)."""
+        self._resumed.set()
+        self._wake()
 
     def stop(self) -> None:
         self._stop.set()
-        self._requests.put((lambda: None, concurrent.futures.Future()))  # wake the thread
+        self._wake()
+
+    def _wake(self) -> None:
+        self._requests.put((lambda: None, concurrent.futures.Future()))
 
     def join(self, timeout_s: float = 10.0) -> None:
         if self._thread is not None:
@@ -111,12 +159,14 @@ class PhysicsRunner:
         return self._speed_factor
 
     def set_speed_factor(self, speed_factor: float) -> None:
-        self._speed_factor = check_speed_factor(speed_factor)
-        self._reanchor_requested = True
+        """Pace by ``speed_factor`` from the next chunk on (re-anchored there)."""
+        checked = check_speed_factor(speed_factor)
+        self._speed_factor = checked
+        self.submit(lambda: self._set_pace(checked))
 
-    def submit(self, fn: Callable[[], Any]) -> concurrent.futures.Future:
+    def submit(self, fn: Callable[[], Any]) -> concurrent.futures.Future[Any]:
         """Run ``fn`` in the physics thread between chunks; its result or error in the future."""
-        fut: concurrent.futures.Future = concurrent.futures.Future()
+        fut: concurrent.futures.Future[Any] = concurrent.futures.Future()
         if self._stop.is_set():
             fut.set_exception(SitlConfigError("physics runner stopped"))
             return fut
@@ -124,12 +174,17 @@ class PhysicsRunner:
         return fut
 
     def stats(self) -> PacingStats:
-        wall_s = time.monotonic() - self._start_wall_s if self._start_wall_s else 0.0
-        return PacingStats(self._sim_s, wall_s, self._chunks, self._reanchors, self._step_errors)
+        p = self._progress.get()
+        wall_s = time.monotonic() - p.start_wall_s if p.start_wall_s else 0.0
+        return PacingStats(p.sim_s, wall_s, p.chunks, p.reanchors, p.step_errors)
 
     # ----- the thread ------------------------------------------------------------------
 
-    def _run_request(self, fn: Callable[[], Any], fut: concurrent.futures.Future) -> None:
+    def _set_pace(self, speed_factor: float) -> None:
+        self._pace_speed_factor = speed_factor
+        self._reanchor_requested = True
+
+    def _run_request(self, fn: Callable[[], Any], fut: concurrent.futures.Future[Any]) -> None:
         if not fut.set_running_or_notify_cancel():
             return
         try:
@@ -150,39 +205,23 @@ class PhysicsRunner:
                 return
             self._run_request(fn, fut)
 
+    def _serve_until_resumed(self) -> None:
+        """Paused: run requests as they come (resume() and stop() send a wake-up)."""
+        while not (self._stop.is_set() or self._resumed.is_set()):
+            self._run_request(*self._requests.get())
+
     def _run(self) -> None:
         try:
-            step = self._setup()
+            step: Callable[[float], float] | None = self._setup()
         except Exception as exc:
             log.exception("simulator setup failed")
-            self._setup_error = exc
-            self._ready.set()
+            self._started.set_exception(exc)
             return
-        self._start_wall_s = time.monotonic()
-        self._ready.set()
-        anchor_wall_s = self._start_wall_s
-        anchor_sim_s = self._sim_s
+        self._started.set_result(None)
         try:
-            while not self._stop.is_set():
-                self._drain(None)
-                try:
-                    self._sim_s = step(time.monotonic())
-                except Exception:
-                    self._step_errors += 1
-                    if self._step_errors <= 5 or self._step_errors % 1000 == 0:
-                        log.exception("physics step failed (%d)", self._step_errors)
-                    self._sim_s += self.chunk_s
-                self._chunks += 1
-                now_s = time.monotonic()
-                if self._reanchor_requested:
-                    self._reanchor_requested = False
-                    anchor_wall_s, anchor_sim_s = now_s, self._sim_s
-                target_s = anchor_wall_s + (self._sim_s - anchor_sim_s) / self._speed_factor
-                if now_s - target_s > MAX_LAG_WALL_S:
-                    self._reanchors += 1
-                    anchor_wall_s, anchor_sim_s = now_s, self._sim_s
-                    target_s = now_s
-                self._drain(target_s)
+            self._serve_until_resumed()
+            if step is not None and not self._stop.is_set():
+                self._step_paced(step)
         finally:
             # Fail what is still queued so no requester waits forever.
             while True:
@@ -198,3 +237,30 @@ class PhysicsRunner:
                     self._teardown()
                 except Exception:
                     log.exception("simulator teardown failed")
+
+    def _step_paced(self, step: Callable[[float], float]) -> None:
+        start_wall_s = time.monotonic()
+        sim_s, chunks, reanchors, step_errors = 0.0, 0, 0, 0
+        self._progress.put(_Progress(start_wall_s))
+        anchor_wall_s, anchor_sim_s = start_wall_s, sim_s
+        while not self._stop.is_set():
+            self._drain(None)
+            try:
+                sim_s = step(time.monotonic())
+            except Exception:
+                step_errors += 1
+                if step_errors <= 5 or step_errors % 1000 == 0:
+                    log.exception("physics step failed (%d)", step_errors)
+                sim_s += self.chunk_s
+            chunks += 1
+            now_s = time.monotonic()
+            if self._reanchor_requested:
+                self._reanchor_requested = False
+                anchor_wall_s, anchor_sim_s = now_s, sim_s
+            target_s = anchor_wall_s + (sim_s - anchor_sim_s) / self._pace_speed_factor
+            if now_s - target_s > MAX_LAG_WALL_S:
+                reanchors += 1
+                anchor_wall_s, anchor_sim_s = now_s, sim_s
+                target_s = now_s
+            self._progress.put(_Progress(start_wall_s, sim_s, chunks, reanchors, step_errors))
+            self._drain(target_s)

@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from aircraft.frames import Ned
+from aircraft.sitl.commander import Snapshot
 from aircraft.sitl.errors import SitlConfigError
-from aircraft.sitl.streams import Snapshot
 
 log = logging.getLogger(__name__)
 

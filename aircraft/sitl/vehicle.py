@@ -1,4 +1,5 @@
-"""SitlVehicle: one simulated PX4-like vehicle, run inside an asyncio event loop.
+"""SitlVehicle: one simulated PX4-like vehicle, run inside an asyncio event loop, and
+SitlConfig (with SitlPorts): what it is started with.
 
     async with SitlVehicle(SitlConfig(instance=1, speed_factor=5.0)) as vehicle:
         ...  # MAVSDK connects to udpin://0.0.0.0:14541
@@ -18,46 +19,86 @@ import contextlib
 import logging
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.camera_component import CameraComponent, CameraConfig
-from aircraft.sitl.commander import CollisionChecker, Event, MavResult, StatusEvent, VehicleChanged
+from aircraft.sitl.commander import Event, Snapshot, StatusEvent, VehicleChanged
 from aircraft.sitl.commands import CommandHandler, PendingAck
-from aircraft.sitl.config import SitlConfig, SitlPorts
 from aircraft.sitl.errors import SitlConfigError
-from aircraft.sitl.geo import LocalFrame
+from aircraft.sitl.failsafes import CollisionChecker
+from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
 from aircraft.sitl.links import Address, LinkConfig, UdpLink
 from aircraft.sitl.offboard_messages import OffboardMessages
-from aircraft.sitl.outbox import AUTOPILOT_COMPONENT_ID, Outbox, addressed_to
+from aircraft.sitl.outbox import Outbox, addressed_to
 from aircraft.sitl.param_protocol import ParamProtocol
 from aircraft.sitl.params import ParamSpec, ParamStore, ParamType, commander_param_specs
-
-# aircraft.sitl.physics_host imports aircraft.simulator (jsbsim) in this, the importing
-# (main) thread: a first import of the extension in a worker thread crashed at exit.
-from aircraft.sitl.physics_host import PhysicsHost
-from aircraft.sitl.runner import PhysicsRunner
+from aircraft.sitl.physics_host import PhysicsConfig, PhysicsHost
+from aircraft.sitl.protocol import MavResult
+from aircraft.sitl.runner import PhysicsRunner, check_speed_factor
 from aircraft.sitl.scene_camera import SceneCamera, SceneCameraConfig
-from aircraft.sitl.streams import MessageFactory, Snapshot, StreamSchedule
+from aircraft.sitl.streams import MessageFactory, StreamSchedule
+from aircraft.sitl.telemetry import heartbeat
 from aircraft.sitl.tlog import TlogWriter
 from sim_camera.protocol import STEREO_BASELINE_PARAM
-
-__all__ = [
-    "AUTOPILOT_COMPONENT_ID",
-    "COMMAND_TIMEOUT_S",
-    "CollisionChecker",
-    "SitlConfig",
-    "SitlPorts",
-    "SitlVehicle",
-]
 
 log = logging.getLogger(__name__)
 
 COMMAND_TIMEOUT_S = 1.5  # wall time a physics request may take before the ack says FAILED
 
 Handler = Callable[[UdpLink, Any, Address], None]  # (link, message, sender)
+
+
+@dataclass(frozen=True, slots=True)
+class SitlPorts:
+    """UDP ports. PX4 SITL instance N: API 14580+N -> 14540+N, GCS 18570+N -> 14550+N."""
+
+    api_bind: int
+    api_remote: int
+    gcs_bind: int
+    gcs_remote: int
+
+    @classmethod
+    def for_instance(cls, instance: int) -> "SitlPorts":
+        return cls(14580 + instance, 14540 + instance, 18570 + instance, 14550 + instance)
+
+
+@dataclass(frozen=True, slots=True)
+class SitlConfig:
+    instance: int = 0  # offsets the ports and the system id (1 + instance)
+    ports: SitlPorts | None = None  # None: SitlPorts.for_instance(instance)
+    bind_host: str = "127.0.0.1"
+    remote_host: str = "127.0.0.1"
+    home: GeoPoint = DEFAULT_HOME
+    seed: int = 0
+    speed_factor: float = 1.0  # simulated seconds per wall second
+    log_dir: Path | None = None  # a .tlog of every packet in and out goes here
+    scene_path: Path | None = None  # a sim_camera scene: rendered camera stream + collisions
+    scene_camera: SceneCameraConfig | None = None  # how to render it (None: defaults)
+    camera: CameraConfig | None = None  # camera component; None: only with a scene
+    wind: Any = None  # aircraft.simulator.Wind or None
+    sim_config: Any = None  # aircraft.simulator.SimConfig or None (defaults)
+    chunk_s: float = 0.02  # simulated time per physics chunk (a multiple of 1/physics_hz)
+    rates_hz: dict[int, float] | None = None  # stream rates per message id (None: defaults)
+    param_overrides: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.instance <= 200:
+            raise SitlConfigError(f"instance must be in [0, 200], got {self.instance}")
+        check_speed_factor(self.speed_factor)
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise SitlConfigError(f"seed must be a non-negative int, got {self.seed!r}")
+
+    @property
+    def sys_id(self) -> int:
+        return 1 + self.instance
+
+    @property
+    def resolved_ports(self) -> SitlPorts:
+        return self.ports if self.ports is not None else SitlPorts.for_instance(self.instance)
 
 
 class SitlVehicle:
@@ -77,9 +118,11 @@ class SitlVehicle:
         self.camera = CameraComponent(self.config.camera) if self.config.camera else None
         self.scene_camera: SceneCamera | None = None
         self.params = ParamStore(commander_param_specs(self.sys_id))
-        self._physics = PhysicsHost(
-            self.config, self.params, self._deliver_events, collision_checker
+        cfg = self.config
+        physics = PhysicsConfig(
+            cfg.sim_config, cfg.seed, cfg.wind, cfg.chunk_s, cfg.speed_factor, cfg.param_overrides
         )
+        self._physics = PhysicsHost(physics, self.params, self._deliver_events, collision_checker)
         self._param_protocol = ParamProtocol(self.sys_id, self.params, self._outbox)
         self._offboard = OffboardMessages(
             self.sys_id, self.local, self.params, self._physics, self._outbox
@@ -123,12 +166,11 @@ class SitlVehicle:
             stamp = time.strftime("%Y%m%d-%H%M%S")
             path = Path(cfg.log_dir) / f"sitl-{self.sys_id}-{stamp}.tlog"
             self._outbox.tlog = TlogWriter(path)
-        runner = self._physics.create_runner()
         links = self._outbox.links
         try:
             if cfg.scene_path is not None or cfg.scene_camera is not None:
                 await self._start_scene_camera()
-            await asyncio.to_thread(runner.start)
+            await self._physics.start()
             commands = CommandHandler(
                 sys_id=self.sys_id,
                 home=cfg.home,
@@ -310,7 +352,7 @@ class SitlVehicle:
     def _send_heartbeats(self) -> None:
         snap = self.snapshot
         if snap is not None:
-            self._outbox.broadcast(self._factory.heartbeat(snap))
+            self._outbox.broadcast(heartbeat(snap))
         if self.camera is not None:
             self._outbox.broadcast(self.camera.heartbeat(), encoder=self._outbox.camera)
 
