@@ -7,7 +7,10 @@ vision agreement harness and the benchmarks. The boxes pass through unchanged, s
 measures are bit-identical to the geometry's numbers.
 """
 
+from collections.abc import Iterable
+
 from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures, corridor_band_px
+from sim_camera.camera import PinholeCamera, StereoRig
 from sim_camera.ground_truth import (
     DEPTH_THRESHOLD_M,
     ObstacleView,
@@ -39,7 +42,11 @@ def obstacle_measures_of(
 
 
 def target_measures(
-    scene: Scene, camera, pos_ned_m, euler_rad, target: str | None = None
+    scene: Scene,
+    camera: PinholeCamera | StereoRig,
+    pos_ned_m: Iterable[float],
+    euler_rad: Iterable[float],
+    target: str | None = None,
 ) -> ImageMeasures:
     """The visible bounding box of ``target`` (default: the scene's) from geometry."""
     return image_measures_of(target_view(scene, camera, pos_ned_m, euler_rad, target))
@@ -47,9 +54,9 @@ def target_measures(
 
 def obstacle_measures(
     scene: Scene,
-    rig_or_camera,
-    pos_ned_m,
-    euler_rad,
+    rig_or_camera: PinholeCamera | StereoRig,
+    pos_ned_m: Iterable[float],
+    euler_rad: Iterable[float],
     depth_threshold_m: float = DEPTH_THRESHOLD_M,
     half_width_m: float = VEHICLE_HALF_WIDTH_M,
 ) -> ObstacleMeasures:

@@ -16,10 +16,11 @@ vehicle's are. Everything is seeded.
 
 import math
 from collections import Counter
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from evaluation.ground_truth_measures import obstacle_measures, target_measures
 from mission.scenes import default_scene
@@ -30,7 +31,8 @@ from mission.vision.obstacle import recognise_obstacle
 from mission.vision.result import VisionResult
 from mission.vision.window import recognise_window
 from pfcbg.measures import BoundingBox, ImageMeasures, ObstacleMeasures
-from pfcbg.states import Task, classify_door, classify_obstacle, classify_window
+from pfcbg.rewards import classify
+from pfcbg.states import Task
 from sim_camera.camera import PinholeCamera, StereoRig
 from sim_camera.render import Renderer, SensorEffects
 from sim_camera.scene import Scene, SceneTask
@@ -200,7 +202,9 @@ class Harness:
             return obstacle_measures(scene, self.rig, pose.pos_ned_m, pose.euler_rad)
         return target_measures(scene, self.camera, pose.pos_ned_m, pose.euler_rad)
 
-    def images(self, pose: Pose, effects: SensorEffects | None = None) -> tuple[np.ndarray, ...]:
+    def images(
+        self, pose: Pose, effects: SensorEffects | None = None
+    ) -> tuple[NDArray[np.uint8], ...]:
         """The pose's BGR frame, or (left, right) for the obstacle task; pixels only."""
         r = self._renderers[pose.scene_index]
         if self.task is Task.OBSTACLE:
@@ -238,19 +242,14 @@ class Harness:
         effects: SensorEffects | None = None,
         margin_px: float = 2.0,
     ) -> AgreementReport:
-        classify: Callable = {
-            Task.WINDOW: classify_window,
-            Task.DOOR: classify_door,
-            Task.OBSTACLE: classify_obstacle,
-        }[self.task]
-        confusion: Counter = Counter()
-        truth_counts: Counter = Counter()
+        confusion: Counter[tuple[str, str]] = Counter()
+        truth_counts: Counter[str] = Counter()
         errors: list[float] = []
         wrong: list[tuple[Pose, str, str]] = []
         set_aside = 0
         for pose in poses:
             truth = self.truth(pose)
-            t_state = classify(truth).name
+            t_state = classify(self.task, truth).name
             truth_counts[t_state] += 1
             if near_state_boundary(self.task, truth, margin_px):
                 set_aside += 1
