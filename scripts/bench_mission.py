@@ -18,8 +18,6 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # also from a bare checkout
-
 import cv2
 
 from mission.episode import EpisodeConfig, EpisodeResult, run_episode
@@ -108,28 +106,17 @@ def bench_sweep(runs_per_process: int, episodes: int) -> None:
 
 
 async def bench_mavsdk(speed: float, seed: int = 2) -> None:
-    from aircraft.sitl.clients import free_udp_port
-    from aircraft.sitl.scene_camera import SceneCameraConfig
-    from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+    from aircraft.sitl.launch import launch_scene_vehicle
     from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 
-    scene_path = WINDOW_SCENE
-    scene = load_scene(scene_path, seed=seed)
-    api_port = free_udp_port()
-    cfg = SitlConfig(
-        ports=SitlPorts(0, api_port, 0, 0),
-        speed_factor=speed,
-        seed=seed,
-        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
-    )
+    scene = load_scene(WINDOW_SCENE, seed=seed)
     wall0 = time.perf_counter()
-    async with asyncio.timeout(300), SitlVehicle(cfg) as vehicle:
-        mc = MavsdkConfig(
-            f"udpin://127.0.0.1:{api_port}",
-            telemetry_hz=100.0,
-            wall_per_vehicle_s=1.0 / speed,
-            bounds=scene.bounds,
-        )
+    async with (
+        asyncio.timeout(300),
+        launch_scene_vehicle(WINDOW_SCENE, seed=seed, speed_factor=speed) as launched,
+    ):
+        vehicle = launched.vehicle
+        mc = MavsdkConfig.at_speed_factor(launched.connect_url, speed, bounds=scene.bounds)
         async with MavsdkPlatform(mc) as platform:
             connected_s = time.perf_counter() - wall0
             t0 = time.perf_counter()

@@ -8,9 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from aircraft.sitl.clients import free_udp_port
-from aircraft.sitl.scene_camera import SceneCameraConfig
-from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+from aircraft.sitl.launch import launch_scene_vehicle
 from mission.episode import EpisodeConfig, Outcome, run_episode
 from mission.errors import PlatformError
 from mission.fly import fly_task
@@ -24,38 +22,20 @@ REPO = Path(__file__).resolve().parent.parent
 SPEED = 5.0
 
 
-def _sitl_config(
-    scene_path: Path, seed: int, instance: int, api_port: int, **camera: object
-) -> SitlConfig:
-    """A SITL at SPEED with the scene's camera (by default the spec's 60 deg mono camera)
-    on the API port ``api_port``; ``camera`` adds SceneCameraConfig fields (stereo=True)."""
-    return SitlConfig(
-        instance=instance,
-        ports=SitlPorts(0, api_port, 0, 0),
-        speed_factor=SPEED,
-        seed=seed,
-        scene_camera=SceneCameraConfig(scene_path, seed=seed, **camera),
-    )
-
-
-def _mavsdk_config(api_port: int, scene: Scene) -> MavsdkConfig:
-    return MavsdkConfig(
-        f"udpin://127.0.0.1:{api_port}",
-        telemetry_hz=100.0,
-        wall_per_vehicle_s=1.0 / SPEED,
-        bounds=scene.bounds,
-    )
+def _mavsdk_config(connect_url: str, scene: Scene) -> MavsdkConfig:
+    return MavsdkConfig.at_speed_factor(connect_url, SPEED, bounds=scene.bounds)
 
 
 async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
     scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
     seed = 2  # the window is off to the left: several decisions before the goal
     scene = load_scene(scene_path, seed=seed)
-    api_port = free_udp_port()
-    sitl_config = _sitl_config(scene_path, seed, 40, api_port)
     async with asyncio.timeout(120):
-        async with SitlVehicle(sitl_config) as vehicle:
-            config = _mavsdk_config(api_port, scene)
+        async with launch_scene_vehicle(
+            scene_path, seed=seed, speed_factor=SPEED, instance=40
+        ) as launched:
+            vehicle = launched.vehicle
+            config = _mavsdk_config(launched.connect_url, scene)
             async with MavsdkPlatform(config) as platform:
                 assert vehicle.scene_camera is not None
                 assert platform.camera_url == vehicle.scene_camera.url  # discovered
@@ -94,11 +74,12 @@ async def test_obstacle_episode_over_mavsdk_with_the_sitls_stereo_camera() -> No
     seed = 1
     scene_path = REPO / "sim_camera" / "scenes" / "obstacle.toml"
     scene = load_scene(scene_path, seed=seed)
-    api_port = free_udp_port()
-    sitl_config = _sitl_config(scene_path, seed, 41, api_port, stereo=True, baseline_m=0.15)
     async with asyncio.timeout(120):
-        async with SitlVehicle(sitl_config) as vehicle:
-            config = _mavsdk_config(api_port, scene)
+        async with launch_scene_vehicle(
+            scene_path, seed=seed, speed_factor=SPEED, instance=41, stereo=True, baseline_m=0.15
+        ) as launched:
+            vehicle = launched.vehicle
+            config = _mavsdk_config(launched.connect_url, scene)
             async with MavsdkPlatform(config) as platform:
                 cam = vehicle.scene_camera
                 assert cam is not None and cam.rig is not None
@@ -126,15 +107,11 @@ async def test_obstacle_episode_over_mavsdk_with_the_sitls_stereo_camera() -> No
 async def test_mono_sitl_refuses_the_obstacle_task_frame() -> None:
     """A mono SITL camera: a stereo frame is refused with a clear error, not a hang."""
     scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
-    api_port = free_udp_port()
-    sitl_config = SitlConfig(
-        instance=44,
-        ports=SitlPorts(0, api_port, 0, 0),
-        speed_factor=SPEED,
-        scene_camera=SceneCameraConfig(scene_path),
-    )
-    async with asyncio.timeout(60), SitlVehicle(sitl_config):
-        config = MavsdkConfig(f"udpin://127.0.0.1:{api_port}", wall_per_vehicle_s=1.0 / SPEED)
+    async with (
+        asyncio.timeout(60),
+        launch_scene_vehicle(scene_path, seed=None, speed_factor=SPEED, instance=44) as launched,
+    ):
+        config = MavsdkConfig(launched.connect_url, wall_per_vehicle_s=1.0 / SPEED)
         async with MavsdkPlatform(config) as platform:
             with pytest.raises(PlatformError, match="mono"):
                 await platform.frame(stereo=True)
@@ -151,11 +128,12 @@ async def test_crash_over_mavsdk_is_detected(tmp_path: Path) -> None:
     scene_path.write_text(text, encoding="utf-8")
     seed = 2
     scene = load_scene(scene_path, seed=seed)
-    api_port = free_udp_port()
-    sitl_config = _sitl_config(scene_path, seed, 42, api_port)
     async with asyncio.timeout(120):
-        async with SitlVehicle(sitl_config) as vehicle:
-            config = _mavsdk_config(api_port, scene)
+        async with launch_scene_vehicle(
+            scene_path, seed=seed, speed_factor=SPEED, instance=42
+        ) as launched:
+            vehicle = launched.vehicle
+            config = _mavsdk_config(launched.connect_url, scene)
             async with MavsdkPlatform(config) as platform:
                 oracle = make_learner("oracle", task=Task.WINDOW, seed=0)
                 result = await run_episode(
@@ -177,11 +155,13 @@ async def test_fly_script_over_mavsdk_flies_back_between_episodes(
     flying back over the wall to the start and landing in between (and at the end)."""
     scene_path = REPO / "sim_camera" / "scenes" / "window.toml"
     seed = 2  # few decisions: the test is about the return between episodes
-    api_port = free_udp_port()
-    sitl_config = _sitl_config(scene_path, seed, 43, api_port)
-    args = ["--connect", f"udpin://127.0.0.1:{api_port}", "--speed-factor", str(SPEED)]
-    args += ["--episodes", "2", "--learner", "oracle", "--quiet"]
-    async with asyncio.timeout(120), SitlVehicle(sitl_config) as vehicle:
+    async with (
+        asyncio.timeout(120),
+        launch_scene_vehicle(scene_path, seed=seed, speed_factor=SPEED, instance=43) as launched,
+    ):
+        vehicle = launched.vehicle
+        args = ["--connect", launched.connect_url, "--speed-factor", str(SPEED)]
+        args += ["--episodes", "2", "--learner", "oracle", "--quiet"]
         assert await fly_task(Task.WINDOW, args) == 0
         out = capsys.readouterr().out
         assert out.count("oracle: SUCCESS") == 2, out
