@@ -1,153 +1,16 @@
-"""The window mission demo: PFC-BG flies a simulated M100 through a window.
+#!/usr/bin/env python3
+"""The window mission demo (``evaluation.demo``): PFC-BG flies a simulated M100 through a
+window over MAVSDK against a SITL vehicle started in this process, then in-process in
+simulated time beside Q-learning, actor-critic and the oracle.
 
-1. Over MAVSDK: starts a PX4-like SITL vehicle in this process (aircraft.sitl.SitlVehicle,
-   JSBSim M100, MAVLink on loopback UDP, the window scene's camera streamed as MJPEG and
-   discovered through the MAVLink camera protocol) at a speed factor of 5, connects
-   MAVSDK 4 to it and flies the window task with PFC-BG for a few episodes, printing
-   every decision; between episodes the vehicle flies back over the wall and lands at
-   the start.
-2. In-process, in simulated time: the same episode code over many seeded window scenes,
-   PFC-BG against Q-learning and actor-critic (both on the basic reward R_b, as in the
-   paper), and the hand-coded oracle for reference, printing success rate and
-   decisions per episode in blocks.
+    .venv/bin/python scripts/demo.py [--sitl-episodes N] [--episodes N] [--seed N]
 
-Stops everything it started; exit status 0 only if no episode crashed, nothing failed,
-and PFC-BG succeeded in at least 90 % of the in-process episodes.
-
-Usage: .venv/bin/python scripts/demo.py [--sitl-episodes N] [--episodes N] [--seed N]
+``./dev demo`` runs this script; the installed command ``pfcbg-demo`` is the same.
 """
 
-import argparse
-import asyncio
-import logging
 import sys
-import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # also from a bare checkout
-
-from aircraft.sitl.clients import free_udp_port
-from aircraft.sitl.scene_camera import SceneCameraConfig
-from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
-from mission.episode import EpisodeConfig, EpisodeResult, Outcome, run_episode
-from mission.errors import MissionError
-from mission.fly import decision_line, outcome_line, route_mavsdk_logs
-from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
-from mission.runs import run_inprocess, summarise
-from mission.scenes import default_scene_text
-from pfcbg.registry import make_learner
-from pfcbg.states import Task
-from sim_camera.scene import load_scene
-
-SPEED_FACTOR = 5.0
-RETURN_ALT_M = 6.5  # over the 5 m wall
-BASELINES = ("pfcbg", "q-learning", "actor-critic", "oracle")  # the oracle: the reference
-
-
-async def fly_over_mavsdk(episodes: int, seed: int, scene_dir: Path) -> list[EpisodeResult]:
-    scene_path = scene_dir / "window.toml"
-    scene_path.write_text(default_scene_text(Task.WINDOW), encoding="utf-8")
-    scene = load_scene(scene_path, seed=seed)
-    opening = scene.opening()
-    print(
-        f"== 1. MAVSDK: SITL vehicle at x{SPEED_FACTOR:g}, window scene seed {seed}"
-        f" (window centre {opening.centre_east_m:+.2f} m east, {opening.centre_height_m:.2f} m"
-        f" high, 3.5 m ahead; decision altitude {scene.decision_alt_m} m)"
-    )
-    api_port = free_udp_port()
-    sitl = SitlConfig(
-        ports=SitlPorts(0, api_port, 0, 0),
-        speed_factor=SPEED_FACTOR,
-        seed=seed,
-        scene_camera=SceneCameraConfig(scene_path, seed=seed, hfov_deg=60.0),
-    )
-    learner = make_learner("pfcbg", task=Task.WINDOW, seed=seed)
-    results: list[EpisodeResult] = []
-    async with SitlVehicle(sitl) as vehicle:
-        config = MavsdkConfig(
-            f"udpin://127.0.0.1:{api_port}",
-            telemetry_hz=100.0,
-            wall_per_vehicle_s=1.0 / SPEED_FACTOR,
-            bounds=scene.bounds,
-        )
-        async with MavsdkPlatform(config) as platform:
-            print(f"MAVSDK connected on udp port {api_port}; camera {platform.camera_url}")
-            for k in range(1, episodes + 1):
-                wall0 = time.perf_counter()
-                result = await run_episode(
-                    platform,
-                    learner,
-                    EpisodeConfig(Task.WINDOW, scene.decision_alt_m),
-                    on_decision=lambda d, nxt, k=k: print(decision_line(k, d, nxt)),
-                )
-                results.append(result)
-                pos = vehicle.snapshot.state.pos_ned_m
-                print(
-                    f"{outcome_line(k, result)}; {time.perf_counter() - wall0:.1f} s wall;"
-                    f" vehicle at N {pos.north:.2f} E {pos.east:.2f} m"
-                )
-                if result.outcome is Outcome.CRASH:
-                    break
-                await platform.return_to_start(RETURN_ALT_M)
-                print(f"   back at the start and landed ({time.perf_counter() - wall0:.1f} s wall)")
-    print(summarise(results).line())
-    return results
-
-
-async def compare_in_process(
-    episodes: int, seed: int, block: int
-) -> dict[str, list[EpisodeResult]]:
-    print(
-        f"\n== 2. In-process, simulated time: {episodes} window scenes (seeds {seed}.."
-        f"{seed + episodes - 1}), each learner from scratch, learning across the run"
-    )
-    runs: dict[str, list[EpisodeResult]] = {}
-    for name in BASELINES:
-        learner = make_learner(name, task=Task.WINDOW, seed=seed)
-        wall0 = time.perf_counter()
-        results = await run_inprocess(Task.WINDOW, learner, range(seed, seed + episodes))
-        wall_s = time.perf_counter() - wall0
-        runs[name] = results
-        blocks = []
-        for b in range(0, episodes, block):
-            s = summarise(results[b : b + block])
-            blocks.append(f"{s.success_rate:4.2f} / {s.mean_decisions:4.1f}")
-        print(
-            f"{name:13s} success / decisions per episode, blocks of {block}: " + " | ".join(blocks)
-        )
-        print(f"{'':13s} all: {summarise(results).line()}; {episodes / wall_s:.1f} episodes/s")
-    return runs
-
-
-async def run() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sitl-episodes", type=int, default=3)
-    ap.add_argument("--episodes", type=int, default=40, help="in-process episodes per learner")
-    ap.add_argument("--block", type=int, default=10)
-    ap.add_argument("--seed", type=int, default=2)
-    args = ap.parse_args()
-    logging.basicConfig(level=logging.WARNING)
-    route_mavsdk_logs()  # MAVSDK's info lines to logging (dropped at WARNING)
-    wall0 = time.perf_counter()
-    import tempfile
-
-    try:
-        with tempfile.TemporaryDirectory(prefix="pfcbg-demo-") as tmp:
-            async with asyncio.timeout(60.0 * args.sitl_episodes + 60.0):
-                sitl_results = await fly_over_mavsdk(args.sitl_episodes, args.seed, Path(tmp))
-        runs = await compare_in_process(args.episodes, args.seed, args.block)
-    except (MissionError, TimeoutError) as exc:
-        print(f"demo failed: {exc!r}")
-        return 1
-    pfcbg = summarise(runs["pfcbg"])
-    ok = (
-        len(sitl_results) == args.sitl_episodes
-        and not any(r.outcome is Outcome.CRASH for r in sitl_results)
-        and pfcbg.success_rate >= 0.9
-    )
-    print(f"\n-- demo {'done' if ok else 'FAILED'} in {time.perf_counter() - wall0:.0f} s wall")
-    return 0 if ok else 1
-
+from evaluation.demo import main
 
 if __name__ == "__main__":
-    sys.exit(asyncio.run(run()))
+    sys.exit(main())
