@@ -9,7 +9,7 @@ import time
 import pytest
 
 from aircraft.sitl.errors import SitlConfigError
-from aircraft.sitl.runner import PhysicsRunner
+from aircraft.sitl.runner import PacingStats, PhysicsRunner
 
 
 def _world(step_cost_s: float = 0.0):
@@ -33,17 +33,21 @@ def _world(step_cost_s: float = 0.0):
     return clock, setup
 
 
-@pytest.mark.parametrize("speed", [0.5, 4.0])
-def test_simulated_time_follows_the_speed_factor(speed: float) -> None:
-    clock, setup = _world()
-    runner = PhysicsRunner(setup, chunk_s=0.02, speed_factor=speed)
+def _stats_after_running(runner: PhysicsRunner, wall_s: float) -> PacingStats:
+    """Start ``runner``, let it run ``wall_s``, stop it: its stats just before the stop."""
     runner.start()
     try:
-        time.sleep(1.0)
-        stats = runner.stats()
+        time.sleep(wall_s)
+        return runner.stats()
     finally:
         runner.stop()
         runner.join()
+
+
+@pytest.mark.parametrize("speed", [0.5, 4.0])
+def test_simulated_time_follows_the_speed_factor(speed: float) -> None:
+    clock, setup = _world()
+    stats = _stats_after_running(PhysicsRunner(setup, chunk_s=0.02, speed_factor=speed), 1.0)
     assert stats.sim_s / stats.wall_s == pytest.approx(speed, rel=0.25)
     assert stats.reanchors == 0
     assert len(clock["threads"]) == 1  # setup and every step in the one physics thread
@@ -72,16 +76,26 @@ def test_requests_run_between_chunks_in_the_physics_thread_at_once() -> None:
 
 def test_a_slow_machine_slows_the_sim_instead_of_bursting() -> None:
     _, setup = _world(step_cost_s=0.01)  # 10 ms per 20 ms chunk: at most 2x
-    runner = PhysicsRunner(setup, chunk_s=0.02, speed_factor=20.0)
-    runner.start()
+    stats = _stats_after_running(PhysicsRunner(setup, chunk_s=0.02, speed_factor=20.0), 1.0)
+    assert stats.sim_s / stats.wall_s < 2.5
+    assert stats.reanchors > 0
+
+
+def test_a_paused_runner_serves_requests_and_steps_only_once_resumed() -> None:
+    clock, setup = _world()
+    runner = PhysicsRunner(setup, chunk_s=0.02, speed_factor=4.0)
+    runner.start(paused=True)
     try:
-        time.sleep(1.0)
-        stats = runner.stats()
+        assert runner.submit(lambda: clock["sim_s"]).result(2.0) == 0.0
+        time.sleep(0.2)
+        assert clock["sim_s"] == 0.0 and runner.stats().chunks == 0
+        runner.resume()
+        time.sleep(0.3)
+        assert runner.stats().chunks > 0
     finally:
         runner.stop()
         runner.join()
-    assert stats.sim_s / stats.wall_s < 2.5
-    assert stats.reanchors > 0
+    assert not runner.alive
 
 
 def test_bad_speed_factor_and_setup_failure() -> None:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.errors import SitlConfigError
+from aircraft.sitl.protocol import CMD_REQUEST_MESSAGE
 from sim_camera.protocol import LEFT_STREAM_NAME, RIGHT_STREAM_NAME
 
 CAMERA_INFORMATION = 259
@@ -29,7 +30,6 @@ CAMERA_CAPTURE_STATUS = 262
 VIDEO_STREAM_INFORMATION = 269
 VIDEO_STREAM_STATUS = 270
 
-CMD_REQUEST_MESSAGE = 512
 CMD_REQUEST_CAMERA_INFORMATION = 521
 CMD_REQUEST_CAMERA_SETTINGS = 522
 CMD_REQUEST_STORAGE_INFORMATION = 525

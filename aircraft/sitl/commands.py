@@ -10,6 +10,7 @@ result when it comes. Event loop only.
 import asyncio
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -21,7 +22,13 @@ from aircraft.sitl.links import Address, UdpLink
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.outbox import AUTOPILOT_COMPONENT_ID, Outbox
 from aircraft.sitl.physics_host import PhysicsHost
-from aircraft.sitl.protocol import AUTOPILOT_VERSION, PROTOCOL_VERSION, MavResult, Severity
+from aircraft.sitl.protocol import (
+    AUTOPILOT_VERSION,
+    CMD_REQUEST_MESSAGE,
+    PROTOCOL_VERSION,
+    MavResult,
+    Severity,
+)
 from aircraft.sitl.streams import MessageFactory, StreamSchedule
 from aircraft.sitl.telemetry import pack_protocol_version, time_boot_ms
 from sim_camera.protocol import CAMERA_COMPONENT_ID
@@ -38,12 +45,24 @@ CMD_DO_REPOSITION = 192
 CMD_COMPONENT_ARM_DISARM = 400
 CMD_GET_MESSAGE_INTERVAL = 510
 CMD_SET_MESSAGE_INTERVAL = 511
-CMD_REQUEST_MESSAGE = 512
 CMD_REQUEST_PROTOCOL_VERSION = 519
 CMD_REQUEST_AUTOPILOT_CAPABILITIES = 520
 
-# (future of a MavResult, link, sender, the command message, its MAV_CMD)
-PendingAck = tuple[Any, UdpLink, Address, mavlink.MAVLink_message, int]
+
+@dataclass(frozen=True, slots=True)
+class ReceivedCommand:
+    """A COMMAND_LONG or COMMAND_INT as it came: from where, and what it asks."""
+
+    link: UdpLink
+    sender: Address
+    msg: mavlink.MAVLink_message
+    command: int  # MAV_CMD
+    params: tuple[float, ...]  # param1..param7 (COMMAND_INT: x and y are its ints)
+    frame: int | None  # COMMAND_INT's MAV_FRAME; None for COMMAND_LONG
+
+
+# (future of the physics thread's MavResult, the command it answers)
+PendingAck = tuple[Any, ReceivedCommand]
 
 
 def _finite(value: float) -> bool:
@@ -88,58 +107,50 @@ class CommandHandler:
             msg.param6,
             msg.param7,
         )
-        self._dispatch(link, msg, addr, msg.command, params, frame=None)
+        self._dispatch(ReceivedCommand(link, addr, msg, msg.command, params, frame=None))
 
     def handle_command_int(
         self, link: UdpLink, msg: mavlink.MAVLink_command_int_message, addr: Address
     ) -> None:
         params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
-        self._dispatch(link, msg, addr, msg.command, params, frame=msg.frame)
+        self._dispatch(ReceivedCommand(link, addr, msg, msg.command, params, frame=msg.frame))
 
-    def _dispatch(
-        self,
-        link: UdpLink,
-        msg: mavlink.MAVLink_message,
-        addr: Address,
-        command: int,
-        p: tuple[float, ...],
-        frame: int | None,
-    ) -> None:
-        if msg.target_system not in (0, self.sys_id):
+    def _dispatch(self, cmd: ReceivedCommand) -> None:
+        if cmd.msg.target_system not in (0, self.sys_id):
             return
-        target = msg.target_component
+        target = cmd.msg.target_component
+        p = cmd.params
         if self.camera is not None and (
-            target == CAMERA_COMPONENT_ID or (target == 0 and self.camera.handles(command, p[0]))
+            target == CAMERA_COMPONENT_ID
+            or (target == 0 and self.camera.handles(cmd.command, p[0]))
         ):
             snap = self.physics.snapshot
             result, replies = self.camera.answer(
-                command, p[0], 0 if snap is None else time_boot_ms(snap), p[1]
+                cmd.command, p[0], 0 if snap is None else time_boot_ms(snap), p[1]
             )
-            self.outbox.ack(link, addr, msg, command, result, encoder=self.outbox.camera)
+            self._ack(cmd, result, camera=True)
             for reply in replies:
-                self.outbox.send(link, reply, addr, encoder=self.outbox.camera)
+                self.outbox.send(cmd.link, reply, cmd.sender, encoder=self.outbox.camera)
             return
         if target not in (0, AUTOPILOT_COMPONENT_ID):
             return
-        outcome = self._outcome(link, msg, addr, command, p, frame)
+        outcome = self._outcome(cmd)
         if outcome is None:
             return  # already acked
         if isinstance(outcome, MavResult):
-            self.outbox.ack(link, addr, msg, command, outcome)
+            self._ack(cmd, outcome)
             return
-        self.acks.put_nowait((outcome, link, addr, msg, command))
+        self.acks.put_nowait((outcome, cmd))
 
-    def _outcome(
-        self,
-        link: UdpLink,
-        msg: mavlink.MAVLink_message,
-        addr: Address,
-        command: int,
-        p: tuple[float, ...],
-        frame: int | None,
-    ) -> Any:
+    def _ack(self, cmd: ReceivedCommand, result: MavResult | int, camera: bool = False) -> None:
+        """COMMAND_ACK to the sender, from the autopilot or the camera component."""
+        encoder = self.outbox.camera if camera else None
+        self.outbox.ack(cmd.link, cmd.sender, cmd.msg, cmd.command, result, encoder=encoder)
+
+    def _outcome(self, cmd: ReceivedCommand) -> Any:
         """A MavResult now, a future of one from the physics thread, or None if acked here."""
         call = self.physics.call
+        command, p, frame, link = cmd.command, cmd.params, cmd.frame, cmd.link
         if command == CMD_COMPONENT_ARM_DISARM:
             if not _finite(p[0]) or p[0] not in (0.0, 1.0):
                 return MavResult.DENIED
@@ -186,9 +197,9 @@ class CommandHandler:
                 return MavResult.DENIED
             interval_s = self.schedules[id(link)].interval_s(int(p[0]))
             interval_us = -1 if interval_s is None else round(interval_s * 1e6)
-            self.outbox.ack(link, addr, msg, command, MavResult.ACCEPTED)
+            self._ack(cmd, MavResult.ACCEPTED)
             reply = mavlink.MAVLink_message_interval_message(int(p[0]), interval_us)
-            self.outbox.send(link, reply, addr)
+            self.outbox.send(link, reply, cmd.sender)
             return None
         if command in (
             CMD_REQUEST_MESSAGE,
@@ -203,24 +214,22 @@ class CommandHandler:
                 wanted = int(p[0])
             else:
                 return MavResult.DENIED
-            return self._answer_request(link, msg, addr, command, wanted)
+            return self._answer_request(cmd, wanted)
         return MavResult.UNSUPPORTED
 
-    def _answer_request(
-        self, link: UdpLink, msg: mavlink.MAVLink_message, addr: Address, command: int, wanted: int
-    ) -> MavResult | None:
+    def _answer_request(self, cmd: ReceivedCommand, wanted: int) -> MavResult | None:
         snap = self.physics.snapshot
         if snap is None or not self.factory.can_build(wanted):
             return MavResult.DENIED
-        self.outbox.ack(link, addr, msg, command, MavResult.ACCEPTED)
+        self._ack(cmd, MavResult.ACCEPTED)
         if wanted == PROTOCOL_VERSION:
             packet = pack_protocol_version(self.sys_id, AUTOPILOT_COMPONENT_ID, 0)
             self.outbox.log_packet(packet)
-            link.send(packet, addr)
+            cmd.link.send(packet, cmd.sender)
         else:
             reply = self.factory.build(wanted, snap)
             if reply is not None:
-                self.outbox.send(link, reply, addr)
+                self.outbox.send(cmd.link, reply, cmd.sender)
         return None
 
     def _takeoff_altitude(self, param7: float, frame: int | None) -> float | None:

@@ -378,7 +378,8 @@ class SitlVehicle:
         """Ack each queued command when the physics thread has answered it."""
         assert self._acks is not None
         while True:
-            fut, link, addr, msg, command = await self._acks.get()
+            fut, cmd = await self._acks.get()
+            command = cmd.command
             result: MavResult
             try:
                 async with asyncio.timeout(COMMAND_TIMEOUT_S):
@@ -392,7 +393,7 @@ class SitlVehicle:
                 log.exception("command %d failed", command)
                 result = MavResult.FAILED
             try:
-                self._outbox.ack(link, addr, msg, command, result)
+                self._outbox.ack(cmd.link, cmd.sender, cmd.msg, command, result)
             except Exception:
                 self.handler_errors += 1
                 log.exception("acking command %d failed", command)
