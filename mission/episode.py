@@ -19,7 +19,8 @@ from dataclasses import dataclass
 from enum import Enum
 
 from mission.errors import MissionConfigError
-from mission.platform import Frames, Platform, check_altitude
+from mission.manoeuvres import check_altitude
+from mission.platform import Frames, Platform
 from mission.vision import (
     DEFAULT_DOOR_CONFIG,
     DEFAULT_OBSTACLE_CONFIG,
@@ -154,7 +155,7 @@ DecisionCallback = Callable[[Decision, Observation], None]
 
 async def run_episode(
     platform: Platform,
-    learner: Learner,
+    learner: Learner[object],
     config: EpisodeConfig,
     on_decision: DecisionCallback | None = None,
 ) -> EpisodeResult:
@@ -173,7 +174,7 @@ async def run_episode(
     trace: list[Decision] = []
 
     def result(
-        outcome: Outcome, last: TaskState | None, status_time_s: float, reason=""
+        outcome: Outcome, last: TaskState | None, status_time_s: float, reason: str = ""
     ) -> EpisodeResult:
         return EpisodeResult(
             task,

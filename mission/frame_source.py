@@ -28,8 +28,10 @@ from typing import Protocol
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from mission.errors import CameraError, CameraTimeout, MissionConfigError
+from mission.vision.image import as_uint8
 from sim_camera.protocol import (
     AT_OR_AFTER_QUERY,
     FRAME_PATH,
@@ -42,7 +44,9 @@ from sim_camera.protocol import (
 
 
 class FrameSource(Protocol):
-    async def frame_at_or_after(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:
+    async def frame_at_or_after(
+        self, time_s: float, timeout_s: float
+    ) -> tuple[NDArray[np.uint8], float]:
         """(BGR image, its time in vehicle seconds) of the first frame taken at or after."""
 
     async def close(self) -> None: ...
@@ -79,7 +83,7 @@ class SimStreamSource:
         self.url = url
         self._base = _base_url(url)
 
-    def _fetch(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:
+    def _fetch(self, time_s: float, timeout_s: float) -> tuple[NDArray[np.uint8], float]:
         wanted = {AT_OR_AFTER_QUERY: repr(time_s)} if math.isfinite(time_s) else {}  # -inf: newest
         query = urllib.parse.urlencode({**wanted, TIMEOUT_QUERY: timeout_s})
         try:
@@ -96,9 +100,11 @@ class SimStreamSource:
         stamp = float(headers.get(SIM_TIME_HEADER.lower(), "nan"))  # _get lower-cases names
         if not math.isfinite(stamp):
             raise CameraError(f"camera {self._base}: frame without a time stamp")
-        return image, stamp
+        return as_uint8(image), stamp
 
-    async def frame_at_or_after(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:
+    async def frame_at_or_after(
+        self, time_s: float, timeout_s: float
+    ) -> tuple[NDArray[np.uint8], float]:
         timeout_s = min(max(timeout_s, 0.1), 60.0)
         async with asyncio.timeout(timeout_s + 5.0):
             return await asyncio.to_thread(self._fetch, time_s, timeout_s)
@@ -124,18 +130,22 @@ class CaptureSource:
         self._latency_s = latency_s
         self._open_timeout_s = open_timeout_s
         self._lock = threading.Condition()
-        self._latest: tuple[np.ndarray, float] | None = None
+        self._latest: tuple[NDArray[np.uint8], float] | None = None
         self._stop = threading.Event()
         self._error: str | None = None
         self._thread: threading.Thread | None = None
         self.frames_read = 0
 
     async def start(self) -> "CaptureSource":
-        opened = asyncio.get_running_loop().create_future()
         loop = asyncio.get_running_loop()
+        opened: asyncio.Future[tuple[bool, str]] = loop.create_future()
 
-        def report(ok: bool, message: str = "") -> None:
-            loop.call_soon_threadsafe(lambda: opened.done() or opened.set_result((ok, message)))
+        def report(ok: bool, message: str) -> None:
+            def settle() -> None:
+                if not opened.done():
+                    opened.set_result((ok, message))
+
+            loop.call_soon_threadsafe(settle)
 
         self._thread = threading.Thread(
             target=self._run, args=(report,), daemon=True, name="camera-capture"
@@ -154,7 +164,7 @@ class CaptureSource:
             if not cap.isOpened():
                 report(False, "cv2.VideoCapture cannot open it")
                 return
-            report(True)
+            report(True, "")
             while not self._stop.is_set():
                 ok, image = cap.read()
                 if not ok or image is None:
@@ -164,13 +174,13 @@ class CaptureSource:
                     return
                 stamp = self._clock()
                 with self._lock:
-                    self._latest = (image, stamp)
+                    self._latest = (as_uint8(image), stamp)
                     self.frames_read += 1
                     self._lock.notify_all()
         finally:
             cap.release()
 
-    def _wait(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:
+    def _wait(self, time_s: float, timeout_s: float) -> tuple[NDArray[np.uint8], float]:
         wanted = time_s + self._latency_s
         deadline = time.monotonic() + timeout_s
         with self._lock:
@@ -184,7 +194,9 @@ class CaptureSource:
                     raise CameraTimeout(f"camera {self.url}: no frame at or after {time_s} s")
                 self._lock.wait(min(left, 0.1))
 
-    async def frame_at_or_after(self, time_s: float, timeout_s: float) -> tuple[np.ndarray, float]:
+    async def frame_at_or_after(
+        self, time_s: float, timeout_s: float
+    ) -> tuple[NDArray[np.uint8], float]:
         async with asyncio.timeout(timeout_s + 5.0):
             return await asyncio.to_thread(self._wait, time_s, timeout_s)
 

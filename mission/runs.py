@@ -24,7 +24,7 @@ EpisodeCallback = Callable[[int, EpisodeResult], None]
 
 async def run_inprocess(
     task: Task,
-    learner: Learner,
+    learner: Learner[object],
     scene_seeds: Iterable[int],
     platform_config: InProcessConfig | None = None,
     max_decisions: int = 60,

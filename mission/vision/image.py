@@ -23,7 +23,7 @@ def check_bgr(image_bgr: object, name: str = "image_bgr") -> NDArray[np.uint8]:
 
 
 def as_uint8(mat: MatLike) -> NDArray[np.uint8]:
-    """An OpenCV result that is 8-bit by what made it (a threshold, or a resize, morphology
-    or colour conversion of an 8-bit image): OpenCV's stubs type every result as any
-    numeric array."""
+    """An OpenCV result that is 8-bit by what made it (a threshold; a resize, morphology or
+    colour conversion of an 8-bit image; a decoded or captured colour frame): OpenCV's
+    stubs type every result as any numeric array."""
     return cast(NDArray[np.uint8], mat)
