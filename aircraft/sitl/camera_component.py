@@ -86,14 +86,18 @@ class CameraConfig:
     def encoding(self) -> int:
         """H.264 for RTSP/RTP streams; unknown otherwise (sim_camera serves MJPEG over HTTP)."""
         scheme = self.stream_uri.split(":", 1)[0].lower()
-        if scheme in ("rtsp", "udp"):
-            return mavlink.VIDEO_STREAM_ENCODING_H264
-        return mavlink.VIDEO_STREAM_ENCODING_UNKNOWN
+        encoding: int = (
+            mavlink.VIDEO_STREAM_ENCODING_H264
+            if scheme in ("rtsp", "udp")
+            else mavlink.VIDEO_STREAM_ENCODING_UNKNOWN
+        )
+        return encoding
 
     @property
     def stream_type(self) -> int:
         scheme = self.stream_uri.split(":", 1)[0].lower()
-        return _STREAM_TYPES.get(scheme, mavlink.VIDEO_STREAM_TYPE_RTPUDP)
+        stream_type: int = _STREAM_TYPES.get(scheme, mavlink.VIDEO_STREAM_TYPE_RTPUDP)
+        return stream_type
 
     @property
     def streams(self) -> tuple[tuple[str, str], ...]:

@@ -171,11 +171,13 @@ class Encoder:
 
     @property
     def system_id(self) -> int:
-        return self._mav.srcSystem
+        sys_id: int = self._mav.srcSystem
+        return sys_id
 
     @property
     def component_id(self) -> int:
-        return self._mav.srcComponent
+        comp_id: int = self._mav.srcComponent
+        return comp_id
 
     def pack(self, msg: mavlink.MAVLink_message) -> bytes:
         packet = msg.pack(self._mav)

@@ -24,7 +24,7 @@ class ParamProtocol:
         self.sys_id = sys_id
         self.params = params
         self.outbox = outbox
-        self._tasks: set[asyncio.Task] = set()  # PARAM_REQUEST_LIST answers in progress
+        self._tasks: set[asyncio.Task[None]] = set()  # PARAM_REQUEST_LIST answers in progress
 
     def cancel(self) -> None:
         """Stop every list answer still being sent."""

@@ -56,7 +56,8 @@ def encode_param_value(value: float | int, param_type: ParamType) -> float:
         raw = struct.pack(fmt, int(value)).ljust(4, b"\0")
     except struct.error as exc:
         raise ParamError(f"{value!r} does not fit {param_type.name}") from exc
-    return struct.unpack("<f", raw)[0]
+    field: float = struct.unpack("<f", raw)[0]
+    return field
 
 
 def decode_param_value(field: float, param_type: int) -> float | int:
@@ -71,7 +72,8 @@ def decode_param_value(field: float, param_type: int) -> float | int:
     if fmt is None:
         raise ParamError(f"parameter type {ptype.name} does not fit a float32 field")
     raw = struct.pack("<f", field)
-    return struct.unpack(fmt, raw[: struct.calcsize(fmt)])[0]
+    value: int = struct.unpack(fmt, raw[: struct.calcsize(fmt)])[0]
+    return value
 
 
 def param_id_to_str(param_id: str | bytes) -> str:
@@ -84,7 +86,8 @@ def param_id_to_str(param_id: str | bytes) -> str:
 def _f32(value: float) -> float:
     """``value`` rounded to the nearest float32 (what a PARAM_* field carries)."""
     try:
-        return struct.unpack("<f", struct.pack("<f", value))[0]
+        rounded: float = struct.unpack("<f", struct.pack("<f", value))[0]
+        return rounded
     except OverflowError as exc:
         raise ParamError(f"{value!r} does not fit a float32") from exc
 

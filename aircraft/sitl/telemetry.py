@@ -277,7 +277,9 @@ EARTH_FIELD_NED_GAUSS = Ned(0.21, 0.0, 0.43)
 
 def isa_pressure_hpa(alt_amsl_m: float) -> float:
     """International Standard Atmosphere static pressure (troposphere)."""
-    return 1013.25 * max(1.0 - 2.25577e-5 * alt_amsl_m, 0.01) ** 5.25588
+    # a positive base: the power is real (typeshed says Any for float ** float)
+    ratio: float = max(1.0 - 2.25577e-5 * alt_amsl_m, 0.01) ** 5.25588
+    return 1013.25 * ratio
 
 
 # ----- vehicle information, on request ----------------------------------------------
