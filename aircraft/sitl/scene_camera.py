@@ -18,13 +18,20 @@ import asyncio
 import contextlib
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from aircraft.frames import Ned
 from aircraft.sitl.commander import Snapshot
 from aircraft.sitl.errors import SitlConfigError
+
+if TYPE_CHECKING:  # sim_camera (and OpenCV) load when a scene camera is made
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from sim_camera.stream import CameraStream
 
 log = logging.getLogger(__name__)
 
@@ -72,8 +79,8 @@ class SceneCamera:
             self._renderer = Renderer(self.scene, self.camera)
         except Exception as exc:  # sim_camera's SceneError/CameraError: a config problem here
             raise SitlConfigError(f"scene {config.scene_path}: {exc}") from exc
-        self._stream: Any = None
-        self._right_stream: Any = None  # stereo only
+        self._stream: CameraStream | None = None
+        self._right_stream: CameraStream | None = None  # stereo only
         self.frames_published = 0
         self.render_errors = 0
 
@@ -95,7 +102,7 @@ class SceneCamera:
     @property
     def fx_px(self) -> float:
         """Focal length in pixels (both cameras of a stereo pair share it)."""
-        return float(self.camera.fx_px)
+        return self.camera.intrinsics.fx_px
 
     def collision(self, pos_ned_m: Ned, yaw_rad: float) -> str | None:
         """The crash checker: the scene object the vehicle's box touches (floor excluded)."""
@@ -120,7 +127,7 @@ class SceneCamera:
             if stream is not None:
                 await stream.stop()
 
-    def _render(self, snap: Snapshot) -> tuple[Any, Any]:
+    def _render(self, snap: Snapshot) -> "tuple[NDArray[np.uint8], NDArray[np.uint8] | None]":
         """(left or only image, right image or None), both from the snapshot's pose."""
         s = snap.state
         if self.rig is None:
@@ -133,8 +140,11 @@ class SceneCamera:
         )
         return pair.left.image_bgr, pair.right.image_bgr
 
-    async def run(self, snapshot: Any) -> None:
+    async def run(self, snapshot: Callable[[], Snapshot | None]) -> None:
         """Render and publish frames until cancelled; ``snapshot()`` gives the latest state."""
+        stream, right_stream = self._stream, self._right_stream
+        if stream is None:
+            raise SitlConfigError("scene camera not started")
         period_s = 1.0 / self.config.frame_rate_hz
         last_stamp_s = -math.inf
         # Frames are due on a grid of simulated time (not ``period_s`` after the last
@@ -150,9 +160,9 @@ class SceneCamera:
             try:
                 image, right = await asyncio.to_thread(self._render, snap)
                 # One stamp for both images of a pair: the moment they were taken.
-                await self._stream.publish(stamp_s, image)
-                if right is not None:
-                    await self._right_stream.publish(stamp_s, right)
+                await stream.publish(stamp_s, image)
+                if right is not None and right_stream is not None:
+                    await right_stream.publish(stamp_s, right)
                 self.frames_published += 1
             except asyncio.CancelledError:
                 raise
