@@ -23,12 +23,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.offboard import OffboardAsync, VelocityNedYaw
 from mavsdk.asyncio.plugins.param import ParamAsync
-from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
 from aircraft.sitl.clients import (
     first_match,
     free_udp_port,
     mavsdk_system,
+    take_off,
     wait_healthy,
 )
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
@@ -106,13 +107,7 @@ async def full_flight(speed: float, instance: int) -> tuple[bool, float, float, 
             action, telemetry = ActionAsync(system), TelemetryAsync(system)
             offboard = OffboardAsync(system)
             sim0_s, t0_s = vehicle.snapshot.state.time_s, time.monotonic()
-            await action.set_takeoff_altitude(3.0)
-            await action.arm()
-            await action.takeoff()
-            await first_match(
-                telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 2.6, 60
-            )
-            await first_match(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD, 30)
+            await take_off(system, 3.0, climb_timeout_s=60, hold_timeout_s=30)
             await offboard.set_velocity_ned(VelocityNedYaw(2.0, 0.0, 0.0, 0.0))
             await offboard.start()
             await vehicle.sleep_sim(5.0, timeout_s=60)

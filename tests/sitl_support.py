@@ -1,13 +1,11 @@
 """Helpers shared by the SITL tests: a vehicle with a pymavlink GCS (and MAVSDK), and
-the takeoffs they start from. Each helper stops what it starts; every wait has a timeout."""
+the GCS takeoff they start from (MAVSDK's: aircraft.sitl.clients.take_off). Each helper stops what it starts; every wait has a timeout."""
 
 import contextlib
 import math
 from collections.abc import AsyncIterator
 from typing import Any
 
-from mavsdk.asyncio.plugins.action import ActionAsync
-from mavsdk.asyncio.plugins.telemetry import FlightMode as MavsdkMode
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -48,18 +46,6 @@ async def sitl(
 async def ned_position(telemetry: TelemetryAsync) -> tuple[float, float, float]:
     pv = await first_match(telemetry.subscribe_position_velocity_ned(), lambda _: True, 5)
     return pv.position.north_m, pv.position.east_m, pv.position.down_m
-
-
-async def take_off(system: Any, alt_m: float) -> None:
-    """MAVSDK: arm, take off to ``alt_m`` and wait for HOLD there."""
-    action, telemetry = ActionAsync(system), TelemetryAsync(system)
-    await action.set_takeoff_altitude(alt_m)
-    await action.arm()
-    await action.takeoff()
-    await first_match(
-        telemetry.subscribe_position(), lambda p: p.relative_altitude_m > alt_m - 0.4, 30
-    )
-    await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.HOLD, 15)
 
 
 @contextlib.asynccontextmanager

@@ -17,7 +17,7 @@ from pymavlink.generator.mavcrc import x25crc
 
 from aircraft.errors import SetpointError
 from aircraft.setpoints import BodyRatesThrust
-from aircraft.sitl.clients import GcsMonitor, first_match
+from aircraft.sitl.clients import GcsMonitor, first_match, take_off
 from aircraft.sitl.errors import SetpointDecodeError
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.offboard import (
@@ -25,7 +25,7 @@ from aircraft.sitl.offboard import (
     decode_attitude_target,
     thrust_body_from_frame,
 )
-from tests.sitl_support import fly_up, gcs_vehicle, ned_position, sitl, take_off
+from tests.sitl_support import fly_up, gcs_vehicle, ned_position, sitl
 
 NAN = math.nan
 ACCEPTED, DENIED = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED

@@ -9,7 +9,6 @@ import time
 
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.offboard import OffboardAsync, VelocityNedYaw
-from mavsdk.asyncio.plugins.telemetry import FlightMode as MavsdkMode
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -18,6 +17,7 @@ from aircraft.sitl.clients import (
     first_match,
     free_udp_port,
     mavsdk_system,
+    take_off,
     wait_healthy,
 )
 from aircraft.sitl.links import Encoder
@@ -130,13 +130,7 @@ async def test_fuzz_while_mavsdk_flies() -> None:
         fuzz_start_s = time.monotonic()
         fuzzer = asyncio.create_task(_fuzz(targets, DATAGRAMS, duration_s=6.0))
         try:
-            await action.set_takeoff_altitude(3.0)
-            await action.arm()
-            await action.takeoff()
-            await first_match(
-                telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 2.6, 30
-            )
-            await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.HOLD, 15)
+            await take_off(system, 3.0)
             await offboard.set_velocity_ned(VelocityNedYaw(1.5, 0.0, 0.0, 0.0))
             await offboard.start()
             await vehicle.sleep_sim(4.0)

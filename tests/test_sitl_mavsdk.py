@@ -32,12 +32,13 @@ from aircraft.sitl.clients import (
     first_match,
     free_udp_port,
     mavsdk_system,
+    take_off,
     wait_healthy,
 )
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.tlog import read_tlog
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
-from tests.sitl_support import SPEED, ned_position, sitl, take_off
+from tests.sitl_support import SPEED, ned_position, sitl
 
 
 async def sim_sleep(vehicle: SitlVehicle, duration_s: float) -> None:

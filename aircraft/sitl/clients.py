@@ -1,7 +1,8 @@
 """Client-side helpers for flying a SitlVehicle: used by the tests and scripts/bench_sitl.py.
 
 - :func:`mavsdk_system`: an unmodified MAVSDK 4 (``mavsdk.asyncio``) connection, destroyed
-  on exit (MAVSDK 4 is an in-process native library: no mavsdk_server process to stop).
+  on exit (MAVSDK 4 is an in-process native library: no mavsdk_server process to stop);
+  :func:`wait_healthy` and :func:`take_off` over it.
 - :class:`GcsMonitor`: a plain pymavlink listener on a ground-station port that records
   heartbeats (mode, armed, gaps), STATUSTEXTs and message counts, and can send commands.
 """
@@ -72,6 +73,27 @@ async def wait_healthy(system: Any, timeout_s: float = 10.0) -> None:
         telemetry.subscribe_health(),
         lambda h: h.is_global_position_ok and h.is_home_position_ok and h.is_armable,
         timeout_s,
+    )
+
+
+async def take_off(
+    system: Any, alt_m: float, *, climb_timeout_s: float = 30.0, hold_timeout_s: float = 15.0
+) -> None:
+    """MAVSDK: arm, take off to ``alt_m`` above home and wait for HOLD there."""
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+
+    action, telemetry = ActionAsync(system), TelemetryAsync(system)
+    await action.set_takeoff_altitude(alt_m)
+    await action.arm()
+    await action.takeoff()
+    await first_match(
+        telemetry.subscribe_position(),
+        lambda p: p.relative_altitude_m > alt_m - 0.4,
+        climb_timeout_s,
+    )
+    await first_match(
+        telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD, hold_timeout_s
     )
 
 
