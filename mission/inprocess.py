@@ -23,23 +23,16 @@ from aircraft.frames import Frd
 from aircraft.setpoints import Land, PositionNed, Takeoff, VelocityBody
 from aircraft.simulator import SimConfig, Simulator, Wind
 from aircraft.state import VehicleState
+from mission import settle
 from mission.errors import ManoeuvreIncompleteError, MissionConfigError, VehicleCrashedError
-from mission.platform import (
+from mission.manoeuvres import (
     DEFAULT_STEP,
-    ActionReport,
-    FlightStatus,
     ForwardMove,
-    Frames,
     StepConfig,
     check_altitude,
+    step_velocity_frd,
 )
-from mission.settle import (
-    MotionSample,
-    SettleDetector,
-    Verdict,
-    reached_altitude,
-    stopped_after_move,
-)
+from mission.platform import ActionReport, FlightStatus, Frames
 from mission.vision import StereoCalibration
 from pfcbg.actions import Action
 from sim_camera.camera import PinholeCamera, StereoRig
@@ -97,10 +90,12 @@ class InProcessConfig:
             raise MissionConfigError("hold_check_period_s above 0.1 s misses collisions")
 
 
-def _motion(s: VehicleState) -> MotionSample:
+def _motion(s: VehicleState) -> settle.MotionSample:
     """The settle detector's sample: the body roll and pitch rates (p, q) in deg/s."""
     r = s.rate_frd_radps
-    return MotionSample(s.time_s, s.vel_ned_mps, math.degrees(r.forward), math.degrees(r.right))
+    return settle.MotionSample(
+        s.time_s, s.vel_ned_mps, math.degrees(r.forward), math.degrees(r.right)
+    )
 
 
 class InProcessPlatform:
@@ -170,7 +165,7 @@ class InProcessPlatform:
         sim.arm()
         sim.set_setpoint(Takeoff(alt_m=alt_m))
         t_end = sim.time_s + self.config.takeoff_timeout_s
-        while not reached_altitude(self._state.pos_ned_m, alt_m, self.config.step):
+        while not settle.reached_altitude(self._state.pos_ned_m, alt_m, self.config.step):
             if sim.time_s >= t_end:
                 raise ManoeuvreIncompleteError(
                     f"take_off: not at {alt_m} m after {self.config.takeoff_timeout_s} s"
@@ -185,17 +180,10 @@ class InProcessPlatform:
         return self._status()
 
     async def act(self, action: Action) -> ActionReport:
-        if not isinstance(action, Action):
-            raise MissionConfigError(f"act needs a pfcbg Action, got {action!r}")
-        self._require_flyable()
         step, sim = self.config.step, self._sim
-        d = action.direction_frd
-        sim.set_setpoint(
-            VelocityBody(
-                Frd(d.forward * step.speed_mps, d.right * step.speed_mps, d.down * step.speed_mps),
-                0.0,
-            )
-        )
+        vel_frd_mps = step_velocity_frd(action, step)
+        self._require_flyable()
+        sim.set_setpoint(VelocityBody(vel_frd_mps, 0.0))
         t_step_end = sim.time_s + step.duration_s - 1e-9
         while sim.time_s < t_step_end:
             self._advance(self._period_s)
@@ -236,7 +224,7 @@ class InProcessPlatform:
             s = self._advance(self._hold_period_s)
             if self._stopped():
                 return self._status()
-            if arrived and stopped_after_move(s.vel_ned_mps, step):
+            if arrived and settle.stopped_after_move(s.vel_ned_mps, step):
                 sim.set_setpoint(_HOLD)
                 return self._status()
         raise ManoeuvreIncompleteError(f"fly_forward: {move.distance_m} m not flown in time")
@@ -278,14 +266,14 @@ class InProcessPlatform:
 
     def _hold_until_settled(self) -> bool:
         """Hold (on the current setpoint) until mission.settle says settled or timed out."""
-        detector = SettleDetector(self.config.step, self._sim.time_s)
+        detector = settle.SettleDetector(self.config.step, self._sim.time_s)
         while True:
             s = self._advance(self._hold_period_s)
             if self._stopped():
                 return False
             verdict = detector.update(_motion(s))
-            if verdict is not Verdict.HOLDING:
-                return verdict is Verdict.SETTLED
+            if verdict is not settle.Verdict.HOLDING:
+                return verdict is settle.Verdict.SETTLED
 
     def _advance(self, duration_s: float) -> VehicleState:
         """Step the physics, then check crash, tilt, collisions and bounds once."""

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from aircraft.frames import Ned
+from mission import settle
 from mission.errors import (
     CameraError,
     CommandRefusedError,
@@ -50,24 +51,15 @@ from mission.errors import (
     VehicleCrashedError,
 )
 from mission.frame_source import FrameSource, open_frame_source
-from mission.platform import (
+from mission.manoeuvres import (
     DEFAULT_STEP,
-    ActionReport,
-    FlightStatus,
     ForwardMove,
-    Frames,
     StepConfig,
     check_altitude,
     check_forward_distance,
+    step_velocity_frd,
 )
-from mission.settle import (
-    MotionSample,
-    SettleDetector,
-    Verdict,
-    is_calm,
-    reached_altitude,
-    stopped_after_move,
-)
+from mission.platform import ActionReport, FlightStatus, Frames
 from mission.vision import StereoCalibration
 from pfcbg.actions import Action
 from sim_camera.protocol import (
@@ -474,14 +466,14 @@ class MavsdkPlatform:
     def _now_s(self) -> float:
         return self._time_s if self._time_s is not None else 0.0
 
-    def _motion(self) -> MotionSample:
+    def _motion(self) -> settle.MotionSample:
         """The latest sample for mission.settle; a part not received yet counts as moving."""
         vel = self._vel if self._vel is not None else _UNKNOWN_VEL_NED_MPS
         roll_rate, pitch_rate = self._rates_degps or (math.inf, math.inf)
-        return MotionSample(self._now_s(), vel, roll_rate, pitch_rate)
+        return settle.MotionSample(self._now_s(), vel, roll_rate, pitch_rate)
 
     def _calm(self) -> bool:
-        return is_calm(self._motion(), self.config.step)
+        return settle.is_calm(self._motion(), self.config.step)
 
     # ---- the Platform protocol ---------------------------------------------------------
     @property
@@ -521,7 +513,7 @@ class MavsdkPlatform:
         await self._wait_for(
             lambda: (
                 self._stopped()
-                or (self._pos is not None and reached_altitude(self._pos, alt_m, cfg.step))
+                or (self._pos is not None and settle.reached_altitude(self._pos, alt_m, cfg.step))
             ),
             self._wall(alt_m / 0.5 + 10.0),
             "the takeoff altitude",
@@ -545,18 +537,13 @@ class MavsdkPlatform:
     async def act(self, action: Action) -> ActionReport:
         from mavsdk.asyncio.plugins.offboard import VelocityBodyYawspeed
 
-        if not isinstance(action, Action):
-            raise MissionConfigError(f"act needs a pfcbg Action, got {action!r}")
+        step, cfg = self.config.step, self.config
+        vel_frd_mps = step_velocity_frd(action, step)
         if self._crash_reason:
             raise VehicleCrashedError(f"crashed ({self._crash_reason})")
-        step, cfg = self.config.step, self.config
-        d = action.direction_frd
-        v = step.speed_mps
         t0 = self._now_s()
         async with asyncio.timeout(cfg.command_timeout_s):
-            await self.offboard.set_velocity_body(
-                VelocityBodyYawspeed(d.forward * v, d.right * v, d.down * v, 0.0)
-            )
+            await self.offboard.set_velocity_body(VelocityBodyYawspeed(*vel_frd_mps, 0.0))
         await self._wait_for(
             lambda: self._stopped() or self._now_s() >= t0 + step.duration_s,
             self._wall(step.duration_s),
@@ -573,16 +560,16 @@ class MavsdkPlatform:
         """Hold until mission.settle says settled or timed out, on every telemetry sample;
         the next frame is one taken at or after that moment."""
         step = self.config.step
-        detector = SettleDetector(step, self._now_s())
+        detector = settle.SettleDetector(step, self._now_s())
         while True:
             await self._next_sample(self._wall(step.settle_timeout_s))
             if self._stopped():
                 return False
             sample = self._motion()
             verdict = detector.update(sample)
-            if verdict is not Verdict.HOLDING:
+            if verdict is not settle.Verdict.HOLDING:
                 self._frame_after_s = sample.time_s
-                return verdict is Verdict.SETTLED
+                return verdict is settle.Verdict.SETTLED
 
     @_vehicle_call
     async def frame(self, stereo: bool = False) -> Frames:
@@ -626,7 +613,7 @@ class MavsdkPlatform:
             async with asyncio.timeout(self._wall(move.budget_s)):
                 while self._now_s() < t_end:
                     target, arrived = move.setpoint(self._pos)
-                    if arrived and stopped_after_move(self._vel or _AT_REST_NED_MPS, step):
+                    if arrived and settle.stopped_after_move(self._vel or _AT_REST_NED_MPS, step):
                         break
                     await self.offboard.set_position_ned(PositionNedYaw(*target, yaw_deg))
                     await self._next_sample(self._wall(1.0))

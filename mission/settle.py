@@ -3,7 +3,7 @@
 One detector for both platforms, so that what the in-process runs measure is what a flight
 over MAVSDK does. Each platform feeds it samples of the vehicle (in-process: one per hold
 check period of simulated time; over MAVSDK: one per telemetry sample) and acts on its
-verdict; the thresholds are ``StepConfig``'s (mission.platform), and nothing else.
+verdict; the thresholds are ``StepConfig``'s (mission.manoeuvres), and nothing else.
 
 Settled (``SettleDetector``): for ``settle_dwell_s`` the speed stayed under
 ``settle_speed_mps`` and the roll and pitch rates under ``settle_rate_degps``, judged no
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from aircraft.frames import Ned
-from mission.platform import StepConfig
+from mission.manoeuvres import StepConfig
 
 # Simulated time is a float sum of check periods (0.04 s each): a settle_min_s or a dwell
 # that is a whole number of periods must count as reached on its sample.

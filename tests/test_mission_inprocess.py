@@ -12,7 +12,8 @@ from aircraft.simulator import Wind
 from mission.episode import EpisodeConfig, Outcome, run_episode
 from mission.errors import MissionConfigError, PlatformError
 from mission.inprocess import InProcessPlatform
-from mission.platform import Platform, StepConfig, forward_carrot
+from mission.manoeuvres import StepConfig, forward_carrot
+from mission.platform import Platform
 from mission.runs import run_inprocess, summarise
 from mission.scenes import default_scene, default_scene_text
 from mission.sweep import RunJob, sweep

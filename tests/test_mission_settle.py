@@ -6,7 +6,7 @@ import pytest
 
 from aircraft.frames import Ned
 from mission.errors import MissionConfigError
-from mission.platform import StepConfig, check_altitude
+from mission.manoeuvres import StepConfig, check_altitude
 from mission.settle import (
     MotionSample,
     SettleDetector,
