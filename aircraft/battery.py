@@ -27,7 +27,7 @@ import math
 from bisect import bisect_right
 from dataclasses import dataclass
 
-from aircraft.errors import ConfigError
+from aircraft.errors import AircraftConfigError
 from aircraft.state import BatteryState
 
 # Open-circuit volts of one LiPo cell versus state of charge (a typical curve).
@@ -67,7 +67,7 @@ class BatteryConfig:
         for name, ok in checks:
             value = getattr(self, name)
             if not ok or not math.isfinite(float(value)):
-                raise ConfigError(f"BatteryConfig.{name} out of range: {value!r}")
+                raise AircraftConfigError(f"BatteryConfig.{name} out of range: {value!r}")
 
     @property
     def full_voltage_v(self) -> float:

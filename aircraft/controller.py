@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass, fields
 from enum import Enum
 
-from aircraft.errors import ConfigError
+from aircraft.errors import AircraftConfigError
 from aircraft.frames import (
     Frd,
     Ned,
@@ -99,9 +99,13 @@ class ControllerConfig:
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ConfigError(f"ControllerConfig.{f.name} must be a number, got {value!r}")
+                raise AircraftConfigError(
+                    f"ControllerConfig.{f.name} must be a number, got {value!r}"
+                )
             if not math.isfinite(value) or value < 0.0:
-                raise ConfigError(f"ControllerConfig.{f.name} must be finite and >= 0, got {value}")
+                raise AircraftConfigError(
+                    f"ControllerConfig.{f.name} must be finite and >= 0, got {value}"
+                )
         positive = (
             "xy_vel_max_mps",
             "z_vel_max_up_mps",
@@ -119,15 +123,17 @@ class ControllerConfig:
         )
         for name in positive:
             if getattr(self, name) <= 0.0:
-                raise ConfigError(f"ControllerConfig.{name} must be positive")
+                raise AircraftConfigError(f"ControllerConfig.{name} must be positive")
         if self.tilt_max_deg > 80.0:
-            raise ConfigError(
+            raise AircraftConfigError(
                 f"ControllerConfig.tilt_max_deg must be <= 80, got {self.tilt_max_deg}"
             )
         if not self.hover_thrust_norm < 0.9:
-            raise ConfigError("ControllerConfig.hover_thrust_norm must be < 0.9")
+            raise AircraftConfigError("ControllerConfig.hover_thrust_norm must be < 0.9")
         if self.idle_thrust_norm >= self.hover_thrust_norm:
-            raise ConfigError("ControllerConfig.idle_thrust_norm must be below the hover thrust")
+            raise AircraftConfigError(
+                "ControllerConfig.idle_thrust_norm must be below the hover thrust"
+            )
 
 
 class FlightMode(Enum):

@@ -17,5 +17,5 @@ class SimulatorStateError(AircraftError):
     """An operation was asked for in a simulator state that does not allow it."""
 
 
-class ConfigError(AircraftError, ValueError):
+class AircraftConfigError(AircraftError, ValueError):
     """A configuration (simulator, controller, battery) was out of range and was refused."""

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 from aircraft import properties as P
 from aircraft.battery import Battery, BatteryConfig
 from aircraft.controller import G_MPS2, ControllerConfig, InnerCommand, Measurement, OuterLoop
-from aircraft.errors import ConfigError, SimulatorStateError
+from aircraft.errors import AircraftConfigError, SimulatorStateError
 from aircraft.frames import (
     Euler,
     Frd,
@@ -76,9 +76,11 @@ class Wind:
             isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
             for v in values
         ):
-            raise ConfigError(f"Wind must hold finite numbers, got {self!r}")
+            raise AircraftConfigError(f"Wind must hold finite numbers, got {self!r}")
         if self.turbulence_20ft_mps < 0.0 or math.hypot(*self.vel_ned_mps) > 30.0:
-            raise ConfigError(f"Wind out of range (|wind| <= 30 m/s, turbulence >= 0): {self!r}")
+            raise AircraftConfigError(
+                f"Wind out of range (|wind| <= 30 m/s, turbulence >= 0): {self!r}"
+            )
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,23 +95,27 @@ class SimConfig:
         for name in ("physics_hz", "ctrl_hz", "payload_kg"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise ConfigError(f"SimConfig.{name} must be a finite number, got {v!r}")
+                raise AircraftConfigError(f"SimConfig.{name} must be a finite number, got {v!r}")
         # Below about 250 Hz the stiff gear contacts creep and bounce (seen at 100 and 200 Hz).
         if not 250.0 <= self.physics_hz <= 5000.0:
-            raise ConfigError(f"SimConfig.physics_hz must be in [250, 5000], got {self.physics_hz}")
+            raise AircraftConfigError(
+                f"SimConfig.physics_hz must be in [250, 5000], got {self.physics_hz}"
+            )
         if not 10.0 <= self.ctrl_hz <= self.physics_hz:
-            raise ConfigError(f"SimConfig.ctrl_hz must be in [10, physics_hz], got {self.ctrl_hz}")
+            raise AircraftConfigError(
+                f"SimConfig.ctrl_hz must be in [10, physics_hz], got {self.ctrl_hz}"
+            )
         ratio = self.physics_hz / self.ctrl_hz
         if abs(ratio - round(ratio)) > 1e-9:
-            raise ConfigError("SimConfig.physics_hz must be a whole multiple of ctrl_hz")
+            raise AircraftConfigError("SimConfig.physics_hz must be a whole multiple of ctrl_hz")
         if not 0.0 <= self.payload_kg <= MAX_TAKEOFF_MASS_KG - EMPTY_MASS_KG + 1e-9:
-            raise ConfigError(
+            raise AircraftConfigError(
                 f"SimConfig.payload_kg must be in [0, {MAX_TAKEOFF_MASS_KG - EMPTY_MASS_KG:.3f}]"
             )
         if not isinstance(self.battery, BatteryConfig):
-            raise ConfigError("SimConfig.battery must be a BatteryConfig")
+            raise AircraftConfigError("SimConfig.battery must be a BatteryConfig")
         if not isinstance(self.controller, ControllerConfig):
-            raise ConfigError("SimConfig.controller must be a ControllerConfig")
+            raise AircraftConfigError("SimConfig.controller must be a ControllerConfig")
 
 
 def _write_wind(io: P.PropertyIO, wind: Wind) -> None:
@@ -135,7 +141,7 @@ class Simulator:
     def __init__(self, config: SimConfig | None = None) -> None:
         cfg = SimConfig() if config is None else config
         if not isinstance(cfg, SimConfig):
-            raise ConfigError("Simulator needs a SimConfig")
+            raise AircraftConfigError("Simulator needs a SimConfig")
         self._cfg = cfg
         self._ctrl_div = round(cfg.physics_hz / cfg.ctrl_hz)
         self._ctrl_dt_s = 1.0 / cfg.ctrl_hz
@@ -157,16 +163,16 @@ class Simulator:
         given to `set_controller_config` is kept.
         """
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
-            raise ConfigError(f"seed must be an int in [0, 2**31), got {seed!r}")
+            raise AircraftConfigError(f"seed must be an int in [0, 2**31), got {seed!r}")
         wind = Wind() if wind is None else wind
         if not isinstance(wind, Wind):
-            raise ConfigError("wind must be a Wind or None")
+            raise AircraftConfigError("wind must be a Wind or None")
         if (
             isinstance(yaw_rad, bool)
             or not isinstance(yaw_rad, int | float)
             or not math.isfinite(yaw_rad)
         ):
-            raise ConfigError(f"yaw_rad must be finite, got {yaw_rad!r}")
+            raise AircraftConfigError(f"yaw_rad must be finite, got {yaw_rad!r}")
         cfg = self._cfg
         if self._fdm is not None:
             self.close()
@@ -253,7 +259,7 @@ class Simulator:
         """Change the wind from now on (a gust front); the turbulence keeps its seed."""
         self._require_open()
         if not isinstance(wind, Wind):
-            raise ConfigError("set_wind needs a Wind")
+            raise AircraftConfigError("set_wind needs a Wind")
         _write_wind(self._require_open()[1], wind)
         self._wind = wind
 
@@ -277,7 +283,7 @@ class Simulator:
         """Replace limits and gains on the live simulator (validated when cfg was built)."""
         self._require_open()
         if not isinstance(cfg, ControllerConfig):
-            raise ConfigError("set_controller_config needs a ControllerConfig")
+            raise AircraftConfigError("set_controller_config needs a ControllerConfig")
         ControllerConfig.__post_init__(cfg)  # in case it was built around its __init__
         self._ctrl_cfg = cfg
         self._loop.set_config(cfg)
@@ -292,9 +298,9 @@ class Simulator:
         """Advance round(duration_s * physics_hz) physics steps (at least 1)."""
         self._require_open()
         if isinstance(duration_s, bool) or not isinstance(duration_s, int | float):
-            raise ConfigError(f"duration_s must be a number, got {duration_s!r}")
+            raise AircraftConfigError(f"duration_s must be a number, got {duration_s!r}")
         if not math.isfinite(duration_s) or duration_s < 0.0 or duration_s > 3600.0:
-            raise ConfigError(f"duration_s must be in [0, 3600], got {duration_s}")
+            raise AircraftConfigError(f"duration_s must be in [0, 3600], got {duration_s}")
         n = max(1, round(duration_s * self._cfg.physics_hz))
         if self._frozen is not None:  # diverged: time goes on, the physics does not
             self._step_count += n

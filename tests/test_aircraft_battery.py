@@ -6,7 +6,7 @@ import math
 import pytest
 
 from aircraft.battery import Battery, BatteryConfig, cell_ocv_v
-from aircraft.errors import ConfigError
+from aircraft.errors import AircraftConfigError
 
 
 def test_open_circuit_voltage_falls_with_charge():
@@ -98,5 +98,5 @@ def test_heavy_esc_load_stays_stable():
     ],
 )
 def test_bad_battery_config_is_refused(kwargs):
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         BatteryConfig(**kwargs)

@@ -6,7 +6,7 @@ from dataclasses import replace
 import pytest
 
 from aircraft.controller import ControllerConfig
-from aircraft.errors import ConfigError, SetpointError, SimulatorStateError
+from aircraft.errors import AircraftConfigError, SetpointError, SimulatorStateError
 from aircraft.frames import Ned
 from aircraft.setpoints import Idle, Takeoff, VelocityNed
 from aircraft.simulator import SimConfig, Simulator, Wind
@@ -114,21 +114,21 @@ def test_closed_simulator_refuses_calls(sim):
     ],
 )
 def test_bad_sim_config_is_refused(kwargs):
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         SimConfig(**kwargs)
 
 
 def test_bad_step_and_reset_arguments_are_refused(sim):
     for bad in (math.nan, -1.0, math.inf, "1"):
-        with pytest.raises(ConfigError):
+        with pytest.raises(AircraftConfigError):
             sim.step(bad)  # type: ignore[arg-type]
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         sim.reset(seed=-1)
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         sim.reset(seed=0, yaw_rad=math.nan)
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         Wind(vel_ned_mps=Ned(math.nan, 0.0, 0.0))
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         Wind(turbulence_20ft_mps=-1.0)
     assert sim.step(0.1).time_s > 0.0  # still usable
 
@@ -138,11 +138,11 @@ def test_controller_config_is_readable_and_replaceable_live(sim):
     assert cfg.tilt_max_deg == 35.0 and cfg.xy_vel_max_mps == 17.0
     assert cfg.z_vel_max_up_mps == 5.0 and cfg.z_vel_max_dn_mps == 4.0
     assert cfg.yaw_rate_max_degps == 150.0
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         replace(cfg, tilt_max_deg=-5.0)
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         replace(cfg, vel_xy_p_per_s=math.nan)
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         sim.set_controller_config("fast")  # type: ignore[arg-type]
     sim.arm()
     sim.set_setpoint(Takeoff(alt_m=2.0))
@@ -197,7 +197,7 @@ def test_states_stay_finite_after_flying_into_the_ground_at_speed(sim):
 
 
 def test_set_wind_is_validated_and_takes_effect(sim):
-    with pytest.raises(ConfigError):
+    with pytest.raises(AircraftConfigError):
         sim.set_wind((0.0, 3.0, 0.0))  # type: ignore[arg-type]
     sim.arm()
     sim.set_setpoint(Takeoff(alt_m=2.0))
