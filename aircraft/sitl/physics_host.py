@@ -18,6 +18,7 @@ values and the controller config; the first chunk runs after that.
 """
 
 import asyncio
+import concurrent.futures
 import contextlib
 import dataclasses
 import gc
@@ -28,7 +29,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import ModuleType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, TypeVar
 
 from aircraft.errors import AircraftError
 from aircraft.frames import Ned
@@ -47,8 +48,10 @@ from aircraft.sitl.runner import Latest, PhysicsRunner
 
 if TYPE_CHECKING:
     from aircraft.controller import ControllerConfig
-    from aircraft.simulator import Simulator
+    from aircraft.simulator import SimConfig, Simulator, Wind
     from aircraft.state import VehicleState
+
+T = TypeVar("T")
 
 
 def import_simulator() -> ModuleType:
@@ -72,9 +75,9 @@ def import_simulator() -> ModuleType:
 class PhysicsConfig:
     """What the physics side starts with (from aircraft.sitl.vehicle.SitlConfig)."""
 
-    sim_config: Any  # aircraft.simulator.SimConfig, or None for its defaults
+    sim_config: "SimConfig | None"  # None: the simulator's defaults
     seed: int
-    wind: Any  # aircraft.simulator.Wind or None
+    wind: "Wind | None"
     chunk_s: float  # simulated time per physics chunk
     speed_factor: float  # simulated seconds per wall second
     param_overrides: Mapping[str, float]  # set (forced) before the first chunk
@@ -185,7 +188,7 @@ class PhysicsHost:
         return self._snapshot.get()
 
     @property
-    def sim(self) -> Any:
+    def sim(self) -> "Simulator | None":
         """The Simulator: for code running in the physics thread only."""
         return self._sim
 
@@ -201,11 +204,11 @@ class PhysicsHost:
             return Pose(Ned(0.0, 0.0, 0.0), 0.0)
         return Pose(snap.state.pos_ned_m, snap.state.euler_rad.yaw)
 
-    def call(self, fn: Callable[[Commander], Any]) -> Any:
+    def call(self, fn: Callable[[Commander], T]) -> "concurrent.futures.Future[T]":
         """A request closure: run against the commander, then publish what changed.
         Returns the runner's concurrent future of ``fn``'s result."""
 
-        def run() -> Any:
+        def run() -> T:
             if self._commander is None:
                 raise SitlConfigError("simulator not started")
             result = fn(self._commander)
@@ -214,7 +217,7 @@ class PhysicsHost:
 
         return self.runner.submit(run)
 
-    async def call_in_physics(self, fn: Callable[[], Any], timeout_s: float) -> Any:
+    async def call_in_physics(self, fn: Callable[[], T], timeout_s: float) -> T:
         async with asyncio.timeout(timeout_s):
             return await asyncio.wrap_future(self.runner.submit(fn))
 

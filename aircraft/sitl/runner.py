@@ -19,7 +19,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar
+from typing import Generic, TypeVar
 
 from aircraft.sitl.errors import SitlConfigError
 
@@ -40,6 +40,33 @@ def check_speed_factor(speed_factor: float) -> float:
 
 
 T = TypeVar("T")
+_Result = TypeVar("_Result", covariant=True)
+
+
+class _Request(Generic[_Result]):
+    """A call queued for the physics thread, and the future of its result or error.
+    Covariant: the queue holds requests of any result type as ``_Request[object]``."""
+
+    __slots__ = ("_fn", "future")
+
+    def __init__(
+        self, fn: Callable[[], _Result], future: "concurrent.futures.Future[_Result]"
+    ) -> None:
+        self._fn = fn
+        self.future = future
+
+    def run(self) -> None:
+        if not self.future.set_running_or_notify_cancel():
+            return
+        try:
+            self.future.set_result(self._fn())
+        except Exception as exc:  # delivered to the requester, never kills the thread
+            self.future.set_exception(exc)
+
+    def fail(self, exc: Exception) -> None:
+        """Deliver ``exc`` instead of running (the runner stopped)."""
+        if self.future.set_running_or_notify_cancel():
+            self.future.set_exception(exc)
 
 
 class Latest(Generic[T]):
@@ -104,9 +131,7 @@ class PhysicsRunner:
         # The caller's view of the speed factor; the thread paces by its own copy,
         # which set_speed_factor changes by a request.
         self._speed_factor = check_speed_factor(speed_factor)
-        self._requests: queue.SimpleQueue[
-            tuple[Callable[[], Any], concurrent.futures.Future[Any]]
-        ] = queue.SimpleQueue()
+        self._requests: queue.SimpleQueue[_Request[object]] = queue.SimpleQueue()
         self._stop = threading.Event()
         self._resumed = threading.Event()
         self._started: concurrent.futures.Future[None] = concurrent.futures.Future()
@@ -144,7 +169,7 @@ class PhysicsRunner:
         self._wake()
 
     def _wake(self) -> None:
-        self._requests.put((lambda: None, concurrent.futures.Future()))
+        self._requests.put(_Request(lambda: None, concurrent.futures.Future()))
 
     def join(self, timeout_s: float = 10.0) -> None:
         if self._thread is not None:
@@ -164,13 +189,14 @@ class PhysicsRunner:
         self._speed_factor = checked
         self.submit(lambda: self._set_pace(checked))
 
-    def submit(self, fn: Callable[[], Any]) -> concurrent.futures.Future[Any]:
+    def submit(self, fn: Callable[[], T]) -> concurrent.futures.Future[T]:
         """Run ``fn`` in the physics thread between chunks; its result or error in the future."""
-        fut: concurrent.futures.Future[Any] = concurrent.futures.Future()
+        fut: concurrent.futures.Future[T] = concurrent.futures.Future()
         if self._stop.is_set():
             fut.set_exception(SitlConfigError("physics runner stopped"))
             return fut
-        self._requests.put((fn, fut))
+        request: _Request[T] = _Request(fn, fut)
+        self._requests.put(request)
         return fut
 
     def stats(self) -> PacingStats:
@@ -184,31 +210,23 @@ class PhysicsRunner:
         self._pace_speed_factor = speed_factor
         self._reanchor_requested = True
 
-    def _run_request(self, fn: Callable[[], Any], fut: concurrent.futures.Future[Any]) -> None:
-        if not fut.set_running_or_notify_cancel():
-            return
-        try:
-            fut.set_result(fn())
-        except Exception as exc:  # delivered to the requester, never kills the thread
-            fut.set_exception(exc)
-
     def _drain(self, until_wall_s: float | None) -> None:
         """Run queued requests; with a deadline, wait for more until then."""
         while not self._stop.is_set():
             timeout_s = 0.0 if until_wall_s is None else until_wall_s - time.monotonic()
             try:
                 if timeout_s <= 0.0:
-                    fn, fut = self._requests.get_nowait()
+                    request = self._requests.get_nowait()
                 else:
-                    fn, fut = self._requests.get(timeout=timeout_s)
+                    request = self._requests.get(timeout=timeout_s)
             except queue.Empty:
                 return
-            self._run_request(fn, fut)
+            request.run()
 
     def _serve_until_resumed(self) -> None:
         """Paused: run requests as they come (resume() and stop() send a wake-up)."""
         while not (self._stop.is_set() or self._resumed.is_set()):
-            self._run_request(*self._requests.get())
+            self._requests.get().run()
 
     def _run(self) -> None:
         try:
@@ -226,11 +244,10 @@ class PhysicsRunner:
             # Fail what is still queued so no requester waits forever.
             while True:
                 try:
-                    _, fut = self._requests.get_nowait()
+                    request = self._requests.get_nowait()
                 except queue.Empty:
                     break
-                if fut.set_running_or_notify_cancel():
-                    fut.set_exception(SitlConfigError("physics runner stopped"))
+                request.fail(SitlConfigError("physics runner stopped"))
             step = None  # drop the world's last reference held here before the teardown
             if self._teardown is not None:
                 try:

@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, TypeVar
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -45,11 +45,15 @@ from aircraft.sitl.telemetry import heartbeat
 from aircraft.sitl.tlog import TlogWriter
 from sim_camera.protocol import STEREO_BASELINE_PARAM
 
+if TYPE_CHECKING:  # aircraft.simulator (and jsbsim) load in PhysicsHost: see import_simulator
+    from aircraft.simulator import SimConfig, Simulator, Wind
+
 log = logging.getLogger(__name__)
 
 COMMAND_TIMEOUT_S = 1.5  # wall time a physics request may take before the ack says FAILED
 
-Handler = Callable[[UdpLink, Any, Address], None]  # (link, message, sender)
+T = TypeVar("T")
+Handler = Callable[[UdpLink, mavlink.MAVLink_message, Address], None]  # (link, message, sender)
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,8 +83,8 @@ class SitlConfig:
     scene_path: Path | None = None  # a sim_camera scene: rendered camera stream + collisions
     scene_camera: SceneCameraConfig | None = None  # how to render it (None: defaults)
     camera: CameraConfig | None = None  # camera component; None: only with a scene
-    wind: Any = None  # aircraft.simulator.Wind or None
-    sim_config: Any = None  # aircraft.simulator.SimConfig or None (defaults)
+    wind: "Wind | None" = None
+    sim_config: "SimConfig | None" = None  # None: the simulator's defaults
     chunk_s: float = 0.02  # simulated time per physics chunk (a multiple of 1/physics_hz)
     rates_hz: dict[int, float] | None = None  # stream rates per message id (None: defaults)
     param_overrides: dict[str, float] = field(default_factory=dict)
@@ -128,7 +132,7 @@ class SitlVehicle:
             self.sys_id, self.local, self.params, self._physics, self._outbox
         )
         self._schedules: dict[int, StreamSchedule] = {}  # id(link) -> its streams
-        self._main_task: asyncio.Task | None = None
+        self._main_task: asyncio.Task[None] | None = None
         self._acks: asyncio.Queue[PendingAck] | None = None
         self._heartbeat_now: asyncio.Event | None = None
         self._stopped: asyncio.Event | None = None
@@ -221,7 +225,11 @@ class SitlVehicle:
 
     async def _start_scene_camera(self) -> None:
         cfg = self.config
-        scfg = cfg.scene_camera or SceneCameraConfig(Path(cfg.scene_path), seed=cfg.seed)
+        scfg = cfg.scene_camera
+        if scfg is None:
+            if cfg.scene_path is None:
+                raise SitlConfigError("no scene camera: give scene_path or scene_camera")
+            scfg = SceneCameraConfig(Path(cfg.scene_path), seed=cfg.seed)
         camera = await asyncio.to_thread(SceneCamera, scfg)
         await camera.start()
         self.scene_camera = camera
@@ -306,7 +314,7 @@ class SitlVehicle:
         return self._physics.runner
 
     @property
-    def _sim(self) -> Any:
+    def _sim(self) -> "Simulator | None":
         """The Simulator, for code run with call_in_physics (physics thread only)."""
         return self._physics.sim
 
@@ -317,7 +325,7 @@ class SitlVehicle:
         """Wait until ``duration_s`` of simulated time has passed (timeout in wall s)."""
         await self._physics.sleep_sim(duration_s, timeout_s)
 
-    async def call_in_physics(self, fn: Callable[[], Any], timeout_s: float = 5.0) -> Any:
+    async def call_in_physics(self, fn: Callable[[], T], timeout_s: float = 5.0) -> T:
         """Run ``fn`` in the physics thread (where the Simulator lives) and return its result."""
         return await self._physics.call_in_physics(fn, timeout_s)
 
