@@ -20,7 +20,7 @@ from enum import Enum
 
 from mission.errors import MissionConfigError
 from mission.manoeuvres import check_altitude
-from mission.platform import Frames, Platform
+from mission.platform import FlightStatus, Frames, Platform
 from mission.vision import (
     DEFAULT_DOOR_CONFIG,
     DEFAULT_OBSTACLE_CONFIG,
@@ -187,21 +187,24 @@ async def run_episode(
             reason,
         )
 
+    def ended(status: FlightStatus, last: TaskState | None) -> EpisodeResult | None:
+        """The crash or the loss that ``status`` shows, else None (flying on)."""
+        if status.crashed:
+            return result(Outcome.CRASH, last, status.time_s, status.crash_reason)
+        if status.out_of_bounds:
+            return result(Outcome.LOST, last, status.time_s)
+        return None
+
     status = await platform.take_off(config.decision_alt_m)
-    if status.crashed:
-        return result(Outcome.CRASH, None, status.time_s, status.crash_reason)
-    if status.out_of_bounds:
-        return result(Outcome.LOST, None, status.time_s)
+    if (over := ended(status, None)) is not None:
+        return over
     obs = await observe(platform, config)
     learner.reset_episode(obs.reward)
     while True:
         if is_goal(obs.state):
             status = await platform.fly_forward(config.forward_distance_m)
-            if status.crashed:
-                return result(Outcome.CRASH, obs.state, status.time_s, status.crash_reason)
-            if status.out_of_bounds:
-                return result(Outcome.LOST, obs.state, status.time_s)
-            return result(Outcome.SUCCESS, obs.state, status.time_s)
+            over = ended(status, obs.state)
+            return over if over is not None else result(Outcome.SUCCESS, obs.state, status.time_s)
         if len(trace) >= config.max_decisions:
             status = await platform.status()
             return result(Outcome.TIMEOUT, obs.state, status.time_s)
@@ -210,11 +213,8 @@ async def run_episode(
         report = await platform.act(action)
         decision = Decision(len(trace), obs.state, action, obs.reward, report.settled, obs.time_s)
         trace.append(decision)
-        status = await platform.status()
-        if status.crashed:
-            return result(Outcome.CRASH, obs.state, status.time_s, status.crash_reason)
-        if status.out_of_bounds:
-            return result(Outcome.LOST, obs.state, status.time_s)
+        if (over := ended(await platform.status(), obs.state)) is not None:
+            return over
         nxt = await observe(platform, config)
         learner.learn(Transition(obs.state, action, nxt.reward, nxt.state, done=is_goal(nxt.state)))
         if on_decision is not None:
