@@ -40,6 +40,8 @@ async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
                 assert vehicle.scene_camera is not None
                 assert platform.camera_url == vehicle.scene_camera.url  # discovered
                 assert platform.camera_hfov_deg == 60.0
+                # the forward move's lead comes from the vehicle's own MPC_XY_P
+                assert platform.pos_xy_gain_per_s == pytest.approx(0.95)
                 oracle = make_learner("oracle", task=Task.WINDOW, seed=0)
                 seen = []
                 result = await run_episode(
