@@ -4,8 +4,10 @@
   its camera) and its small values; ``mission.inprocess``: the lockstep simulator and
   sim_camera in simulated time; ``mission.mavsdk_platform``: a PX4 vehicle over MAVSDK,
   frames via ``mission.frame_source`` (a stereo pair discovered from the camera component).
+- ``mission.manoeuvres`` and ``mission.settle``: what both platforms fly (the step, the
+  altitude range, the forward move) and when a hold has settled, in one place.
 - ``mission.episode``: one episode, the same loop on both; ``mission.runs`` and
-  ``mission.sweep``: many in-process episodes; ``mission.fly``: the scripts' body.
+  ``mission.sweep``: many in-process episodes; ``mission.fly``: the ``pfcbg-fly`` command.
 - ``mission.vision``: the OpenCV state recognition (docs/vision.md).
 
 docs/mission.md describes the layering and the figures.
