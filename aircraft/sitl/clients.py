@@ -24,13 +24,16 @@ from aircraft.sitl.links import DatagramDecoder
 from aircraft.sitl.modes import BASE_MODE_SAFETY_ARMED, Px4Mode
 
 T = TypeVar("T")
+# mavsdk.asyncio's System: mavsdk ships no types (pyproject [tool.mypy])
+MavsdkSystem = Any
 
 
 def free_udp_port(host: str = "127.0.0.1") -> int:
     """A UDP port free right now (the caller binds it soon after)."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
         sock.bind((host, 0))
-        return sock.getsockname()[1]
+        port: int = sock.getsockname()[1]  # (host, port) for AF_INET
+        return port
 
 
 async def first_match(
@@ -49,7 +52,7 @@ async def first_match(
 
 
 @contextlib.asynccontextmanager
-async def mavsdk_system(port: int, timeout_s: float = 10.0) -> AsyncIterator[Any]:
+async def mavsdk_system(port: int, timeout_s: float = 10.0) -> AsyncIterator[MavsdkSystem]:
     """Listen like a PX4 API client (udpin on ``port``) and yield the first autopilot."""
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 
@@ -65,7 +68,7 @@ async def mavsdk_system(port: int, timeout_s: float = 10.0) -> AsyncIterator[Any
         mav.destroy()
 
 
-async def wait_healthy(system: Any, timeout_s: float = 10.0) -> None:
+async def wait_healthy(system: MavsdkSystem, timeout_s: float = 10.0) -> None:
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
     telemetry = TelemetryAsync(system)
@@ -77,7 +80,11 @@ async def wait_healthy(system: Any, timeout_s: float = 10.0) -> None:
 
 
 async def take_off(
-    system: Any, alt_m: float, *, climb_timeout_s: float = 30.0, hold_timeout_s: float = 15.0
+    system: MavsdkSystem,
+    alt_m: float,
+    *,
+    climb_timeout_s: float = 30.0,
+    hold_timeout_s: float = 15.0,
 ) -> None:
     """MAVSDK: arm, take off to ``alt_m`` above home and wait for HOLD there."""
     from mavsdk.asyncio.plugins.action import ActionAsync
@@ -126,8 +133,13 @@ class GcsMonitor:
         self.statustexts: list[str] = []
         self.counts: Counter[str] = Counter()
         self.first_seen_s: dict[str, float] = {}
-        self.messages: dict[str, Any] = {}  # the last of each type
-        self._waiters: list[tuple[Callable[[Any], bool], asyncio.Future]] = []
+        self.messages: dict[str, mavlink.MAVLink_message] = {}  # the last of each type
+        self._waiters: list[
+            tuple[
+                Callable[[mavlink.MAVLink_message], bool],
+                asyncio.Future[mavlink.MAVLink_message],
+            ]
+        ] = []
 
     async def start(self) -> "GcsMonitor":
         loop = asyncio.get_running_loop()
@@ -171,9 +183,11 @@ class GcsMonitor:
                 if not fut.done() and predicate(msg):
                     fut.set_result(msg)
 
-    async def wait_for(self, predicate: Callable[[Any], bool], timeout_s: float) -> Any:
+    async def wait_for(
+        self, predicate: Callable[[mavlink.MAVLink_message], bool], timeout_s: float
+    ) -> mavlink.MAVLink_message:
         """The next received message that satisfies ``predicate``."""
-        fut: asyncio.Future = asyncio.get_running_loop().create_future()
+        fut: asyncio.Future[mavlink.MAVLink_message] = asyncio.get_running_loop().create_future()
         entry = (predicate, fut)
         self._waiters.append(entry)
         try:
