@@ -16,11 +16,10 @@ and remapped (colour bilinear, ids nearest).
 """
 
 import math
-import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TypeVar, cast
+from typing import cast
 
 import cv2
 import numpy as np
@@ -38,8 +37,6 @@ _SCALE = float(1 << SHIFT)
 SKY_ID = 0
 FLOOR_ID = 1
 FIRST_FACE_ID = 2
-
-_Scalar = TypeVar("_Scalar", bound=np.generic)
 
 
 @dataclass(frozen=True)
@@ -175,32 +172,6 @@ class _Raster:
         return img, ids
 
 
-class _BufferPool:
-    """Reuses image buffers that nobody references any more.
-
-    A fresh 640 x 480 x 3 array costs about 0.1 ms in page faults when the allocator
-    hands out new memory; a buffer is reused only when the pool holds the sole
-    reference (no Frame, view or copy of it is alive), so a frame the caller keeps is
-    never overwritten.
-    """
-
-    def __init__(self, size: int = 6) -> None:
-        self._size = size
-        self._buffers: dict[tuple[tuple[int, ...], str], list[NDArray[np.generic]]] = {}
-
-    def take(self, shape: tuple[int, ...], dtype: type[_Scalar]) -> NDArray[_Scalar]:
-        key = (shape, np.dtype(dtype).str)
-        bufs = self._buffers.setdefault(key, [])
-        for b in bufs:
-            if sys.getrefcount(b) <= 3:  # the list, the loop variable, the call's argument
-                b.flags.writeable = True
-                return cast(NDArray[_Scalar], b)  # the key holds the dtype
-        new = np.empty(shape, dtype=dtype)
-        if len(bufs) < self._size:
-            bufs.append(new)
-        return new
-
-
 def _shade(
     colour: tuple[int, int, int],
     normal: NDArray[np.float64],
@@ -229,7 +200,6 @@ class Renderer:
         self._rasters: dict[PinholeCamera, _Raster] = {}
         self._sky: dict[tuple[int, int], np.ndarray] = {}
         self._noise_count = 0
-        self._pool = _BufferPool()
         self._grid_cache: dict[tuple[int, int], tuple[np.ndarray, int]] = {}
         self._build()
 
@@ -334,12 +304,10 @@ class Renderer:
         ras = self._raster(cam)
         pose = cam.pose(pos, eul)
         r_cw, t_cw, centre = pose.r_cw, pose.t_cw, pose.centre_ned_m
-        img = self._pool.take((ras.h, ras.w, 3), np.uint8)
-        np.copyto(img, self._sky_image(ras.w, ras.h))
+        img = self._sky_image(ras.w, ras.h).copy()  # a new buffer per frame: the caller's
         ids: NDArray[np.uint16] | None = None
         if ground_truth:
-            ids = self._pool.take((ras.h, ras.w), np.uint16)
-            ids.fill(SKY_ID)
+            ids = np.full((ras.h, ras.w), SKY_ID, dtype=np.uint16)
         n_ids = FIRST_FACE_ID + self._geo.n_faces
         inv_depth = np.zeros((n_ids, 3)) if ground_truth else None
         fx, fy, cx, cy = ras.fx, ras.fy, ras.cx, ras.cy
