@@ -26,7 +26,14 @@ import time
 from pathlib import Path
 
 from aircraft.sitl.launch import launch_scene_vehicle
-from mission.episode import EpisodeConfig, EpisodeResult, Outcome, run_episode
+from mission.episode import (
+    Decision,
+    EpisodeConfig,
+    EpisodeResult,
+    Observation,
+    Outcome,
+    run_episode,
+)
 from mission.errors import MissionError
 from mission.fly import decision_line, outcome_line, route_mavsdk_logs
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
@@ -63,14 +70,21 @@ async def fly_over_mavsdk(episodes: int, seed: int, scene_dir: Path) -> list[Epi
             print(f"MAVSDK connected on {launched.connect_url}; camera {platform.camera_url}")
             for k in range(1, episodes + 1):
                 wall0 = time.perf_counter()
+
+                def on_decision(d: Decision, nxt: Observation, k: int = k) -> None:
+                    print(decision_line(k, d, nxt))
+
                 result = await run_episode(
                     platform,
                     learner,
                     EpisodeConfig(Task.WINDOW, scene.decision_alt_m),
-                    on_decision=lambda d, nxt, k=k: print(decision_line(k, d, nxt)),
+                    on_decision=on_decision,
                 )
                 results.append(result)
-                pos = vehicle.snapshot.state.pos_ned_m
+                snap = vehicle.snapshot
+                if snap is None:  # only before the physics thread published its first state
+                    raise MissionError("the SITL vehicle publishes no state")
+                pos = snap.state.pos_ned_m
                 print(
                     f"{outcome_line(k, result)}; {time.perf_counter() - wall0:.1f} s wall;"
                     f" vehicle at N {pos.north:.2f} E {pos.east:.2f} m"

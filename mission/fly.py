@@ -33,7 +33,7 @@ from mission.runs import run_inprocess, summarise
 from mission.vision import StereoCalibration
 from pfcbg.learner import Learner
 from pfcbg.persistence import load_learner, save_learner
-from pfcbg.registry import available_learners, make_learner
+from pfcbg.registry import LearnerConfig, available_learners, make_learner
 from pfcbg.states import Task
 
 # Decision altitudes of the spec's default scenes (the door's is drawn per scene in
@@ -168,7 +168,7 @@ def parser(task: Task, prog: str | None = None) -> argparse.ArgumentParser:
     return p
 
 
-def _learner(task: Task, args: argparse.Namespace) -> Learner:
+def _learner(task: Task, args: argparse.Namespace) -> Learner[LearnerConfig]:
     if args.load is not None:
         return load_learner(args.load, name=args.learner, task=task)
     return make_learner(args.learner, task=task, seed=args.seed)
@@ -195,7 +195,9 @@ async def fly_task(task: Task, argv: list[str] | None = None, prog: str | None =
     return 1 if crashed else 0
 
 
-async def _fly_in_process(task: Task, learner: Learner, args: argparse.Namespace) -> bool:
+async def _fly_in_process(
+    task: Task, learner: Learner[LearnerConfig], args: argparse.Namespace
+) -> bool:
     current = {"episode": 1}
 
     def on_decision(d: Decision, nxt: Observation) -> None:
@@ -221,7 +223,9 @@ async def _fly_in_process(task: Task, learner: Learner, args: argparse.Namespace
     return any(r.outcome is Outcome.CRASH for r in results)
 
 
-async def _fly_mavsdk(task: Task, learner: Learner, args: argparse.Namespace) -> bool:
+async def _fly_mavsdk(
+    task: Task, learner: Learner[LearnerConfig], args: argparse.Namespace
+) -> bool:
     stereo = None
     if args.right_camera is not None:
         if args.camera is None or args.stereo_fx_px is None:

@@ -33,9 +33,9 @@ import contextlib
 import functools
 import json
 import math
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Coroutine
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any, ParamSpec, Protocol, TypeVar
 
 from aircraft.frames import Ned
 from mission import settle
@@ -76,6 +76,14 @@ _ORIGIN = Ned(0.0, 0.0, 0.0)  # the takeoff point
 _AT_REST_NED_MPS = Ned(0.0, 0.0, 0.0)
 _UNKNOWN_VEL_NED_MPS = Ned(math.inf, 0.0, 0.0)  # no sample yet: never calm
 T = TypeVar("T")
+_Params = ParamSpec("_Params")
+
+
+class Bounds(Protocol):
+    """Where the vehicle may fly (a ``sim_camera.scene.Bounds``, which this module may not
+    import: it flies a real PX4)."""
+
+    def contains(self, pos_ned_m: Ned) -> bool: ...
 
 
 @dataclass(frozen=True)
@@ -101,7 +109,7 @@ class MavsdkConfig:
     connect_timeout_s: float = 20.0
     command_timeout_s: float = 10.0
     wall_per_vehicle_s: float = 1.0
-    bounds: Any = None
+    bounds: Bounds | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.connect_url, str) or "://" not in self.connect_url:
@@ -156,12 +164,15 @@ class MavsdkConfig:
         return cls(connect_url, **{**paced, **fields})
 
 
-def _vehicle_call(fn: Callable[..., Awaitable[T]]) -> Callable[..., Awaitable[T]]:
+def _vehicle_call(
+    fn: Callable[_Params, Awaitable[T]],
+) -> Callable[_Params, Coroutine[Any, Any, T]]:
     """Turn what MAVSDK raises (ActionError, OffboardError, ...) and timeouts into the
-    mission's CommandRefusedError and PlatformTimeout, naming the call."""
+    mission's CommandRefusedError and PlatformTimeout, naming the call. (The Anys are
+    what an ``async def`` is: a coroutine's yield and send types.)"""
 
     @functools.wraps(fn)
-    async def call(*args: Any, **kwargs: Any) -> T:
+    async def call(*args: _Params.args, **kwargs: _Params.kwargs) -> T:
         try:
             return await fn(*args, **kwargs)
         except MissionError:
@@ -187,7 +198,7 @@ class MavsdkPlatform:
             raise MissionConfigError("MavsdkPlatform needs a MavsdkConfig")
         self._mav: Any = None
         self._system: Any = None
-        self._tasks: list[asyncio.Task] = []
+        self._tasks: list[asyncio.Task[None]] = []
         self._source: FrameSource | None = None
         self._right_source: FrameSource | None = None
         self._sample = asyncio.Event()
@@ -351,7 +362,8 @@ class MavsdkPlatform:
                         if info.settings.uri:
                             hfov = info.settings.horizontal_fov_deg
                             self.camera_hfov_deg = float(hfov) if hfov > 0 else None
-                            return info.settings.uri
+                            uri: str = info.settings.uri
+                            return uri
                     await asyncio.sleep(0.5)
         except TimeoutError as exc:
             raise PlatformTimeout("no camera announced a video stream: pass its URL") from exc
@@ -449,7 +461,9 @@ class MavsdkPlatform:
         async with asyncio.timeout(wall_timeout_s):
             await self._sample.wait()
 
-    async def _wait_for(self, predicate, wall_timeout_s: float, what: str) -> None:
+    async def _wait_for(
+        self, predicate: Callable[[], bool], wall_timeout_s: float, what: str
+    ) -> None:
         try:
             async with asyncio.timeout(wall_timeout_s):
                 while not predicate():
@@ -628,7 +642,7 @@ class MavsdkPlatform:
         return await self.status()
 
     async def _leave_offboard_and(
-        self, command, what: str, vehicle_budget_s: float
+        self, command: Callable[[], Awaitable[object]], what: str, vehicle_budget_s: float
     ) -> FlightStatus:
         cfg = self.config
         self._flying = False  # from here on a disarm is the landing's, not a crash
@@ -682,11 +696,15 @@ class MavsdkPlatform:
             async with asyncio.timeout(self.config.command_timeout_s):
                 await self.offboard.set_position_ned(PositionNedYaw(*target, yaw_deg))
             dist_m = math.dist(tuple(self._pos), tuple(target))
+
+            def arrived(t: Ned = target) -> bool:
+                pos = self._pos
+                return bool(self._crash_reason) or (
+                    pos is not None and math.dist(pos, t) < tolerance_m and self._calm()
+                )
+
             await self._wait_for(
-                lambda t=target: (
-                    bool(self._crash_reason)
-                    or (math.dist(tuple(self._pos), tuple(t)) < tolerance_m and self._calm())
-                ),
+                arrived,
                 self._wall(dist_m / 0.5 + 10.0),
                 f"the return leg to {tuple(round(v, 2) for v in target)}",
             )
