@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from aircraft.frames import Ned
 from mission.vision import StereoCalibration
@@ -28,9 +29,9 @@ class Frames:
     stamps, the vehicle time at which the frame was received).
     """
 
-    image_bgr: np.ndarray
+    image_bgr: NDArray[np.uint8]
     time_s: float
-    right_bgr: np.ndarray | None = None
+    right_bgr: NDArray[np.uint8] | None = None
 
     @property
     def stereo(self) -> bool:

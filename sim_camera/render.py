@@ -198,9 +198,9 @@ class Renderer:
             raise CameraError(f"camera: must be a PinholeCamera, got {type(self.camera).__name__}")
         self._line = cv2.LINE_AA if antialias else cv2.LINE_8
         self._rasters: dict[PinholeCamera, _Raster] = {}
-        self._sky: dict[tuple[int, int], np.ndarray] = {}
+        self._sky: dict[tuple[int, int], NDArray[np.uint8]] = {}
         self._noise_count = 0
-        self._grid_cache: dict[tuple[int, int], tuple[np.ndarray, int]] = {}
+        self._grid_cache: dict[tuple[int, int], tuple[NDArray[np.float64], int]] = {}
         self._build()
 
     # ------------------------------------------------------------ precomputation
@@ -274,7 +274,7 @@ class Renderer:
             self._rasters[cam] = r
         return r
 
-    def _sky_image(self, w: int, h: int) -> np.ndarray:
+    def _sky_image(self, w: int, h: int) -> NDArray[np.uint8]:
         img = self._sky.get((w, h))
         if img is None:
             img = np.empty((h, w, 3), dtype=np.uint8)
@@ -372,7 +372,7 @@ class Renderer:
                 pts_all[vis_idx] = pts_in[:n_vis]
                 drawn = np.zeros(geo.n_faces, dtype=bool)
                 drawn[vis_idx] = ok_in[:n_vis]
-                stripe_pts: dict[int, list[np.ndarray]] = {}
+                stripe_pts: dict[int, list[NDArray[np.int32]]] = {}
                 for k in np.nonzero(ok_in[n_vis:])[0]:
                     stripe_pts.setdefault(int(s_faces[k]), []).append(pts_in[n_vis + k])
                 if inv_depth is not None:
