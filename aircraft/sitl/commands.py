@@ -8,10 +8,10 @@ result when it comes. Event loop only.
 """
 
 import asyncio
+import concurrent.futures
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -62,7 +62,7 @@ class ReceivedCommand:
 
 
 # (future of the physics thread's MavResult, the command it answers)
-PendingAck = tuple[Any, ReceivedCommand]
+PendingAck = tuple[concurrent.futures.Future[MavResult], ReceivedCommand]
 
 
 def _finite(value: float) -> bool:
@@ -147,7 +147,9 @@ class CommandHandler:
         encoder = self.outbox.camera if camera else None
         self.outbox.ack(cmd.link, cmd.sender, cmd.msg, cmd.command, result, encoder=encoder)
 
-    def _outcome(self, cmd: ReceivedCommand) -> Any:
+    def _outcome(
+        self, cmd: ReceivedCommand
+    ) -> MavResult | concurrent.futures.Future[MavResult] | None:
         """A MavResult now, a future of one from the physics thread, or None if acked here."""
         call = self.physics.call
         command, p, frame, link = cmd.command, cmd.params, cmd.frame, cmd.link

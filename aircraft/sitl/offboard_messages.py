@@ -6,10 +6,10 @@ STATUSTEXT and never reaches the simulator. Event loop only.
 
 import time
 from collections.abc import Callable
-from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.setpoints import Setpoint
 from aircraft.sitl.errors import SetpointDecodeError
 from aircraft.sitl.geo import LocalFrame
 from aircraft.sitl.links import Address, UdpLink
@@ -41,7 +41,7 @@ class OffboardMessages:
         self.physics = physics
         self.outbox = outbox
 
-    def _offer(self, decode: Callable[[], Any]) -> None:
+    def _offer(self, decode: Callable[[], Setpoint]) -> None:
         try:
             sp = decode()
         except SetpointDecodeError as exc:
