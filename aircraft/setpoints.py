@@ -7,6 +7,7 @@ Limits (tilt, speeds, yaw rate) are applied by the controller, not here.
 
 import math
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
 from aircraft.errors import SetpointError
 from aircraft.frames import (
@@ -18,11 +19,14 @@ from aircraft.frames import (
     quaternion_to_euler,
 )
 
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
 _QUAT_NORM_MIN = 1e-3  # a quaternion shorter than this carries no usable rotation
 
 
-def _check_finite(obj: object) -> None:
-    for f in fields(obj):  # type: ignore[arg-type]
+def _check_finite(obj: "DataclassInstance") -> None:
+    for f in fields(obj):
         value = getattr(obj, f.name)
         items = value if isinstance(value, tuple) else (value,)
         for item in items:

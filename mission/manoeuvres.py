@@ -5,13 +5,14 @@ MAVSDK platform take both from here, so that they fly the same manoeuvres.
 
 import math
 from dataclasses import dataclass
+from typing import TypeGuard
 
 from aircraft.frames import Frd, Ned
 from mission.errors import MissionConfigError
 from pfcbg.actions import Action
 
 
-def _number_in(value: object, lo: float, hi: float) -> bool:
+def _number_in(value: object, lo: float, hi: float) -> TypeGuard[int | float]:
     """A finite real number (not a bool) in [lo, hi]."""
     return (
         not isinstance(value, bool)
@@ -103,7 +104,7 @@ def check_altitude(alt_m: object, what: str) -> float:
         raise MissionConfigError(
             f"{what} must be in [{ALTITUDE_MIN_M:g}, {ALTITUDE_MAX_M:g}] m, got {alt_m!r}"
         )
-    return float(alt_m)  # type: ignore[arg-type]
+    return float(alt_m)
 
 
 def check_forward_distance(distance_m: object) -> float:
@@ -112,7 +113,7 @@ def check_forward_distance(distance_m: object) -> float:
         raise MissionConfigError(
             f"fly_forward: distance must be in (0, {MAX_FORWARD_M:g}] m, got {distance_m!r}"
         )
-    return float(distance_m)  # type: ignore[arg-type]
+    return float(distance_m)
 
 
 def forward_carrot(
