@@ -26,16 +26,9 @@ import time
 from pathlib import Path
 
 from aircraft.sitl.launch import launch_scene_vehicle
-from mission.episode import (
-    Decision,
-    EpisodeConfig,
-    EpisodeResult,
-    Observation,
-    Outcome,
-    run_episode,
-)
+from mission.episode import EpisodeConfig, EpisodeResult, Outcome, run_episode
 from mission.errors import MissionError
-from mission.fly import decision_line, outcome_line, route_mavsdk_logs
+from mission.fly import decision_printer, outcome_line, route_mavsdk_logs
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.runs import run_inprocess, summarise
 from mission.scenes import default_scene_text
@@ -70,15 +63,11 @@ async def fly_over_mavsdk(episodes: int, seed: int, scene_dir: Path) -> list[Epi
             print(f"MAVSDK connected on {launched.connect_url}; camera {platform.camera_url}")
             for k in range(1, episodes + 1):
                 wall0 = time.perf_counter()
-
-                def on_decision(d: Decision, nxt: Observation, k: int = k) -> None:
-                    print(decision_line(k, d, nxt))
-
                 result = await run_episode(
                     platform,
                     learner,
                     EpisodeConfig(Task.WINDOW, scene.decision_alt_m),
-                    on_decision=on_decision,
+                    on_decision=decision_printer(k),
                 )
                 results.append(result)
                 snap = vehicle.snapshot

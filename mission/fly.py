@@ -21,6 +21,7 @@ from pathlib import Path
 
 from mission.episode import (
     Decision,
+    DecisionCallback,
     EpisodeConfig,
     EpisodeResult,
     Observation,
@@ -75,6 +76,15 @@ def decision_line(episode: int, d: Decision, nxt: Observation) -> str:
         f" (r {d.reward.continuous:8.1f}) -> {state_name(nxt.state):>5}"
         f"  t {nxt.time_s:6.1f} s{'' if d.settled else '  (not settled)'}"
     )
+
+
+def decision_printer(episode: int) -> DecisionCallback:
+    """An ``on_decision`` for ``run_episode`` that prints each decision of ``episode``."""
+
+    def on_decision(d: Decision, nxt: Observation) -> None:
+        print(decision_line(episode, d, nxt))
+
+    return on_decision
 
 
 def outcome_line(episode: int, r: EpisodeResult) -> str:
@@ -259,11 +269,7 @@ async def _fly_mavsdk(
                 f"tolerance assume {SPEC_HFOV_DEG:g} deg (pass --any-fov to fly anyway)"
             )
         for k in range(1, args.episodes + 1):
-
-            def on_decision(d: Decision, nxt: Observation, k: int = k) -> None:
-                if not args.quiet:
-                    print(decision_line(k, d, nxt))
-
+            on_decision = None if args.quiet else decision_printer(k)
             result = await run_episode(platform, learner, episode_config, on_decision)
             results.append(result)
             print(outcome_line(k, result))
@@ -309,4 +315,12 @@ def main(argv: list[str] | None = None) -> int:
     return asyncio.run(fly_task(task, argv[1:], prog=f"{COMMAND} {task.value}"))
 
 
-__all__ = ["EpisodeConfig", "decision_line", "fly_task", "main", "outcome_line", "parser"]
+__all__ = [
+    "EpisodeConfig",
+    "decision_line",
+    "decision_printer",
+    "fly_task",
+    "main",
+    "outcome_line",
+    "parser",
+]
