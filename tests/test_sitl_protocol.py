@@ -20,11 +20,6 @@ from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
 from aircraft.sitl.links import DatagramDecoder, Encoder
 from aircraft.sitl.modes import Px4Mode, base_mode, decode_custom_mode
 from aircraft.sitl.offboard import (
-    FRAME_BODY_NED,
-    FRAME_BODY_OFFSET_NED,
-    FRAME_GLOBAL_RELATIVE_ALT_INT,
-    FRAME_LOCAL_NED,
-    FRAME_LOCAL_OFFSET_NED,
     Pose,
     TargetFields,
     decode_global_target,
@@ -38,6 +33,13 @@ from aircraft.sitl.params import (
     decode_param_value,
     encode_param_value,
     param_id_to_str,
+)
+from aircraft.sitl.protocol import (
+    FRAME_BODY_NED,
+    FRAME_BODY_OFFSET_NED,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    FRAME_LOCAL_NED,
+    FRAME_LOCAL_OFFSET_NED,
 )
 from aircraft.sitl.streams import StreamSchedule
 from aircraft.sitl.telemetry import pack_protocol_version

@@ -22,6 +22,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.links import DatagramDecoder
 from aircraft.sitl.modes import BASE_MODE_SAFETY_ARMED, Px4Mode
+from aircraft.sitl.protocol import AUTOPILOT_COMPONENT_ID
 
 T = TypeVar("T")
 # mavsdk.asyncio's System: mavsdk ships no types (pyproject [tool.mypy])
@@ -166,7 +167,7 @@ class GcsMonitor:
             self.counts[kind] += 1
             self.first_seen_s.setdefault(kind, now_s)
             self.messages[kind] = msg
-            if kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+            if kind == "HEARTBEAT" and msg.get_srcComponent() == AUTOPILOT_COMPONENT_ID:
                 self.vehicle_address = addr
                 self.heartbeats.append(
                     HeartbeatSeen(
@@ -200,7 +201,7 @@ class GcsMonitor:
         await self.wait_for(
             lambda m: (
                 m.get_type() == "HEARTBEAT"
-                and m.get_srcComponent() == 1
+                and m.get_srcComponent() == AUTOPILOT_COMPONENT_ID
                 and Px4Mode.from_custom_mode(m.custom_mode) == mode
             ),
             timeout_s,
@@ -210,7 +211,7 @@ class GcsMonitor:
         await self.wait_for(
             lambda m: (
                 m.get_type() == "HEARTBEAT"
-                and m.get_srcComponent() == 1
+                and m.get_srcComponent() == AUTOPILOT_COMPONENT_ID
                 and bool(m.base_mode & BASE_MODE_SAFETY_ARMED) == armed
             ),
             timeout_s,

@@ -20,11 +20,14 @@ from aircraft.sitl.camera_component import CameraComponent
 from aircraft.sitl.geo import GeoPoint, LocalFrame
 from aircraft.sitl.links import Address, UdpLink
 from aircraft.sitl.modes import Px4Mode
-from aircraft.sitl.outbox import AUTOPILOT_COMPONENT_ID, Outbox
+from aircraft.sitl.outbox import Outbox
 from aircraft.sitl.physics_host import PhysicsHost
 from aircraft.sitl.protocol import (
+    AUTOPILOT_COMPONENT_ID,
     AUTOPILOT_VERSION,
     CMD_REQUEST_MESSAGE,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
     PROTOCOL_VERSION,
     MavResult,
     Severity,
@@ -242,7 +245,7 @@ class CommandHandler:
         """
         if not _finite(param7):
             return None
-        if frame in (3, 6):
+        if frame in (FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT):
             return float(param7)
         return float(param7) - self.home.alt_amsl_m
 
@@ -258,7 +261,7 @@ class CommandHandler:
         lon_ok = _finite(lon) and (frame is None or lon != 0)
         if not _finite(alt):
             alt_amsl_m = self.home.alt_amsl_m - here.down
-        elif frame in (3, 6):
+        elif frame in (FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT):
             alt_amsl_m = self.home.alt_amsl_m + alt
         else:
             alt_amsl_m = alt

@@ -11,11 +11,10 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.links import Address, Encoder, UdpLink
-from aircraft.sitl.protocol import MavResult, Severity
+from aircraft.sitl.protocol import AUTOPILOT_COMPONENT_ID, MavResult, Severity
 from aircraft.sitl.tlog import TlogWriter
 from sim_camera.protocol import CAMERA_COMPONENT_ID
 
-AUTOPILOT_COMPONENT_ID = 1
 STATUSTEXT_LEN = 50
 STATUSTEXT_MAX_LEN = 200  # longer texts are cut (4 chunks)
 # Rejected-setpoint STATUSTEXTs at most this often (wall s), so a flood cannot flood back.

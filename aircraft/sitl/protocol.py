@@ -1,5 +1,6 @@
 """MAVLink values (common.xml) the SITL speaks that are not PX4 modes (aircraft.sitl.modes):
-the ids of the messages it sends, MAV_RESULT, MAV_SEVERITY and MAV_LANDED_STATE.
+the ids of the messages it sends, the commands and frames more than one module reads,
+MAV_RESULT, MAV_SEVERITY and MAV_LANDED_STATE.
 
 Each value has its home here; the commander, the commands, the camera component and the
 message builders import it.
@@ -26,8 +27,24 @@ EXTENDED_SYS_STATE = 245
 PROTOCOL_VERSION = 300
 ODOMETRY = 331
 
+# MAV_COMP_ID_AUTOPILOT1: the autopilot's component id (the camera's is in sim_camera.protocol).
+AUTOPILOT_COMPONENT_ID = 1
+
 # MAV_CMD_REQUEST_MESSAGE: answered by the autopilot and by the camera component.
 CMD_REQUEST_MESSAGE = 512
+
+# MAV_FRAME values (setpoints, COMMAND_INT). The relative frames (3, 6) are heights
+# above home; the terrain ones (10, 11) the same here, the ground being flat at home.
+FRAME_GLOBAL = 0
+FRAME_LOCAL_NED = 1
+FRAME_GLOBAL_RELATIVE_ALT = 3
+FRAME_GLOBAL_INT = 5
+FRAME_GLOBAL_RELATIVE_ALT_INT = 6
+FRAME_LOCAL_OFFSET_NED = 7
+FRAME_BODY_NED = 8
+FRAME_BODY_OFFSET_NED = 9
+FRAME_GLOBAL_TERRAIN_ALT = 10
+FRAME_GLOBAL_TERRAIN_ALT_INT = 11
 
 
 class MavResult(IntEnum):
