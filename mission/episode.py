@@ -21,19 +21,11 @@ from enum import Enum
 from mission.errors import MissionConfigError
 from mission.manoeuvres import check_altitude
 from mission.platform import FlightStatus, Frames, Platform
-from mission.vision import (
-    DEFAULT_DOOR_CONFIG,
-    DEFAULT_OBSTACLE_CONFIG,
-    DEFAULT_WINDOW_CONFIG,
-    DoorConfig,
-    ObstacleConfig,
-    StereoCalibration,
-    VisionResult,
-    WindowConfig,
-    recognise_door,
-    recognise_obstacle,
-    recognise_window,
-)
+from mission.vision.config import DoorConfig, ObstacleConfig, StereoCalibration, WindowConfig
+from mission.vision.door import DEFAULT_DOOR_CONFIG, recognise_door
+from mission.vision.obstacle import DEFAULT_OBSTACLE_CONFIG, recognise_obstacle
+from mission.vision.result import VisionResult
+from mission.vision.window import DEFAULT_WINDOW_CONFIG, recognise_window
 from pfcbg.actions import Action
 from pfcbg.learner import Learner, Transition
 from pfcbg.rewards import DEFAULT_REWARD_CONFIG, Reward, RewardConfig, task_reward

@@ -31,7 +31,7 @@ from mission.episode import (
 from mission.errors import CameraError, MissionConfigError, MissionError
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.runs import run_inprocess, summarise
-from mission.vision import StereoCalibration
+from mission.vision.config import StereoCalibration
 from pfcbg.learner import Learner
 from pfcbg.persistence import load_learner, save_learner
 from pfcbg.registry import LearnerConfig, available_learners, make_learner

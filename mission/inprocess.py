@@ -33,7 +33,7 @@ from mission.manoeuvres import (
     step_velocity_frd,
 )
 from mission.platform import ActionReport, FlightStatus, Frames
-from mission.vision import StereoCalibration
+from mission.vision.config import StereoCalibration
 from pfcbg.actions import Action
 from sim_camera.camera import PinholeCamera, StereoRig
 from sim_camera.render import Renderer, SensorEffects

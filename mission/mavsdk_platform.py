@@ -60,7 +60,7 @@ from mission.manoeuvres import (
     step_velocity_frd,
 )
 from mission.platform import ActionReport, FlightStatus, Frames
-from mission.vision import StereoCalibration
+from mission.vision.config import StereoCalibration
 from pfcbg.actions import Action
 from sim_camera.protocol import (
     CAMERA_COMPONENT_ID,

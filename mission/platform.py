@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aircraft.frames import Ned
-from mission.vision import StereoCalibration
+from mission.vision.config import StereoCalibration
 from pfcbg.actions import Action
 
 
