@@ -16,6 +16,7 @@ from pfcbg.learner import (
     Measures,
     TableLearner,
     Transition,
+    UpdateTerms,
     argmax_set,
     check_bool,
     check_real,
@@ -80,15 +81,16 @@ class QLearner(TableLearner[QLearningConfig]):
             return max(row.get(a, 0.0) for a in self.allowed(t.next_state, None))
         return max(row.values(), default=0.0)
 
-    def _update(self, t: Transition, prev: Reward) -> None:
+    def _update(self, t: Transition, prev: Reward) -> UpdateTerms:
         c = self.config
         r_next, dr = self.signal_pair(t, prev, c.signal)
         r = dr if c.relative else r_next
         row = self.row("Q", t.state)
         q = row.get(t.action, 0.0)
-        row[t.action] = finite_or_raise(
-            q + c.alpha * (r + c.gamma * self._max_next(t) - q), "Q(s, a)"
-        )
+        max_next = self._max_next(t)
+        td_error = r + c.gamma * max_next - q
+        row[t.action] = finite_or_raise(q + c.alpha * td_error, "Q(s, a)")
+        return {"r": r, "max_q_next": max_next, "td_error": td_error}
 
 
 @dataclass(frozen=True, slots=True)
@@ -125,10 +127,11 @@ class ActorCriticLearner(CriticActorLearner[ActorCriticConfig]):
     ) -> Action:
         return allowed[sample_index(self.gibbs(state, allowed), self.rng)]
 
-    def _update(self, t: Transition, prev: Reward) -> None:
+    def _update(self, t: Transition, prev: Reward) -> UpdateTerms:
         c = self.config
         r_next, dr = self.signal_pair(t, prev, c.signal)
         r = dr if c.relative else r_next
         v_s, v_next = self.values(t)
         delta = r + c.gamma * v_next - v_s  # Eq. 1
         self.write(t, c.beta * delta, c.alpha * delta)  # Eqs. 3 and 4
+        return {"r": r, "v_s": v_s, "v_next": v_next, "delta": delta}

@@ -29,12 +29,17 @@ preference equals the maximum exactly, the learner picks
 and ``rng`` its own ``random.Random(seed)``; with a single maximum no random
 number is drawn. A fresh table is all ties, so a state's first choice is
 uniformly random and reproducible from the seed.
+
+After each ``learn``, ``learner.last_update`` (an ``UpdateReport``) says what it did:
+the learner's own named terms (PFC-BG's delta_v and delta_p, Q-learning's TD error)
+and every table entry it wrote, before and after. Making the report reads the tables
+and draws no random number: learning is the same with or without anyone reading it.
 """
 
 import math
 import random
 from abc import ABC, abstractmethod
-from collections.abc import Hashable, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import ClassVar, Generic, TypeVar
 
@@ -84,6 +89,68 @@ class Transition:
             raise RewardError(f"prev_reward must be a Reward or None, got {self.prev_reward!r}")
         if not isinstance(self.done, bool):
             raise LearnerError(f"done must be a bool, got {self.done!r}")
+
+
+UpdateTerms = Mapping[str, float]  # what ``_update`` may return: its named terms
+
+
+@dataclass(frozen=True, slots=True)
+class TableChange:
+    """One table entry that a ``learn`` wrote: its value before (None: not there yet) and after."""
+
+    table: str  # a name of ``state_table_names`` or ``action_table_names``
+    state: Hashable
+    action: Action | None  # None for an entry of a state table (V)
+    before: float | None
+    after: float
+
+
+@dataclass(frozen=True, slots=True)
+class UpdateReport:
+    """What the latest ``learn`` did, for logs and inspection (it changes nothing).
+
+    ``terms`` are the learner's own named quantities of that update in the order it gave
+    them (PFC-BG: r(t+1), r(t), V(s), V(s'), delta_v, delta_p; Q-learning: its TD error;
+    empty for a learner that learns nothing); ``changes`` every table entry whose value
+    changed or that was created, in table order.
+    """
+
+    terms: tuple[tuple[str, float], ...]
+    changes: tuple[TableChange, ...]
+
+    def term(self, name: str) -> float:
+        for key, value in self.terms:
+            if key == name:
+                return value
+        raise LearnerError(f"the update has no term {name!r}; it has {[k for k, _ in self.terms]}")
+
+
+def _snapshot(tables: tuple[StateTables, ActionTables]) -> tuple[StateTables, ActionTables]:
+    state_tables, action_tables = tables
+    return (
+        {n: dict(t) for n, t in state_tables.items()},
+        {n: {s: dict(row) for s, row in t.items()} for n, t in action_tables.items()},
+    )
+
+
+def table_changes(
+    before: tuple[StateTables, ActionTables], after: tuple[StateTables, ActionTables]
+) -> tuple[TableChange, ...]:
+    """The entries of ``after`` that differ from (or are missing in) ``before``."""
+    changes: list[TableChange] = []
+    for name, table in after[0].items():
+        old = before[0].get(name, {})
+        for s, v in table.items():
+            if old.get(s) != v:
+                changes.append(TableChange(name, s, None, old.get(s), v))
+    for name, atable in after[1].items():
+        old_rows = before[1].get(name, {})
+        for s, row in atable.items():
+            old_row = old_rows.get(s, {})
+            for a, v in row.items():
+                if old_row.get(a) != v:
+                    changes.append(TableChange(name, s, a, old_row.get(a), v))
+    return tuple(changes)
 
 
 # ---- config validation helpers ------------------------------------------------------
@@ -170,9 +237,11 @@ def finite_or_raise(value: float, what: str) -> float:
 class Learner(ABC, Generic[ConfigT]):
     """A decision policy: ``choose`` an action in a state, ``learn`` from a transition.
 
-    Subclasses set ``config_type`` and implement ``_choose``, ``_best``, ``_update``,
-    ``tables`` and ``set_tables``. Everything a learner is (config, tables, working
-    memory, RNG state) can be exported and restored (``pfcbg.persistence``).
+    Subclasses set ``config_type`` and implement ``_choose``, ``_best``, ``_update``
+    (which may return its named terms for ``last_update``), ``tables`` and
+    ``set_tables``. Everything a learner is (config, tables, working memory, RNG state)
+    can be exported and restored (``pfcbg.persistence``); ``last_update`` is not part of
+    it (a report of the latest step, for logs).
     """
 
     config_type: ClassVar[type]
@@ -194,6 +263,7 @@ class Learner(ABC, Generic[ConfigT]):
         self.config = config
         self.rng = random.Random(seed)
         self._memory: Reward | None = None
+        self._last_update: UpdateReport | None = None
 
     # -- working memory
     @property
@@ -247,8 +317,18 @@ class Learner(ABC, Generic[ConfigT]):
                 f"{self.name}: working memory is empty; call reset_episode(first_reward) "
                 "or give the transition's prev_reward"
             )
-        self._update(transition, prev)
+        before = _snapshot(self.tables())
+        terms = self._update(transition, prev)
+        self._last_update = UpdateReport(
+            tuple((k, float(v)) for k, v in (terms or {}).items()),
+            table_changes(before, self.tables()),
+        )
         self._memory = transition.reward
+
+    @property
+    def last_update(self) -> UpdateReport | None:
+        """What the latest ``learn`` did (None before the first); reading it changes nothing."""
+        return self._last_update
 
     def signal_pair(
         self, transition: Transition, prev: Reward, signal: RewardSignal
@@ -285,7 +365,8 @@ class Learner(ABC, Generic[ConfigT]):
     ) -> frozenset[Action]: ...
 
     @abstractmethod
-    def _update(self, transition: Transition, prev: Reward) -> None: ...
+    def _update(self, transition: Transition, prev: Reward) -> UpdateTerms | None:
+        """Learn from ``transition`` (r(t) = ``prev``); may return its named terms."""
 
 
 class TableLearner(Learner[ConfigT]):

@@ -24,6 +24,7 @@ from pfcbg.critic_actor import CriticActorLearner
 from pfcbg.learner import (
     Measures,
     Transition,
+    UpdateTerms,
     check_bool,
     check_real,
     check_signal,
@@ -67,7 +68,7 @@ class PfcbgLearner(CriticActorLearner[PfcbgConfig]):
     ) -> Action:
         return greedy_choice(self.P.get(state, {}), allowed, self.rng)
 
-    def _update(self, t: Transition, prev: Reward) -> None:
+    def _update(self, t: Transition, prev: Reward) -> UpdateTerms:
         c = self.config
         r_next, dr = self.signal_pair(t, prev, c.signal)
         v_s, v_next = self.values(t)
@@ -76,3 +77,11 @@ class PfcbgLearner(CriticActorLearner[PfcbgConfig]):
         delta_p = (dr + boot) if c.working_memory else delta_v  # Eq. 7 (or the ablation)
         self.write(t, c.beta * delta_p, c.alpha * delta_v)  # Eqs. 8 and 9
         self.last_delta_v, self.last_delta_p = delta_v, delta_p
+        return {
+            "r_next": r_next,  # r(t+1) of the configured signal
+            "r_prev": prev.signal(c.signal),  # r(t), from working memory
+            "v_s": v_s,  # V(s) before the update
+            "v_next": v_next,  # V(s'), 0 when s' is terminal
+            "delta_v": delta_v,
+            "delta_p": delta_p,
+        }

@@ -9,6 +9,7 @@ from pfcbg.learner import (
     Measures,
     TableLearner,
     Transition,
+    UpdateTerms,
     argmax_set,
     check_signal,
     greedy_choice,
@@ -56,12 +57,13 @@ class EliminationPolicy(TableLearner[EliminationConfig]):
     ) -> frozenset[Action]:
         return argmax_set(self.E.get(state, {}), allowed)
 
-    def _update(self, t: Transition, prev: Reward) -> None:
+    def _update(self, t: Transition, prev: Reward) -> UpdateTerms:
         _, dr = self.signal_pair(t, prev, self.config.signal)
         if dr > 0.0:
             self.row("E", t.state)[t.action] = KEPT
         elif dr < 0.0:
             self.row("E", t.state)[t.action] = ELIMINATED
+        return {"dr": dr}
 
 
 @dataclass(frozen=True, slots=True)
