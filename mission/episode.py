@@ -10,13 +10,19 @@ first ``learn``; ``done=True`` only for a transition into the goal. A crash or a
 ends the episode without a last transition (there is no next observation to learn
 from); a timeout's last transition was learned as usual with ``done=False``.
 The learner belongs to the caller and persists across episodes.
+
+A ``recorder`` (an ``EpisodeRecorder``: ``mission.flight_log.EpisodeLog`` writes the
+decision log) is told the start, the take-off's first observation, every decision
+(``DecisionStep``: pose, observation, action, the next observation, the learner's
+``UpdateReport``) and the outcome; it observes only, the episode is the same without it.
 """
 
 import asyncio
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
+from typing import Protocol
 
 from mission.errors import MissionConfigError
 from mission.manoeuvres import check_altitude
@@ -27,7 +33,7 @@ from mission.vision.obstacle import DEFAULT_OBSTACLE_CONFIG, recognise_obstacle
 from mission.vision.result import VisionResult
 from mission.vision.window import DEFAULT_WINDOW_CONFIG, recognise_window
 from pfcbg.actions import Action
-from pfcbg.learner import Learner, Transition
+from pfcbg.learner import Learner, Transition, UpdateReport
 from pfcbg.rewards import DEFAULT_REWARD_CONFIG, Reward, RewardConfig, task_reward
 from pfcbg.states import Task, TaskState, allowed_actions, is_goal
 
@@ -70,6 +76,11 @@ class EpisodeResult:
     @property
     def success(self) -> bool:
         return self.outcome is Outcome.SUCCESS
+
+    @property
+    def started_in_goal(self) -> bool:
+        """The first frame after the take-off was already the goal: no decision was asked."""
+        return self.decisions == 0 and self.final_state is not None and is_goal(self.final_state)
 
 
 @dataclass(frozen=True, slots=True)
@@ -145,15 +156,49 @@ async def observe(platform: Platform, config: EpisodeConfig) -> Observation:
 DecisionCallback = Callable[[Decision, Observation], None]
 
 
+@dataclass(frozen=True, slots=True)
+class DecisionStep:
+    """One decision as a recorder sees it: where it was made, what was seen, what followed."""
+
+    decision: Decision
+    observation: Observation  # the frame the action was chosen on
+    status: FlightStatus  # the vehicle when that frame was taken (after the last hold)
+    allowed: tuple[Action, ...]
+    greedy: frozenset[Action]  # the learner's greedy set in that state, before choosing
+    action_end_time_s: float  # vehicle time the action's hold ended
+    status_after: FlightStatus  # the vehicle after the action's hold
+    next_observation: Observation | None  # None: the action ended the episode (crash, lost)
+    transition: Transition | None  # what the learner learned from (None with no next frame)
+    update: UpdateReport | None  # the learner's report of that learn
+
+
+class EpisodeRecorder(Protocol):
+    """What ``run_episode`` tells a recorder, in this order: ``start``, ``take_off`` (unless
+    the take-off ended the episode), one ``decision`` per decision, then ``end`` (or
+    ``abort`` if the episode raised)."""
+
+    def start(self, status: FlightStatus) -> None: ...
+
+    def take_off(self, status: FlightStatus, first: Observation) -> None: ...
+
+    def decision(self, step: DecisionStep) -> None: ...
+
+    def end(self, result: "EpisodeResult", status: FlightStatus) -> None: ...
+
+    def abort(self, error: BaseException) -> None: ...
+
+
 async def run_episode(
     platform: Platform,
     learner: Learner[object],
     config: EpisodeConfig,
     on_decision: DecisionCallback | None = None,
+    recorder: EpisodeRecorder | None = None,
 ) -> EpisodeResult:
     """Fly one episode of ``config.task`` with ``learner`` (which learns as it goes).
 
-    ``on_decision(decision, next_observation)`` is called after each action's new frame.
+    ``on_decision(decision, next_observation)`` is called after each action's new frame;
+    ``recorder`` (``EpisodeRecorder``) is told everything, the outcome included.
     The vehicle is left where the outcome found it (in the air after a success, a timeout
     or a loss): landing or resetting is the caller's.
     """
@@ -161,8 +206,30 @@ async def run_episode(
         raise MissionConfigError(f"run_episode needs a pfcbg Learner, got {learner!r}")
     if not isinstance(config, EpisodeConfig):
         raise MissionConfigError("run_episode needs an EpisodeConfig")
+    try:
+        result, status = await _fly(platform, learner, config, on_decision, recorder)
+    except BaseException as exc:  # the recorder notes it; the caller still gets the error
+        if recorder is not None:
+            recorder.abort(exc)
+        raise
+    if recorder is not None:
+        recorder.end(result, status)
+    return result
+
+
+async def _fly(
+    platform: Platform,
+    learner: Learner[object],
+    config: EpisodeConfig,
+    on_decision: DecisionCallback | None,
+    recorder: EpisodeRecorder | None,
+) -> tuple[EpisodeResult, FlightStatus]:
+    """The episode of ``run_episode``: its result and the vehicle's status at the outcome."""
     task = config.task
-    t0_s = (await platform.status()).time_s
+    status = await platform.status()
+    t0_s = status.time_s
+    if recorder is not None:
+        recorder.start(status)
     trace: list[Decision] = []
 
     def result(
@@ -179,12 +246,14 @@ async def run_episode(
             reason,
         )
 
-    def ended(status: FlightStatus, last: TaskState | None) -> EpisodeResult | None:
+    def ended(
+        status: FlightStatus, last: TaskState | None
+    ) -> tuple[EpisodeResult, FlightStatus] | None:
         """The crash or the loss that ``status`` shows, else None (flying on)."""
         if status.crashed:
-            return result(Outcome.CRASH, last, status.time_s, status.crash_reason)
+            return result(Outcome.CRASH, last, status.time_s, status.crash_reason), status
         if status.out_of_bounds:
-            return result(Outcome.LOST, last, status.time_s)
+            return result(Outcome.LOST, last, status.time_s), status
         return None
 
     status = await platform.take_off(config.decision_alt_m)
@@ -192,23 +261,44 @@ async def run_episode(
         return over
     obs = await observe(platform, config)
     learner.reset_episode(obs.reward)
+    if recorder is not None:
+        recorder.take_off(status, obs)
     while True:
         if is_goal(obs.state):
             status = await platform.fly_forward(config.forward_distance_m)
             over = ended(status, obs.state)
-            return over if over is not None else result(Outcome.SUCCESS, obs.state, status.time_s)
+            if over is not None:
+                return over
+            return result(Outcome.SUCCESS, obs.state, status.time_s), status
         if len(trace) >= config.max_decisions:
             status = await platform.status()
-            return result(Outcome.TIMEOUT, obs.state, status.time_s)
+            return result(Outcome.TIMEOUT, obs.state, status.time_s), status
         allowed = allowed_actions(task, obs.state)
-        action = learner.choose(obs.state, allowed, measures=obs.vision.measures)
+        measures = obs.vision.measures
+        greedy = frozenset[Action]()
+        if recorder is not None:  # before the choice: what the learner preferred here
+            greedy = learner.best_actions(obs.state, allowed, measures=measures)
+        action = learner.choose(obs.state, allowed, measures=measures)
         report = await platform.act(action)
         decision = Decision(len(trace), obs.state, action, obs.reward, report.settled, obs.time_s)
         trace.append(decision)
-        if (over := ended(await platform.status(), obs.state)) is not None:
+        after = await platform.status()
+        step = DecisionStep(
+            decision, obs, status, allowed, greedy, report.end_time_s, after, None, None, None
+        )
+        if (over := ended(after, obs.state)) is not None:
+            if recorder is not None:
+                recorder.decision(step)
             return over
         nxt = await observe(platform, config)
-        learner.learn(Transition(obs.state, action, nxt.reward, nxt.state, done=is_goal(nxt.state)))
+        transition = Transition(obs.state, action, nxt.reward, nxt.state, done=is_goal(nxt.state))
+        learner.learn(transition)
+        if recorder is not None:
+            recorder.decision(
+                replace(
+                    step, next_observation=nxt, transition=transition, update=learner.last_update
+                )
+            )
         if on_decision is not None:
             on_decision(decision, nxt)
-        obs = nxt
+        obs, status = nxt, after

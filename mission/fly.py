@@ -7,6 +7,10 @@ fly_obstacle.py, which call ``fly_task`` with their task).
     pfcbg-fly --help                                                   # the tasks
     pfcbg-fly obstacle --help                                          # a task's options
 
+Every run writes its decision log under ``--log-dir`` (default ``runs/``, or
+$PFCBG_LOG_DIR; mission.flight_log, docs/mission.md "Flight logs"):
+``<UTC>-<task>-<learner>-seed<k>/decisions.jsonl`` and ``run.json``; ``--no-log`` writes none.
+
 Over MAVSDK the vehicle must start on the ground at the task's start point, facing the
 target; between episodes it flies back over the scene (``--return-alt``) and lands
 there. A crash ends the run. ``--load``/``--save`` keep a learner across runs
@@ -29,6 +33,7 @@ from mission.episode import (
     run_episode,
 )
 from mission.errors import CameraError, MissionConfigError, MissionError
+from mission.flight_log import FlightLog, default_log_dir
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.runs import run_inprocess, summarise
 from mission.vision.config import StereoCalibration
@@ -175,7 +180,29 @@ def parser(task: Task, prog: str | None = None) -> argparse.ArgumentParser:
         help="fly even if the camera announces another field of view than 60 deg",
     )
     p.add_argument("--quiet", action="store_true", help="outcomes only, no decision lines")
+    p.add_argument(
+        "--log-dir",
+        type=Path,
+        default=default_log_dir(),
+        help="write the run's decision log in a folder of its own under this one "
+        "(default %(default)s/, or $PFCBG_LOG_DIR)",
+    )
+    p.add_argument("--no-log", action="store_true", help="write no decision log")
     return p
+
+
+def open_log(
+    task: Task, learner: Learner[LearnerConfig], args: argparse.Namespace, platform: str
+) -> FlightLog | None:
+    """The run's flight log under ``--log-dir`` (None with ``--no-log``); says where."""
+    if args.no_log:
+        return None
+    options = {k: v for k, v in vars(args).items() if k not in ("log_dir", "no_log")}
+    log = FlightLog.create(
+        args.log_dir, task=task, learner=learner, platform=platform, config=options
+    )
+    print(f"decision log: {log.decisions_path}")
+    return log
 
 
 def _learner(task: Task, args: argparse.Namespace) -> Learner[LearnerConfig]:
@@ -221,14 +248,20 @@ async def _fly_in_process(
             save_learner(learner, args.save)
 
     seeds = range(args.seed, args.seed + args.episodes)
-    results = await run_inprocess(
-        task,
-        learner,
-        seeds,
-        max_decisions=args.max_decisions,
-        on_episode=on_episode,
-        on_decision=on_decision,
-    )
+    log = open_log(task, learner, args, "in-process")
+    try:
+        results = await run_inprocess(
+            task,
+            learner,
+            seeds,
+            max_decisions=args.max_decisions,
+            on_episode=on_episode,
+            on_decision=on_decision,
+            flight_log=log,
+        )
+    finally:
+        if log is not None:
+            log.close()
     print(summarise(results).line())
     return any(r.outcome is Outcome.CRASH for r in results)
 
@@ -258,6 +291,25 @@ async def _fly_mavsdk(
     )
     episode_config = EpisodeConfig(task, alt_m, max_decisions=args.max_decisions)
     results: list[EpisodeResult] = []
+    log = open_log(task, learner, args, "mavsdk")
+    try:
+        await _fly_episodes(learner, args, config, episode_config, results, log)
+    finally:
+        if log is not None:
+            log.close()
+    print(summarise(results).line())
+    return any(r.outcome is Outcome.CRASH for r in results)
+
+
+async def _fly_episodes(
+    learner: Learner[LearnerConfig],
+    args: argparse.Namespace,
+    config: MavsdkConfig,
+    episode_config: EpisodeConfig,
+    results: list[EpisodeResult],
+    log: FlightLog | None,
+) -> None:
+    """Connect and fly ``args.episodes`` episodes, appending each result to ``results``."""
     async with MavsdkPlatform(config) as platform:
         hfov = platform.camera_hfov_deg
         print(f"connected to {args.connect}; camera {platform.camera_url}, hfov {hfov} deg")
@@ -270,7 +322,8 @@ async def _fly_mavsdk(
             )
         for k in range(1, args.episodes + 1):
             on_decision = None if args.quiet else decision_printer(k)
-            result = await run_episode(platform, learner, episode_config, on_decision)
+            recorder = None if log is None else log.episode(k)
+            result = await run_episode(platform, learner, episode_config, on_decision, recorder)
             results.append(result)
             print(outcome_line(k, result))
             if args.save is not None:
@@ -279,8 +332,6 @@ async def _fly_mavsdk(
                 print("crashed: the run stops here")
                 break
             await platform.return_to_start(args.return_alt)
-    print(summarise(results).line())
-    return any(r.outcome is Outcome.CRASH for r in results)
 
 
 def _usage() -> str:

@@ -262,6 +262,7 @@ class InProcessPlatform:
             bool(self._crash_reason),
             self._crash_reason,
             self._out_of_bounds,
+            math.degrees(s.euler_rad.yaw),
         )
 
     def _hold_until_settled(self) -> bool:

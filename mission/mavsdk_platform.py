@@ -505,7 +505,10 @@ class MavsdkPlatform:
         pos = self._pos if self._pos is not None else Ned(math.nan, math.nan, math.nan)
         bounds = self.config.bounds
         out = bounds is not None and self._pos is not None and not bounds.contains(self._pos)
-        return FlightStatus(self._now_s(), pos, bool(self._crash_reason), self._crash_reason, out)
+        yaw_deg = math.nan if self._euler_deg is None else self._euler_deg[2]
+        return FlightStatus(
+            self._now_s(), pos, bool(self._crash_reason), self._crash_reason, out, yaw_deg
+        )
 
     @_vehicle_call
     async def take_off(self, alt_m: float) -> FlightStatus:

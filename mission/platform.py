@@ -10,6 +10,7 @@ seconds on the in-process platform and the vehicle's own clock (``time_boot_ms``
 MAVSDK; both count from the vehicle's boot or reset, so only differences matter.
 """
 
+import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -56,6 +57,7 @@ class FlightStatus:
     crashed: bool
     crash_reason: str  # "" unless crashed (e.g. the scene object hit)
     out_of_bounds: bool  # outside the scene's (or the mission's) bounds: the episode is lost
+    yaw_deg: float = math.nan  # heading, 0 north, positive clockwise seen from above (nan: unknown)
 
 
 @runtime_checkable

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from aircraft.simulator import Wind
 from mission.episode import DecisionCallback, EpisodeConfig, EpisodeResult, Outcome, run_episode
+from mission.flight_log import FlightLog
 from mission.inprocess import InProcessConfig, InProcessPlatform
 from mission.scenes import default_scene
 from pfcbg.learner import Learner
@@ -31,11 +32,13 @@ async def run_inprocess(
     on_episode: EpisodeCallback | None = None,
     on_decision: DecisionCallback | None = None,
     wind: Wind | None = None,
+    flight_log: FlightLog | None = None,
 ) -> list[EpisodeResult]:
     """Fly one in-process episode per seed with ``learner``; the results in order.
 
     ``wind`` (steady wind and Dryden turbulence, seeded by the episode's seed) applies to
-    every episode; camera noise and blur are ``platform_config.effects``.
+    every episode; camera noise and blur are ``platform_config.effects``. With a
+    ``flight_log`` each episode (k + 1, its scene and seed) is written to it.
     """
     platform: InProcessPlatform | None = None
     results: list[EpisodeResult] = []
@@ -47,7 +50,8 @@ async def run_inprocess(
             else:
                 platform.reset(scene, seed=seed, wind=wind)
             config = EpisodeConfig(task, scene.decision_alt_m, max_decisions=max_decisions)
-            result = await run_episode(platform, learner, config, on_decision)
+            recorder = None if flight_log is None else flight_log.episode(k + 1, scene, seed)
+            result = await run_episode(platform, learner, config, on_decision, recorder)
             results.append(result)
             if on_episode is not None:
                 on_episode(k, result)

@@ -42,18 +42,21 @@ async def launch_scene_vehicle(
     seed: int | None = 0,
     speed_factor: float = 1.0,
     instance: int = 0,
+    log_dir: Path | None = None,
     **camera: Any,
 ) -> AsyncIterator[LaunchedVehicle]:
     """A started vehicle flying the scene at ``scene_path``, drawn with ``seed`` (None: the
     scene's own values; the vehicle's seed is then 0), at ``speed_factor`` simulated
     seconds per wall second. ``camera`` sets ``SceneCameraConfig`` fields (``stereo=True``,
-    ``baseline_m``, ``hfov_deg``: the spec's 60 deg mono camera by default)."""
+    ``baseline_m``, ``hfov_deg``: the spec's 60 deg mono camera by default). With
+    ``log_dir`` the vehicle writes a .tlog of its MAVLink traffic there (``vehicle.tlog_path``)."""
     api_port = free_udp_port()
     config = SitlConfig(
         instance=instance,
         ports=SitlPorts(0, api_port, 0, 0),
         speed_factor=speed_factor,
         seed=0 if seed is None else seed,
+        log_dir=log_dir,
         scene_camera=SceneCameraConfig(Path(scene_path), seed=seed, **camera),
     )
     async with SitlVehicle(config) as vehicle:

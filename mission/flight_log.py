@@ -1,0 +1,445 @@
+"""The decision log of a mission run: one folder per run, one JSON line per event.
+
+    log = FlightLog.create(Path("runs"), task=Task.WINDOW, learner=learner, platform="in-process")
+    result = await run_episode(platform, learner, config, recorder=log.episode(1, scene=scene))
+    log.close()
+
+Layout (docs/mission.md, "Flight logs")::
+
+    <log-dir>/<UTC yyyymmddThhmmssZ>-<task>-<learner>-seed<k>[-<label>]/
+        run.json          what ran: task, learner and its config, seeds, platform, the code
+                          version (``git describe --always --dirty``), the command line
+        decisions.jsonl   the events, one JSON object a line, in the order they happened
+        sitl.tlog         the SITL's MAVLink traffic, when the run started the SITL itself
+                          (``sitl-ep<k>.tlog`` when each episode had a vehicle of its own)
+
+Every line has ``kind`` and ``schema_version`` (``SCHEMA_VERSION``); its kinds are
+``episode_start``, ``take_off`` (the first frame), ``decision``, ``episode`` (the summary,
+one per episode) and ``episode_error`` (an episode that raised). Units are in the key
+names (``time_s``: the vehicle's clock; ``pos_ned_m``: world NED from the take-off point;
+``yaw_deg``: 0 north, clockwise); rewards and the learner's terms are dimensionless, as
+in the paper. Every number is finite: an unknown one is ``null``. States are their enum
+names (``S2``, ``LEFT``), actions their values (``left``).
+"""
+
+import dataclasses
+import json
+import math
+import os
+import subprocess
+import sys
+from collections.abc import Hashable, Iterable, Mapping
+from datetime import UTC, datetime
+from enum import Enum
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
+
+from mission.episode import DecisionStep, EpisodeResult, Observation
+from mission.errors import MissionConfigError
+from mission.platform import FlightStatus
+from pfcbg.actions import Action
+from pfcbg.learner import Learner, UpdateReport
+from pfcbg.measures import ImageMeasures, ObstacleMeasures
+from pfcbg.rewards import Reward
+from pfcbg.states import Task, correct_actions
+from sim_camera.scene import Scene
+
+SCHEMA_VERSION = 1
+DECISIONS_FILE = "decisions.jsonl"
+RUN_FILE = "run.json"
+DEFAULT_LOG_DIR = Path("runs")  # relative to the working directory; in .gitignore
+LOG_DIR_ENV = "PFCBG_LOG_DIR"  # overrides DEFAULT_LOG_DIR (the test suite points it at a tmp dir)
+REPO = Path(__file__).resolve().parents[1]
+
+JsonValue = None | bool | int | float | str | list[Any] | dict[str, Any]
+
+
+def default_log_dir() -> Path:
+    """``$PFCBG_LOG_DIR`` if set, else ``runs`` (of the working directory)."""
+    return Path(os.environ.get(LOG_DIR_ENV) or DEFAULT_LOG_DIR)
+
+
+# ---- JSON values ---------------------------------------------------------------------
+
+
+def number(value: float | None, digits: int | None = None) -> float | None:
+    """``value`` as a JSON number: None when unknown or not finite, else rounded to ``digits``."""
+    if value is None or not math.isfinite(value):
+        return None
+    return float(value) if digits is None else round(float(value), digits) + 0.0  # no -0.0
+
+
+def vector(values: Iterable[float], digits: int = 4) -> list[float | None]:
+    return [number(v, digits) for v in values]
+
+
+def jsonable(value: object) -> JsonValue:
+    """A config value as JSON: dataclasses as objects, enums as their values, floats finite."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, Enum):
+        return jsonable(value.value)
+    if isinstance(value, bool | int | str) or value is None:
+        return value
+    if isinstance(value, float):
+        return number(value)
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, Mapping):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | set | frozenset):
+        return [jsonable(v) for v in value]
+    return repr(value)
+
+
+def state_name(state: Hashable | None) -> str | None:
+    if state is None:
+        return None
+    return state.name if isinstance(state, Enum) else str(state)
+
+
+def action_names(actions: Iterable[Action]) -> list[str]:
+    """Action values, in the order of ``Action``."""
+    chosen = set(actions)
+    return [a.value for a in Action if a in chosen]
+
+
+def reward_record(reward: Reward) -> dict[str, float | None]:
+    return {"basic": number(reward.basic), "continuous": number(reward.continuous)}
+
+
+def image_measures_record(m: ImageMeasures) -> dict[str, Any]:
+    b = m.bbox
+    cut = m.cut
+    return {
+        "image_w_px": m.image_w_px,
+        "image_h_px": m.image_h_px,
+        "bbox_px": None if b is None else vector((b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px)),
+        "cut": [side for side in ("left", "top", "right", "bottom") if getattr(cut, side)],
+        # offsets of the box centre in image widths / heights, negative left / up (spec)
+        "e_x": None if b is None else number(m.e_x, 5),
+        "e_y": None if b is None else number(m.e_y, 5),
+    }
+
+
+def measures_record(m: ImageMeasures | ObstacleMeasures) -> dict[str, Any]:
+    if isinstance(m, ObstacleMeasures):
+        corridor = (m.corridor_x_min_px, m.corridor_x_max_px)
+        return {
+            **image_measures_record(m.image),
+            "depth_m": number(m.depth_m, 4),
+            "corridor_px": None if None in corridor else vector(c or 0.0 for c in corridor),
+        }
+    return image_measures_record(m)
+
+
+def pose_record(status: FlightStatus, prefix: str = "") -> dict[str, Any]:
+    return {
+        f"{prefix}time_s": number(status.time_s, 4),
+        f"{prefix}pos_ned_m": vector(status.pos_ned_m),
+        f"{prefix}yaw_deg": number(status.yaw_deg, 3),
+    }
+
+
+def observation_record(obs: Observation) -> dict[str, Any]:
+    return {
+        "frame_time_s": number(obs.time_s, 4),
+        "state": state_name(obs.state),
+        "measures": measures_record(obs.vision.measures),
+        "reward": reward_record(obs.reward),
+    }
+
+
+def update_record(update: UpdateReport) -> dict[str, Any]:
+    return {
+        "terms": {k: number(v) for k, v in update.terms},
+        "changes": [
+            {
+                "table": c.table,
+                "state": state_name(c.state),
+                "action": None if c.action is None else c.action.value,
+                "before": number(c.before),
+                "after": number(c.after),
+            }
+            for c in update.changes
+        ],
+    }
+
+
+def scene_record(scene: Scene, seed: int | None = None) -> dict[str, Any]:
+    """What a plot needs of a scene: its seed, decision altitude, bounds and solid boxes."""
+    b = scene.bounds
+    return {
+        "name": scene.name,
+        "seed": scene.seed if seed is None else seed,
+        "decision_alt_m": number(scene.decision_alt_m, 4),
+        "bounds": {
+            "north_m": vector((b.north_min_m, b.north_max_m)),
+            "east_m": vector((b.east_min_m, b.east_max_m)),
+            "altitude_max_m": number(b.altitude_max_m, 4),
+        },
+        "objects": [
+            {
+                "name": o.name,
+                "kind": o.kind.value,
+                "boxes": [
+                    {"lo_ned_m": vector(box.lo_ned_m), "hi_ned_m": vector(box.hi_ned_m)}
+                    for box in o.boxes
+                ],
+            }
+            for o in scene.objects
+        ],
+    }
+
+
+def code_version() -> str | None:
+    """``git describe --always --dirty`` of the project's checkout; None without git."""
+    try:
+        out = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=10.0,
+            check=True,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+# ---- the writers ---------------------------------------------------------------------
+
+
+class FlightLog:
+    """One run's folder: ``run.json`` and ``decisions.jsonl`` (``create`` makes it)."""
+
+    def __init__(self, folder: Path, task: Task, run_info: dict[str, Any]) -> None:
+        self.folder = folder
+        self.task = task
+        self._run_info = run_info
+        self._file: IO[str] | None = (folder / DECISIONS_FILE).open("w", encoding="utf-8")
+        self.episodes_written = 0
+        self.decisions_written = 0
+        self.update_run()
+
+    @classmethod
+    def create(
+        cls,
+        log_dir: Path,
+        *,
+        task: Task,
+        learner: Learner[object],
+        platform: str,
+        label: str = "",
+        config: Mapping[str, object] | None = None,
+        now: datetime | None = None,
+    ) -> "FlightLog":
+        """Make ``<log_dir>/<UTC>-<task>-<learner>-seed<k>[-<label>]/`` (a ``-2``, ``-3``...
+        suffix if that exists already) and write its ``run.json``. ``platform`` says which
+        path flew ("in-process", "mavsdk"); ``config`` is the caller's own (the command's
+        options, scene seeds) and goes into ``run.json`` as it is."""
+        if not isinstance(task, Task):
+            raise MissionConfigError(f"FlightLog needs a pfcbg Task, got {task!r}")
+        started = (now or datetime.now(UTC)).astimezone(UTC)
+        stamp = started.strftime("%Y%m%dT%H%M%SZ")
+        name = f"{stamp}-{task.value}-{learner.name}-seed{learner.seed}"
+        if label:
+            name += f"-{label}"
+        log_dir = Path(log_dir)
+        try:
+            log_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise MissionConfigError(f"cannot make the log folder {log_dir}: {exc}") from exc
+        folder = log_dir / name
+        for k in range(2, 1000):
+            try:
+                folder.mkdir()
+                break
+            except FileExistsError:
+                folder = log_dir / f"{name}-{k}"
+        else:
+            raise MissionConfigError(f"no free run folder name under {log_dir} for {name}")
+        run_info: dict[str, Any] = {
+            "kind": "run",
+            "schema_version": SCHEMA_VERSION,
+            "started_utc": started.isoformat(timespec="seconds"),
+            "finished_utc": None,
+            "task": task.value,
+            "platform": platform,
+            "learner": {
+                "name": learner.name,
+                "class": type(learner).__name__,
+                "seed": learner.seed,
+                "config": jsonable(learner.config),
+            },
+            "code_version": code_version(),
+            "command": [Path(sys.argv[0]).name, *sys.argv[1:]] if sys.argv else [],
+            "config": jsonable(dict(config or {})),
+            "episodes": 0,
+            "decisions": 0,
+            "files": [DECISIONS_FILE],
+        }
+        return cls(folder, task, run_info)
+
+    @property
+    def decisions_path(self) -> Path:
+        return self.folder / DECISIONS_FILE
+
+    @property
+    def run_path(self) -> Path:
+        return self.folder / RUN_FILE
+
+    def tlog_path(self, episode: int | None = None) -> Path:
+        """Where the SITL's tlog goes: ``sitl.tlog``, or ``sitl-ep<k>.tlog`` for episode k."""
+        return self.folder / ("sitl.tlog" if episode is None else f"sitl-ep{episode}.tlog")
+
+    def adopt_tlog(self, tlog: Path, episode: int | None = None) -> Path:
+        """Move the SITL's finished tlog (``SitlVehicle.tlog_path``, written into this folder
+        or elsewhere) to ``tlog_path(episode)``, name it in ``run.json``; the new path."""
+        target = self.tlog_path(episode)
+        try:
+            Path(tlog).replace(target)
+        except OSError as exc:
+            raise MissionConfigError(f"cannot move the tlog {tlog} to {target}: {exc}") from exc
+        self.add_file(target)
+        return target
+
+    def add_file(self, path: Path) -> None:
+        """Name a file of the run folder (a tlog, a plot) in ``run.json``."""
+        rel = str(Path(path).resolve().relative_to(self.folder.resolve()))
+        if rel not in self._run_info["files"]:
+            self._run_info["files"].append(rel)
+            self.update_run()
+
+    def episode(
+        self, index: int, scene: Scene | None = None, scene_seed: int | None = None
+    ) -> "EpisodeLog":
+        """The recorder of episode ``index`` (1, 2, ...) for ``run_episode(recorder=...)``."""
+        return EpisodeLog(self, index, scene, scene_seed)
+
+    def write(self, record: Mapping[str, Any]) -> None:
+        if self._file is None:
+            raise MissionConfigError(f"the flight log {self.folder} is closed")
+        line = json.dumps(
+            {"kind": record["kind"], "schema_version": SCHEMA_VERSION, **record},
+            allow_nan=False,
+            separators=(",", ":"),
+        )
+        self._file.write(line + "\n")
+
+    def flush(self) -> None:
+        if self._file is not None:
+            self._file.flush()
+
+    def close(self) -> None:
+        if self._file is None:
+            return
+        self._file.close()
+        self._file = None
+        self._run_info["finished_utc"] = datetime.now(UTC).isoformat(timespec="seconds")
+        self.update_run()
+
+    def update_run(self) -> None:
+        """Rewrite ``run.json`` (atomically) with the counts so far."""
+        self._run_info["episodes"] = self.episodes_written
+        self._run_info["decisions"] = self.decisions_written
+        text = json.dumps(self._run_info, indent=2, allow_nan=False) + "\n"
+        tmp = self.run_path.with_suffix(".json.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(self.run_path)
+
+    def __enter__(self) -> "FlightLog":
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+class EpisodeLog:
+    """Writes one episode's lines (an ``EpisodeRecorder`` of ``mission.episode``)."""
+
+    def __init__(
+        self, log: FlightLog, index: int, scene: Scene | None, scene_seed: int | None
+    ) -> None:
+        self.log = log
+        self.index = index
+        self.scene = scene
+        self.scene_seed = scene_seed
+        self.decisions = 0
+
+    def _write(self, kind: str, **fields: Any) -> None:
+        self.log.write({"kind": kind, "episode": self.index, **fields})
+
+    def start(self, status: FlightStatus) -> None:
+        scene = None if self.scene is None else scene_record(self.scene, self.scene_seed)
+        self._write("episode_start", **pose_record(status), scene=scene)
+
+    def take_off(self, status: FlightStatus, first: Observation) -> None:
+        self._write("take_off", **pose_record(status), **observation_record(first))
+
+    def _correct(self, obs: Observation) -> list[str]:
+        image = obs.vision.image_measures
+        return action_names(correct_actions(self.log.task, obs.state, image))
+
+    def decision(self, step: DecisionStep) -> None:
+        d, obs, nxt = step.decision, step.observation, step.next_observation
+        self._write(
+            "decision",
+            index=d.index,
+            **pose_record(step.status),
+            **observation_record(obs),
+            allowed=action_names(step.allowed),
+            greedy=action_names(step.greedy),
+            correct=self._correct(obs),  # the spec's table for this observation; [] if none
+            action=d.action.value,
+            settled=d.settled,
+            action_end_time_s=number(step.action_end_time_s, 4),
+            **pose_record(step.status_after, "after_"),
+            next=None if nxt is None else observation_record(nxt),
+            done=None if step.transition is None else step.transition.done,
+            update=None if step.update is None else update_record(step.update),
+        )
+        self.decisions += 1
+        self.log.decisions_written += 1
+
+    def end(self, result: EpisodeResult, status: FlightStatus) -> None:
+        self._write(
+            "episode",
+            **pose_record(status),
+            task=result.task.value,
+            learner=result.learner,
+            outcome=result.outcome.value,
+            decisions=result.decisions,
+            decision_lines=self.decisions,
+            started_in_goal=result.started_in_goal,
+            flight_time_s=number(result.flight_time_s, 4),
+            final_state=state_name(result.final_state),
+            crash_reason=result.crash_reason,
+            scene_seed=self.scene_seed,
+        )
+        self._finished()
+
+    def abort(self, error: BaseException) -> None:
+        self._write("episode_error", error=repr(error), decision_lines=self.decisions)
+        self._finished()
+
+    def _finished(self) -> None:
+        self.log.episodes_written += 1
+        self.log.flush()
+        self.log.update_run()
+
+
+def read_log(path: Path) -> list[dict[str, Any]]:
+    """The records of a ``decisions.jsonl`` (or of the run folder holding one), in order."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / DECISIONS_FILE
+    with path.open(encoding="utf-8") as f:
+        return [json.loads(line) for line in f if line.strip()]
