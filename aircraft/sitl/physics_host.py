@@ -8,9 +8,13 @@ Each structure has one owner thread, and what crosses between them crosses by me
 - the event loop owns the ParamStore, the controller config it last sent and the
   futures of its waits on simulated time;
 - the loop sends closures through the runner's queue (``call``) and gets their
-  results as futures; the physics thread sends the loop events and wake-ups with
-  ``call_soon_threadsafe`` and publishes the latest snapshot in a ``Latest`` slot; a
-  parameter change reaches the physics thread as a read-only copy of every value.
+  results as futures; the physics thread sends the loop wake-ups with
+  ``call_soon_threadsafe``, publishes the latest snapshot in a ``Latest`` slot and
+  posts every snapshot with the events raised with it, in order, to a ``Mailbox`` the
+  loop empties: each publication's events go to ``deliver_events``, then its snapshot
+  to ``on_snapshots`` (the streams are due on simulated time: each message is sent from
+  the snapshot of the moment it is due); a parameter change reaches the physics thread
+  as a read-only copy of every value.
 
 Start: the physics thread builds the simulator; the loop then adds the controller's
 parameters (their defaults are the simulator's), applies the overrides and sends the
@@ -44,7 +48,7 @@ from aircraft.sitl.params import (
     ParamValues,
     controller_param_specs,
 )
-from aircraft.sitl.runner import Latest, PhysicsRunner
+from aircraft.sitl.runner import Latest, Mailbox, PhysicsRunner
 
 if TYPE_CHECKING:
     from aircraft.controller import ControllerConfig
@@ -52,6 +56,19 @@ if TYPE_CHECKING:
     from aircraft.state import VehicleState
 
 T = TypeVar("T")
+
+# Publications waiting for the loop at most (1 wall s of chunks at x100); beyond that a
+# snapshot without events is dropped (events never are).
+MAX_WAITING_PUBLICATIONS = 5_000
+SnapshotsHandler = Callable[[list[Snapshot]], None]
+
+
+@dataclass(frozen=True, slots=True)
+class _Publication:
+    """A snapshot and the events raised since the previous one (physics thread -> loop)."""
+
+    snapshot: Snapshot
+    events: tuple[Event, ...]
 
 
 def import_simulator() -> ModuleType:
@@ -92,12 +109,14 @@ class PhysicsHost:
         params: ParamStore,
         deliver_events: Callable[[list[Event]], None],
         collision_checker: CollisionChecker | None = None,
+        on_snapshots: SnapshotsHandler | None = None,
     ) -> None:
         self._simulator_module = import_simulator()  # here, in the creating thread
         self.config = config
         # event loop
         self.params = params
         self._deliver_events = deliver_events
+        self._on_snapshots = on_snapshots  # every snapshot, oldest first, in batches
         self.collision_checker = collision_checker  # the vehicle may set it until start()
         self._runner: PhysicsRunner | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -111,6 +130,8 @@ class PhysicsHost:
         self._wake_times_s: list[float] = []  # a heap of the loop's sim-time waits
         # physics thread -> everyone
         self._snapshot: Latest[Snapshot | None] = Latest(None)
+        # physics thread -> the loop's deliver_events and on_snapshots
+        self._publications: Mailbox[_Publication] = Mailbox(MAX_WAITING_PUBLICATIONS)
 
     # ----- event loop ----------------------------------------------------------------------
 
@@ -239,6 +260,24 @@ class PhysicsHost:
             with contextlib.suppress(ValueError):
                 self._sim_waiters.remove(entry)
 
+    @property
+    def snapshots_dropped(self) -> int:
+        """Snapshots the loop was too far behind to see (MAX_WAITING_PUBLICATIONS waiting)."""
+        return self._publications.dropped
+
+    def _take_publications(self) -> None:
+        """Each publication's events, then its snapshot (in runs between events)."""
+        snapshots: list[Snapshot] = []
+        for publication in self._publications.take_all():
+            if publication.events:
+                if snapshots and self._on_snapshots is not None:
+                    self._on_snapshots(snapshots)
+                snapshots = []
+                self._deliver_events(list(publication.events))
+            snapshots.append(publication.snapshot)
+        if snapshots and self._on_snapshots is not None:
+            self._on_snapshots(snapshots)
+
     def _wake_sim_waiters(self, sim_s: float) -> None:
         for until_s, fut in list(self._sim_waiters):
             if sim_s >= until_s and not fut.done():
@@ -306,8 +345,8 @@ class PhysicsHost:
         self._pending_events.append(event)
 
     def _publish(self) -> None:
-        """Publish the snapshot, then wake the loop's due sim-time waits and hand it the
-        queued events."""
+        """Publish the snapshot, post it with the queued events for the loop, then wake
+        the loop's due sim-time waits."""
         commander = self._commander
         snap = None if commander is None else commander.snapshot(time.monotonic())
         if snap is None:
@@ -316,6 +355,11 @@ class PhysicsHost:
         loop = self._loop
         if loop is None:
             return
+        events, self._pending_events = tuple(self._pending_events), []
+        publication = _Publication(snap, events)
+        if self._publications.post(publication, droppable=not events):
+            with contextlib.suppress(RuntimeError):  # loop closed during shutdown
+                loop.call_soon_threadsafe(self._take_publications)
         wake_times_s = self._wake_times_s
         sim_s = snap.state.time_s
         if wake_times_s and wake_times_s[0] <= sim_s:
@@ -323,7 +367,3 @@ class PhysicsHost:
                 heapq.heappop(wake_times_s)
             with contextlib.suppress(RuntimeError):  # loop closed during shutdown
                 loop.call_soon_threadsafe(self._wake_sim_waiters, sim_s)
-        if self._pending_events:
-            events, self._pending_events = self._pending_events, []
-            with contextlib.suppress(RuntimeError):
-                loop.call_soon_threadsafe(self._deliver_events, events)

@@ -8,7 +8,9 @@ pacing anchor is moved (the sim slows down) instead of bursting to catch up.
 
 What crosses between the thread and its callers crosses by message: requests and
 speed changes through the request queue, results through futures, the pacing
-statistics through a :class:`Latest` slot. Nothing else is shared.
+statistics through a :class:`Latest` slot; a sequence of values that must all arrive (the
+physics host's snapshots, for the streams) through a :class:`Mailbox`. Nothing else is
+shared.
 """
 
 import concurrent.futures
@@ -84,6 +86,44 @@ class Latest(Generic[T]):
     def get(self) -> T:
         with self._lock:
             return self._value
+
+
+class Mailbox(Generic[T]):
+    """Values one thread posts, in order, for another to take (immutable values only).
+
+    ``post`` says whether the box was empty: only then does the poster wake the taker,
+    so a taker that is behind gets one wake-up for everything posted meanwhile. While
+    ``capacity`` values wait, a ``droppable`` value is not added (counted in ``dropped``);
+    the others always are.
+    """
+
+    def __init__(self, capacity: int) -> None:
+        if capacity < 1:
+            raise SitlConfigError(f"mailbox capacity must be at least 1, got {capacity}")
+        self._lock = threading.Lock()
+        self._capacity = capacity
+        self._values: list[T] = []
+        self._dropped = 0
+
+    def post(self, value: T, *, droppable: bool = False) -> bool:
+        """Add ``value``; True if the box was empty before (then wake the taker)."""
+        with self._lock:
+            if droppable and len(self._values) >= self._capacity:
+                self._dropped += 1
+                return False
+            self._values.append(value)
+            return len(self._values) == 1
+
+    def take_all(self) -> list[T]:
+        """Everything posted since the last take, oldest first."""
+        with self._lock:
+            values, self._values = self._values, []
+            return values
+
+    @property
+    def dropped(self) -> int:
+        with self._lock:
+            return self._dropped
 
 
 @dataclass(frozen=True, slots=True)

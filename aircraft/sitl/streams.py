@@ -1,9 +1,19 @@
 """What the autopilot component streams: the message factory (message id -> message
 from a snapshot; the builders are aircraft.sitl.telemetry's) and each link's schedule
 of message intervals.
+
+Every stream runs on simulated time, as PX4's do in lockstep: a stream of R Hz is due
+every 1/R s of simulated time and is sent from the snapshot of the moment it is due
+(the first one at or after it), so a client sees R samples per simulated second at any
+speed factor. Snapshots come once per physics chunk (0.02 s), so no stream is sent more
+often than once per chunk (50 Hz with the default chunk) whatever it asks for. The
+wall-time cap: no stream on a link is sent more often than STREAM_WALL_CAP_HZ of wall
+time; at speed factor F a stream is thinned to at most STREAM_WALL_CAP_HZ / F Hz of
+simulated time (samples at least F / STREAM_WALL_CAP_HZ simulated s apart), and each due
+sample left out is counted in ``StreamSchedule.dropped``.
 """
 
-import time
+from collections import Counter
 from collections.abc import Callable
 from functools import partial
 
@@ -46,7 +56,12 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     BATTERY_STATUS: 1.0,
     VFR_HUD: 4.0,
 }
-MAX_RATE_HZ = 200.0
+MAX_RATE_HZ = 200.0  # the highest rate SET_MESSAGE_INTERVAL may ask for (simulated time)
+# No stream is sent more often than this on one link, in wall time (see the module doc):
+# the default 20 Hz streams keep their rate up to speed factor 50.
+STREAM_WALL_CAP_HZ = 1000.0
+# Snapshot times are float sums of physics steps: a due time this close counts as reached.
+DUE_SLACK_S = 1e-6
 
 
 Builder = Callable[[Snapshot], mavlink.MAVLink_message]
@@ -86,7 +101,12 @@ class MessageFactory:
 
 
 class StreamSchedule:
-    """Per-link message intervals (SET_MESSAGE_INTERVAL) and due times (wall clock)."""
+    """Per-link message intervals (SET_MESSAGE_INTERVAL) and due times, in simulated time.
+
+    ``due(now_s, min_spacing_s)`` is called with each snapshot's simulated time, in order.
+    A stream's due times keep their phase (every interval after the first sample) unless
+    it fell a whole interval behind; a message asked for anew is due at the next snapshot.
+    """
 
     def __init__(self, rates_hz: dict[int, float] | None = None) -> None:
         self._defaults_s = {
@@ -94,16 +114,18 @@ class StreamSchedule:
             for mid, hz in (DEFAULT_RATES_HZ if rates_hz is None else rates_hz).items()
         }
         self._intervals_s: dict[int, float] = dict(self._defaults_s)
-        self._next_s: dict[int, float] = {}
+        self._next_s: dict[int, float] = {}  # the next due time (absent: the next snapshot)
+        self._sent_s: dict[int, float] = {}  # when each was last sent
+        self.dropped: Counter[int] = Counter()  # due samples left out by the wall-time cap
 
     def interval_s(self, msg_id: int) -> float | None:
         return self._intervals_s.get(msg_id)
 
     def set_interval_us(self, msg_id: int, interval_us: float) -> None:
-        """MAV_CMD_SET_MESSAGE_INTERVAL: -1 stops, 0 restores the default, >0 sets it."""
+        """MAV_CMD_SET_MESSAGE_INTERVAL (microseconds of simulated time): -1 stops, 0
+        restores the default, >0 sets it (at most MAX_RATE_HZ)."""
         if interval_us < 0:
             self._intervals_s.pop(msg_id, None)
-            self._next_s.pop(msg_id, None)
         elif interval_us == 0:
             if msg_id in self._defaults_s:
                 self._intervals_s[msg_id] = self._defaults_s[msg_id]
@@ -111,21 +133,27 @@ class StreamSchedule:
                 self._intervals_s.pop(msg_id, None)
         else:
             self._intervals_s[msg_id] = max(interval_us * 1e-6, 1.0 / MAX_RATE_HZ)
-            self._next_s[msg_id] = time.monotonic()
+        self._next_s.pop(msg_id, None)
 
-    def due(self, now_s: float) -> list[int]:
-        """Message ids due now (and schedules their next time)."""
+    def due(self, now_s: float, min_spacing_s: float = 0.0) -> list[int]:
+        """Message ids due at simulated time ``now_s`` (and schedules their next time).
+
+        A due sample less than ``min_spacing_s`` after the stream's last one is left out
+        and counted in ``dropped`` (the wall-time cap, as simulated seconds)."""
         due: list[int] = []
         for msg_id, interval_s in self._intervals_s.items():
-            next_s = self._next_s.get(msg_id, now_s)
-            if now_s >= next_s:
-                due.append(msg_id)
-                # Keep the phase unless we fell far behind.
-                next_s += interval_s
-                self._next_s[msg_id] = next_s if next_s > now_s else now_s + interval_s
+            due_s = self._next_s.get(msg_id, now_s)
+            if now_s < due_s - DUE_SLACK_S:
+                continue
+            if due_s + interval_s <= now_s + DUE_SLACK_S:
+                due_s = now_s  # a whole interval behind (or faster than the snapshots): re-phase
+            self._next_s[msg_id] = due_s + interval_s
+            # The spacing is of due times, which keep their grid (the snapshots that carry
+            # them are up to a chunk late), so a cap of exactly the interval drops nothing.
+            sent_s = self._sent_s.get(msg_id)
+            if sent_s is not None and due_s - sent_s < min_spacing_s - DUE_SLACK_S:
+                self.dropped[msg_id] += 1
+                continue
+            self._sent_s[msg_id] = due_s
+            due.append(msg_id)
         return due
-
-    def next_due_s(self, now_s: float) -> float:
-        if not self._intervals_s:
-            return now_s + 0.1
-        return min(self._next_s.get(m, now_s) for m in self._intervals_s)

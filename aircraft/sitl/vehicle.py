@@ -4,10 +4,13 @@ SitlConfig (with SitlPorts): what it is started with.
     async with SitlVehicle(SitlConfig(instance=1, speed_factor=5.0)) as vehicle:
         ...  # MAVSDK connects to udpin://0.0.0.0:14541
 
-Threads: the event loop does all MAVLink I/O on the wall clock (heartbeats, streams,
-acks, link-loss timers); one physics thread (aircraft.sitl.runner) owns the Simulator
-and the Commander and advances simulated time paced by the speed factor. The loop
-hands work to the physics thread as closures and never calls the simulator itself.
+Threads: the event loop does all MAVLink I/O (streams and heartbeats, acks); one
+physics thread (aircraft.sitl.runner) owns the Simulator and the Commander and advances
+simulated time paced by the speed factor. The loop hands work to the physics thread as
+closures and never calls the simulator itself. The streams are due on simulated time
+(aircraft.sitl.streams): the loop gets every snapshot and sends each message from the
+snapshot of the moment it is due; heartbeats come at least once a simulated second and
+at least once a wall second on each link (clients time out on the wall clock).
 
 The vehicle wires its collaborators: PhysicsHost (aircraft.sitl.physics_host, the
 physics side), Outbox (sending), CommandHandler (aircraft.sitl.commands), ParamProtocol
@@ -17,6 +20,7 @@ physics side), Outbox (sending), CommandHandler (aircraft.sitl.commands), ParamP
 import asyncio
 import contextlib
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -37,10 +41,10 @@ from aircraft.sitl.outbox import Outbox, addressed_to
 from aircraft.sitl.param_protocol import ParamProtocol
 from aircraft.sitl.params import ParamSpec, ParamStore, ParamType, commander_param_specs
 from aircraft.sitl.physics_host import PhysicsConfig, PhysicsHost
-from aircraft.sitl.protocol import MavResult
+from aircraft.sitl.protocol import HEARTBEAT, MavResult
 from aircraft.sitl.runner import PhysicsRunner, check_speed_factor
 from aircraft.sitl.scene_camera import SceneCamera, SceneCameraConfig
-from aircraft.sitl.streams import MessageFactory, StreamSchedule
+from aircraft.sitl.streams import STREAM_WALL_CAP_HZ, MessageFactory, StreamSchedule
 from aircraft.sitl.telemetry import heartbeat
 from aircraft.sitl.tlog import TlogWriter
 from sim_camera.protocol import STEREO_BASELINE_PARAM
@@ -51,6 +55,10 @@ if TYPE_CHECKING:  # aircraft.simulator (and jsbsim) load in PhysicsHost: see im
 log = logging.getLogger(__name__)
 
 COMMAND_TIMEOUT_S = 1.5  # wall time a physics request may take before the ack says FAILED
+# Each link gets a heartbeat at least this often in wall time, whatever simulated time does
+# (MAVSDK drops a system after about 3 wall s without one); its stream brings them at
+# least once per simulated second besides.
+HEARTBEAT_WALL_PERIOD_S = 1.0
 
 T = TypeVar("T")
 Handler = Callable[[UdpLink, mavlink.MAVLink_message, Address], None]  # (link, message, sender)
@@ -126,12 +134,15 @@ class SitlVehicle:
         physics = PhysicsConfig(
             cfg.sim_config, cfg.seed, cfg.wind, cfg.chunk_s, cfg.speed_factor, cfg.param_overrides
         )
-        self._physics = PhysicsHost(physics, self.params, self._deliver_events, collision_checker)
+        self._physics = PhysicsHost(
+            physics, self.params, self._deliver_events, collision_checker, self._stream
+        )
         self._param_protocol = ParamProtocol(self.sys_id, self.params, self._outbox)
         self._offboard = OffboardMessages(
             self.sys_id, self.local, self.params, self._physics, self._outbox
         )
         self._schedules: dict[int, StreamSchedule] = {}  # id(link) -> its streams
+        self._heartbeat_wall_s: dict[int, float] = {}  # id(link) -> its last heartbeat (wall)
         self._main_task: asyncio.Task[None] | None = None
         self._acks: asyncio.Queue[PendingAck] | None = None
         self._heartbeat_now: asyncio.Event | None = None
@@ -318,6 +329,12 @@ class SitlVehicle:
         """The Simulator, for code run with call_in_physics (physics thread only)."""
         return self._physics.sim
 
+    def stream_drops(self) -> dict[str, dict[int, int]]:
+        """Due samples the wall-time cap left out, per link name and message id."""
+        return {
+            link.config.name: dict(self._schedules[id(link)].dropped) for link in self._outbox.links
+        }
+
     def set_speed_factor(self, speed_factor: float) -> None:
         self.runner.set_speed_factor(speed_factor)
 
@@ -335,8 +352,6 @@ class SitlVehicle:
         async with asyncio.TaskGroup() as tg:
             tg.create_task(self._heartbeat_loop())
             tg.create_task(self._ack_loop())
-            for link in self._outbox.links:
-                tg.create_task(self._stream_loop(link))
             if self.scene_camera is not None:
                 tg.create_task(self.scene_camera.run(lambda: self.snapshot))
 
@@ -345,42 +360,60 @@ class SitlVehicle:
             self._heartbeat_now.set()  # mode/arming telemetry updates at once
 
     async def _heartbeat_loop(self) -> None:
+        """Heartbeats on every link at once when woken (an ack, a mode or arming change),
+        and on a link whose last one is HEARTBEAT_WALL_PERIOD_S of wall time old."""
         assert self._heartbeat_now is not None
         while True:
-            try:
-                self._send_heartbeats()
-            except Exception:  # never let one bad heartbeat stop them all
-                self.handler_errors += 1
-                log.exception("sending heartbeats failed")
+            woken = self._heartbeat_now.is_set()
             self._heartbeat_now.clear()
+            now_s = time.monotonic()
+            for link in self._outbox.links:
+                last_s = self._heartbeat_wall_s.get(id(link), -math.inf)
+                if woken or now_s - last_s >= HEARTBEAT_WALL_PERIOD_S:
+                    self._send_heartbeat(link, self.snapshot)
+            oldest_s = min(self._heartbeat_wall_s.values(), default=now_s)
+            wait_s = max(oldest_s + HEARTBEAT_WALL_PERIOD_S - time.monotonic(), 0.001)
             with contextlib.suppress(TimeoutError):
-                async with asyncio.timeout(1.0):
+                async with asyncio.timeout(wait_s):
                     await self._heartbeat_now.wait()
 
-    def _send_heartbeats(self) -> None:
-        snap = self.snapshot
-        if snap is not None:
-            self._outbox.broadcast(heartbeat(snap))
-        if self.camera is not None:
-            self._outbox.broadcast(self.camera.heartbeat(), encoder=self._outbox.camera)
+    def _send_heartbeat(self, link: UdpLink, snap: Snapshot | None) -> None:
+        """The autopilot's heartbeat from ``snap`` (none before the first) and the camera's."""
+        if snap is None:
+            return
+        try:
+            self._outbox.send(link, heartbeat(snap))
+            if self.camera is not None:
+                self._outbox.send(link, self.camera.heartbeat(), encoder=self._outbox.camera)
+        except Exception:  # never let one bad heartbeat stop them all
+            self.handler_errors += 1
+            log.exception("sending a heartbeat failed")
+        self._heartbeat_wall_s[id(link)] = time.monotonic()
 
-    async def _stream_loop(self, link: UdpLink) -> None:
-        schedule = self._schedules[id(link)]
-        while True:
-            now_s = time.monotonic()
-            snap = self.snapshot
-            for msg_id in schedule.due(now_s):
-                if msg_id == 0 or snap is None:
-                    continue  # HEARTBEAT has its own loop
-                try:
-                    msg = self._factory.build(msg_id, snap)
-                    if msg is not None:
-                        self._outbox.send(link, msg)
-                except Exception:
-                    self.handler_errors += 1
-                    log.exception("building message %d failed", msg_id)
-            delay_s = schedule.next_due_s(time.monotonic()) - time.monotonic()
-            await asyncio.sleep(min(max(delay_s, 0.001), 0.1))
+    def _stream(self, snapshots: list[Snapshot]) -> None:
+        """Every link's due messages, each from the snapshot of the moment it is due (the
+        physics host hands them over in order, once per chunk or request)."""
+        if self._main_task is None:
+            return
+        min_spacing_s = self.runner.speed_factor / STREAM_WALL_CAP_HZ
+        links = [(link, self._schedules[id(link)]) for link in self._outbox.links if link.peers()]
+        for snap in snapshots:
+            now_s = snap.state.time_s
+            built: dict[int, mavlink.MAVLink_message | None] = {}
+            for link, schedule in links:
+                for msg_id in schedule.due(now_s, min_spacing_s):
+                    if msg_id == HEARTBEAT:
+                        self._send_heartbeat(link, snap)
+                        continue
+                    try:
+                        if msg_id not in built:
+                            built[msg_id] = self._factory.build(msg_id, snap)
+                        msg = built[msg_id]
+                        if msg is not None:
+                            self._outbox.send(link, msg)
+                    except Exception:
+                        self.handler_errors += 1
+                        log.exception("building message %d failed", msg_id)
 
     async def _ack_loop(self) -> None:
         """Ack each queued command when the physics thread has answered it."""
