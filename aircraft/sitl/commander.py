@@ -2,9 +2,10 @@
 
 Runs in the physics thread only (it calls the Simulator): requests come from the
 MAVLink side as closures through the physics host. Times: ``sim_s`` is simulated
-time (used for what PX4 measures in its own, lockstepped, time: landing and preflight
-disarm); ``wall_s`` is time.monotonic() (used for link-loss timeouts, because clients
-time out on the wall clock).
+time (what PX4 measures in its own, lockstepped, time: landing and preflight disarm,
+mode progress); ``wall_s`` is time.monotonic(). The clients' inputs are stamped on both
+clocks, and their timeouts pass on both (aircraft.sitl.failsafes), because clients send
+on the wall clock.
 
 The commander's state is the mode and three small frozen records, each replaced whole:
 ``Arming`` (armed, and the flight since arming), ``ModeProgress`` (how far the current
@@ -24,7 +25,15 @@ from typing import Protocol
 from aircraft.errors import AircraftError
 from aircraft.frames import Ned
 from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityNed
-from aircraft.sitl.failsafes import CollisionChecker, FailsafeAction, Failsafes, detect_crash
+from aircraft.sitl.failsafes import (
+    NEVER,
+    CollisionChecker,
+    FailsafeAction,
+    Failsafes,
+    InputAge,
+    Moment,
+    detect_crash,
+)
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.params import ParamValues
 from aircraft.sitl.protocol import LandedState, MavResult, Severity
@@ -115,11 +124,12 @@ class ModeProgress:
 
 @dataclass(frozen=True, slots=True)
 class ClientInputs:
-    """What the clients last sent, with its wall time."""
+    """What the clients last sent, and when (both clocks: the simulated time is of the
+    latest chunk when the input reached the physics thread)."""
 
     offboard_sp: Setpoint | None = None
-    offboard_sp_wall_s: float = -math.inf
-    gcs_heartbeat_wall_s: float | None = None  # None: no ground station heard yet
+    offboard_sp_at: Moment | None = None  # None: no setpoint yet
+    gcs_heartbeat_at: Moment | None = None  # None: no ground station heard yet
 
 
 class Commander:
@@ -168,12 +178,17 @@ class Commander:
             self._state, self._mode, self.armed, self._crashed, self._landed_state, wall_s
         )
 
-    def offboard_setpoint_age_s(self, wall_s: float) -> float:
-        return wall_s - self._inputs.offboard_sp_wall_s
+    def offboard_setpoint_age(self, now: Moment) -> InputAge:
+        at = self._inputs.offboard_sp_at
+        return NEVER if at is None else at.age(now)
 
-    def gcs_heartbeat_age_s(self, wall_s: float) -> float | None:
-        heard_s = self._inputs.gcs_heartbeat_wall_s
-        return None if heard_s is None else wall_s - heard_s
+    def gcs_heartbeat_age(self, now: Moment) -> InputAge | None:
+        at = self._inputs.gcs_heartbeat_at
+        return None if at is None else at.age(now)
+
+    def _moment(self, wall_s: float) -> Moment:
+        """``wall_s`` and the simulated time of the latest chunk."""
+        return Moment(wall_s, 0.0 if self._state is None else self._state.time_s)
 
     # ----- what others tell it -----------------------------------------------------------
 
@@ -250,10 +265,9 @@ class Commander:
 
     def _offboard_fresh(self, wall_s: float) -> bool:
         window_s = max(OFFBOARD_FRESH_MIN_S, self._params.get_float("COM_OF_LOSS_T"))
-        return (
-            self._inputs.offboard_sp is not None
-            and self.offboard_setpoint_age_s(wall_s) <= window_s
-        )
+        return self._inputs.offboard_sp is not None and not self.offboard_setpoint_age(
+            self._moment(wall_s)
+        ).exceeds(window_s)
 
     # ----- mode entries (also the failsafes') -------------------------------------------
 
@@ -440,12 +454,12 @@ class Commander:
         return MavResult.ACCEPTED
 
     def offer_offboard_setpoint(self, sp: Setpoint, wall_s: float) -> None:
-        self._inputs = replace(self._inputs, offboard_sp=sp, offboard_sp_wall_s=wall_s)
+        self._inputs = replace(self._inputs, offboard_sp=sp, offboard_sp_at=self._moment(wall_s))
         if self._mode == Px4Mode.OFFBOARD and self.armed:
             self._apply(sp)
 
     def note_gcs_heartbeat(self, wall_s: float) -> None:
-        self._inputs = replace(self._inputs, gcs_heartbeat_wall_s=wall_s)
+        self._inputs = replace(self._inputs, gcs_heartbeat_at=self._moment(wall_s))
 
     # ----- the periodic update ----------------------------------------------------------
 

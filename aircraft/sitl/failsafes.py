@@ -4,6 +4,12 @@ Run by the commander after each physics chunk (physics thread). The failsafes ke
 their own latches and see the commander only through :class:`CommanderView`: its mode,
 its parameters, how old the clients' inputs are, and two actions (switch to a failsafe
 mode, announce). Times: ``state.time_s`` simulated, ``wall_s`` time.monotonic().
+
+The timeouts on a client's input (COM_OF_LOSS_T, SIM_OBL_LAND_T, COM_DL_LOSS_T) run on
+both clocks: the input counts as lost once it is older than the timeout in simulated
+time (as PX4's lockstepped timers) and in wall time (the clients send on the wall
+clock: MAVSDK re-sends setpoints at 20 Hz and heartbeats at 1 Hz of wall time, so at
+speed factor 100 a 1 s simulated timeout alone would pass between two of them).
 """
 
 import logging
@@ -34,6 +40,32 @@ class FailsafeAction(Enum):
 LINK_LOSS_ACTIONS = {1: FailsafeAction.HOLD, 2: FailsafeAction.RETURN, 3: FailsafeAction.LAND}
 
 
+@dataclass(frozen=True, slots=True)
+class InputAge:
+    """How long ago a client's input came, on both clocks (s; inf if it never came)."""
+
+    wall_s: float
+    sim_s: float
+
+    def exceeds(self, timeout_s: float) -> bool:
+        """Older than ``timeout_s`` on both clocks (see the module doc)."""
+        return self.wall_s > timeout_s and self.sim_s > timeout_s
+
+
+NEVER = InputAge(math.inf, math.inf)
+
+
+@dataclass(frozen=True, slots=True)
+class Moment:
+    """A moment on both clocks: time.monotonic() and simulated time (s)."""
+
+    wall_s: float
+    sim_s: float
+
+    def age(self, now: "Moment") -> InputAge:
+        return InputAge(now.wall_s - self.wall_s, now.sim_s - self.sim_s)
+
+
 class CommanderView(Protocol):
     """What the failsafes read of the commander and ask it to do."""
 
@@ -43,12 +75,12 @@ class CommanderView(Protocol):
     @property
     def params(self) -> ParamValues: ...
 
-    def offboard_setpoint_age_s(self, wall_s: float) -> float:
-        """Wall seconds since the last offboard setpoint (inf if none came)."""
+    def offboard_setpoint_age(self, now: Moment) -> InputAge:
+        """Since the last offboard setpoint (NEVER if none came)."""
         ...
 
-    def gcs_heartbeat_age_s(self, wall_s: float) -> float | None:
-        """Wall seconds since the last ground-station heartbeat (None if none came)."""
+    def gcs_heartbeat_age(self, now: Moment) -> InputAge | None:
+        """Since the last ground-station heartbeat (None if none came)."""
         ...
 
     def trigger_failsafe(self, action: FailsafeAction, reason: str) -> None: ...
@@ -91,7 +123,7 @@ class Latches:
     battery_low: bool = False
     battery_critical: bool = False
     gcs_lost: bool = False
-    offboard_lost_wall_s: float | None = None  # when the offboard-loss HOLD began
+    offboard_lost_at: Moment | None = None  # when the offboard-loss HOLD began
 
 
 class Failsafes:
@@ -106,39 +138,40 @@ class Failsafes:
 
     def on_mode_change(self, mode: Px4Mode) -> None:
         """Any mode but HOLD ends an offboard-loss HOLD (no LAND follows it then)."""
-        if mode != Px4Mode.HOLD and self.latches.offboard_lost_wall_s is not None:
-            self.latches = replace(self.latches, offboard_lost_wall_s=None)
+        if mode != Px4Mode.HOLD and self.latches.offboard_lost_at is not None:
+            self.latches = replace(self.latches, offboard_lost_at=None)
 
     def check(self, cmd: CommanderView, state: VehicleState, wall_s: float) -> None:
         flying = not state.on_ground
-        self._check_offboard(cmd, flying, wall_s)
-        self._check_link(cmd, flying, wall_s)
+        now = Moment(wall_s, state.time_s)
+        self._check_offboard(cmd, flying, now)
+        self._check_link(cmd, flying, now)
         self._check_battery(cmd, flying, state.battery.remaining_frac)
 
-    def _check_offboard(self, cmd: CommanderView, flying: bool, wall_s: float) -> None:
+    def _check_offboard(self, cmd: CommanderView, flying: bool, now: Moment) -> None:
         """Offboard setpoint loss -> HOLD, then LAND if nobody takes over."""
         params = cmd.params
         if cmd.mode == Px4Mode.OFFBOARD:
-            if cmd.offboard_setpoint_age_s(wall_s) > params.get_float("COM_OF_LOSS_T"):
+            if cmd.offboard_setpoint_age(now).exceeds(params.get_float("COM_OF_LOSS_T")):
                 cmd.trigger_failsafe(FailsafeAction.HOLD, "Failsafe: offboard setpoints lost")
-                self.latches = replace(self.latches, offboard_lost_wall_s=wall_s)
+                self.latches = replace(self.latches, offboard_lost_at=now)
             return
-        lost_wall_s = self.latches.offboard_lost_wall_s
+        lost_at = self.latches.offboard_lost_at
         if (
             cmd.mode == Px4Mode.HOLD
-            and lost_wall_s is not None
-            and wall_s - lost_wall_s > params.get_float("SIM_OBL_LAND_T")
+            and lost_at is not None
+            and lost_at.age(now).exceeds(params.get_float("SIM_OBL_LAND_T"))
         ):
-            self.latches = replace(self.latches, offboard_lost_wall_s=None)
+            self.latches = replace(self.latches, offboard_lost_at=None)
             if flying:
                 cmd.trigger_failsafe(FailsafeAction.LAND, "Failsafe: no offboard control")
 
-    def _check_link(self, cmd: CommanderView, flying: bool, wall_s: float) -> None:
+    def _check_link(self, cmd: CommanderView, flying: bool, now: Moment) -> None:
         """Ground-station link loss -> NAV_DLL_ACT (once per loss)."""
-        age_s = cmd.gcs_heartbeat_age_s(wall_s)
-        if age_s is None:
+        age = cmd.gcs_heartbeat_age(now)
+        if age is None:
             return
-        lost = age_s > cmd.params.get("COM_DL_LOSS_T")
+        lost = age.exceeds(float(cmd.params.get("COM_DL_LOSS_T")))
         if lost and not self.latches.gcs_lost:
             self.latches = replace(self.latches, gcs_lost=True)
             action = LINK_LOSS_ACTIONS.get(int(cmd.params.get("NAV_DLL_ACT")))
