@@ -14,7 +14,9 @@ camera's URL (``rtsp://...``, ``udp://...``; anything ``cv2.VideoCapture`` opens
   and ``attitude_euler``, requested at ``telemetry_hz``), as on the in-process platform.
 - The vehicle's clock: ``attitude_euler.timestamp_us`` (ATTITUDE.time_boot_ms: simulated
   time on the SITL). Step durations, settle times and flight times are in it, so they
-  mean the same at any SITL speed factor.
+  mean the same at any SITL speed factor, which no one tells the platform: the wall
+  clock only guards the waits, with timeouts from the clock's observed pace
+  (``VehicleClock``).
 - The forward move: offboard ``set_position_ned`` along the line (``ForwardMove``), its
   setpoint led by the vehicle's own position gain (the parameter MPC_XY_P, read on connect).
 - Crash: the vehicle disarming by itself while flying (PX4 and the SITL disarm on a
@@ -29,10 +31,12 @@ camera's URL (``rtsp://...``, ``udp://...``; anything ``cv2.VideoCapture`` opens
 """
 
 import asyncio
+import collections
 import contextlib
 import functools
 import json
 import math
+import time
 from collections.abc import Awaitable, Callable, Coroutine
 from dataclasses import dataclass
 from typing import Any, ParamSpec, Protocol, TypeVar
@@ -77,6 +81,53 @@ _AT_REST_NED_MPS = Ned(0.0, 0.0, 0.0)
 _UNKNOWN_VEL_NED_MPS = Ned(math.inf, 0.0, 0.0)  # no sample yet: never calm
 T = TypeVar("T")
 _Params = ParamSpec("_Params")
+# The wall-clock guards of VehicleClock: GUARD_FACTOR times the vehicle time a wait takes,
+# at the vehicle's observed pace, plus GUARD_MARGIN_S.
+PACE_WINDOW_S = 5.0  # the pace is observed over the last this many wall seconds of stamps
+PACE_MIN_SPAN_S = 0.5  # stamps spanning less wall time than this: no pace yet (taken as 1)
+MIN_PACE = 0.05  # the slowest pace a guard assumes (m100-sitl's lowest speed factor)
+GUARD_FACTOR = 2.0
+GUARD_MARGIN_S = 5.0
+
+
+class VehicleClock:
+    """The vehicle's clock (its telemetry stamps) against the wall clock: wall-clock guards
+    for waits timed on the vehicle's clock.
+
+    The platform times every wait on the vehicle's own stamps; the wall clock only guards
+    a wait against a vehicle gone silent. The guard for something that takes D s of
+    vehicle time is ``GUARD_FACTOR * D / pace + GUARD_MARGIN_S`` wall seconds, the pace
+    (vehicle seconds per wall second) observed over the last PACE_WINDOW_S and taken in
+    [MIN_PACE, 1]: never faster than real time, since a fast SITL may slow down and a
+    guard that is too long only waits longer for a silent vehicle; 1 until observed.
+    """
+
+    def __init__(self, wall_clock: Callable[[], float] = time.monotonic) -> None:
+        self._wall_clock = wall_clock
+        self._stamps: collections.deque[tuple[float, float]] = collections.deque()  # wall, vehicle
+
+    def note(self, vehicle_s: float) -> None:
+        """A telemetry stamp (vehicle s), received now."""
+        wall_s = self._wall_clock()
+        stamps = self._stamps
+        stamps.append((wall_s, vehicle_s))
+        while len(stamps) > 2 and wall_s - stamps[1][0] >= PACE_WINDOW_S:
+            stamps.popleft()
+
+    def pace(self) -> float | None:
+        """Vehicle seconds per wall second over the window (None: not observed long enough)."""
+        if len(self._stamps) < 2:
+            return None
+        (wall0_s, vehicle0_s), (wall1_s, vehicle1_s) = self._stamps[0], self._stamps[-1]
+        if wall1_s - wall0_s < PACE_MIN_SPAN_S:
+            return None
+        return (vehicle1_s - vehicle0_s) / (wall1_s - wall0_s)
+
+    def wall_timeout_s(self, vehicle_s: float) -> float:
+        """The wall-clock guard of a wait that takes ``vehicle_s`` of vehicle time."""
+        pace = self.pace()
+        pace = 1.0 if pace is None else min(max(pace, MIN_PACE), 1.0)
+        return GUARD_FACTOR * vehicle_s / pace + GUARD_MARGIN_S
 
 
 class Bounds(Protocol):
@@ -207,6 +258,7 @@ class MavsdkPlatform:
         self._euler_deg: tuple[float, float, float] | None = None
         self._rates_degps: tuple[float, float] | None = None  # roll, pitch
         self._time_s: float | None = None
+        self._clock = VehicleClock()  # the guards' pace, from the same stamps
         self.pos_xy_gain_per_s: float | None = None  # the vehicle's MPC_XY_P, read on connect
         self._armed = False
         self._flying = False  # between our takeoff and our land: a disarm then is a crash
@@ -437,6 +489,7 @@ class MavsdkPlatform:
                 self._rates_degps = ((a.roll_deg - prev[0]) / dt_s, (a.pitch_deg - prev[1]) / dt_s)
             self._euler_deg = (a.roll_deg, a.pitch_deg, a.yaw_deg)
             self._time_s = t_s
+            self._clock.note(t_s)
             self._notify()
 
     async def _follow_armed(self) -> None:
@@ -474,8 +527,8 @@ class MavsdkPlatform:
             ) from exc
 
     def _wall(self, vehicle_s: float) -> float:
-        """A wall-clock timeout for something that takes ``vehicle_s`` of vehicle time."""
-        return vehicle_s * self.config.wall_per_vehicle_s * 2.0 + 5.0
+        """A wall-clock guard for something that takes ``vehicle_s`` of vehicle time."""
+        return self._clock.wall_timeout_s(vehicle_s)
 
     def _now_s(self) -> float:
         return self._time_s if self._time_s is not None else 0.0
