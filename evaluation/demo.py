@@ -56,9 +56,7 @@ async def fly_over_mavsdk(episodes: int, seed: int, scene_dir: Path) -> list[Epi
     results: list[EpisodeResult] = []
     async with launch_scene_vehicle(scene_path, seed=seed, speed_factor=SPEED_FACTOR) as launched:
         vehicle = launched.vehicle
-        config = MavsdkConfig.at_speed_factor(
-            launched.connect_url, SPEED_FACTOR, bounds=scene.bounds
-        )
+        config = MavsdkConfig(launched.connect_url, bounds=scene.bounds)
         async with MavsdkPlatform(config) as platform:
             print(f"MAVSDK connected on {launched.connect_url}; camera {platform.camera_url}")
             for k in range(1, episodes + 1):

@@ -174,9 +174,7 @@ async def fly_mavsdk(
                     stereo=task is Task.OBSTACLE,
                 ) as launched,
             ):
-                config = MavsdkConfig.at_speed_factor(
-                    launched.connect_url, speed_factor, bounds=scene.bounds
-                )
+                config = MavsdkConfig(launched.connect_url, bounds=scene.bounds)
                 async with MavsdkPlatform(config) as platform:
                     records.append(
                         await _fly_one(FlightPath.MAVSDK, platform, learner, episode, seed)

@@ -19,7 +19,6 @@ there. A crash ends the run. ``--load``/``--save`` keep a learner across runs
 
 import argparse
 import asyncio
-import math
 import sys
 from pathlib import Path
 
@@ -164,12 +163,6 @@ def parser(task: Task, prog: str | None = None) -> argparse.ArgumentParser:
         default=6.5,
         help="altitude to fly back to the start over the scene, m",
     )
-    p.add_argument(
-        "--speed-factor",
-        type=float,
-        default=1.0,
-        help="the SITL's speed factor (only shortens wall-clock timeouts)",
-    )
     p.add_argument("--load", type=Path, default=None, help="load the learner from this file")
     p.add_argument(
         "--save", type=Path, default=None, help="save the learner here after each episode"
@@ -278,12 +271,9 @@ async def _fly_mavsdk(
         stereo = StereoCalibration(args.stereo_fx_px, args.stereo_baseline_m)
     # Without --right-camera the obstacle task uses the vehicle's own stereo pair, if its
     # camera advertises one (m100-sitl --scene ... --stereo); else its first frame fails.
-    if not (math.isfinite(args.speed_factor) and args.speed_factor > 0):
-        raise MissionConfigError("--speed-factor must be positive")
     alt_m = DEFAULT_ALT_M[task] if args.altitude is None else args.altitude
-    config = MavsdkConfig.at_speed_factor(
+    config = MavsdkConfig(
         args.connect,
-        args.speed_factor,
         camera_url=args.camera,
         camera_latency_s=args.camera_latency_s,
         right_camera_url=args.right_camera,

@@ -123,6 +123,12 @@ class VehicleClock:
             return None
         return (vehicle1_s - vehicle0_s) / (wall1_s - wall0_s)
 
+    def wall_per_vehicle_s(self) -> float:
+        """Wall seconds per vehicle second at the observed pace (1 until observed): e.g.
+        how far apart in wall time the vehicle's samples come."""
+        pace = self.pace()
+        return 1.0 if pace is None or pace <= 0.0 else 1.0 / pace
+
     def wall_timeout_s(self, vehicle_s: float) -> float:
         """The wall-clock guard of a wait that takes ``vehicle_s`` of vehicle time."""
         pace = self.pace()
@@ -141,10 +147,9 @@ class Bounds(Protocol):
 class MavsdkConfig:
     """How to reach the vehicle and its camera, and how long to wait for it.
 
-    ``wall_per_vehicle_s`` converts vehicle-time durations into wall-clock timeouts
-    (1 for a real vehicle; a SITL at speed factor F needs 1/F, and anything larger is
-    merely more patient). ``bounds`` is any object with ``contains(pos_ned_m)`` (a
-    ``sim_camera.scene.Bounds``), or None for no bounds.
+    The same for a real vehicle and for a SITL at any speed factor: the platform keeps
+    time by the vehicle's stamps (``VehicleClock``). ``bounds`` is any object with
+    ``contains(pos_ned_m)`` (a ``sim_camera.scene.Bounds``), or None for no bounds.
     """
 
     connect_url: str = "udpin://0.0.0.0:14540"
@@ -159,7 +164,6 @@ class MavsdkConfig:
     telemetry_hz: float = 50.0
     connect_timeout_s: float = 20.0
     command_timeout_s: float = 10.0
-    wall_per_vehicle_s: float = 1.0
     bounds: Bounds | None = None
 
     def __post_init__(self) -> None:
@@ -173,12 +177,7 @@ class MavsdkConfig:
             raise MissionConfigError(
                 f"camera_url must be a URL or a device, got {self.camera_url!r}"
             )
-        for name in (
-            "telemetry_hz",
-            "connect_timeout_s",
-            "command_timeout_s",
-            "wall_per_vehicle_s",
-        ):
+        for name in ("telemetry_hz", "connect_timeout_s", "command_timeout_s"):
             v = getattr(self, name)
             if (
                 isinstance(v, bool)
@@ -194,25 +193,6 @@ class MavsdkConfig:
             raise MissionConfigError("a stereo camera needs camera_url (the left stream) too")
         if self.bounds is not None and not callable(getattr(self.bounds, "contains", None)):
             raise MissionConfigError("MavsdkConfig.bounds needs a contains(pos_ned_m) method")
-
-    @classmethod
-    def at_speed_factor(
-        cls, connect_url: str, speed_factor: float, **fields: Any
-    ) -> "MavsdkConfig":
-        """For a vehicle whose clock runs ``speed_factor`` times the wall clock (a SITL at
-        that speed factor; 1 for a real vehicle): wall-clock timeouts scaled by 1/F and,
-        above F = 1, telemetry requested at 100 Hz instead of 50. ``fields`` set the rest."""
-        if (
-            isinstance(speed_factor, bool)
-            or not isinstance(speed_factor, int | float)
-            or not (math.isfinite(speed_factor) and speed_factor > 0)
-        ):
-            raise MissionConfigError(f"speed_factor must be positive, got {speed_factor!r}")
-        paced = {
-            "wall_per_vehicle_s": 1.0 / speed_factor,
-            "telemetry_hz": 100.0 if speed_factor > 1.0 else 50.0,
-        }
-        return cls(connect_url, **{**paced, **fields})
 
 
 def _vehicle_call(

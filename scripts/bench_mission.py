@@ -116,7 +116,7 @@ async def bench_mavsdk(speed: float, seed: int = 2) -> None:
         launch_scene_vehicle(WINDOW_SCENE, seed=seed, speed_factor=speed) as launched,
     ):
         vehicle = launched.vehicle
-        mc = MavsdkConfig.at_speed_factor(launched.connect_url, speed, bounds=scene.bounds)
+        mc = MavsdkConfig(launched.connect_url, bounds=scene.bounds)
         async with MavsdkPlatform(mc) as platform:
             connected_s = time.perf_counter() - wall0
             t0 = time.perf_counter()

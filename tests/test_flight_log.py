@@ -206,7 +206,7 @@ async def test_a_mavsdk_run_writes_its_decision_log_and_the_sitl_tlog(tmp_path: 
                 scene_path, seed=seed, speed_factor=5.0, instance=47, log_dir=log.folder
             ) as launched,
         ):
-            config = MavsdkConfig.at_speed_factor(launched.connect_url, 5.0, bounds=scene.bounds)
+            config = MavsdkConfig(launched.connect_url, bounds=scene.bounds)
             async with MavsdkPlatform(config) as platform:
                 result = await run_episode(
                     platform,

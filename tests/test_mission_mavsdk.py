@@ -23,7 +23,7 @@ SPEED = 5.0
 
 
 def _mavsdk_config(connect_url: str, scene: Scene) -> MavsdkConfig:
-    return MavsdkConfig.at_speed_factor(connect_url, SPEED, bounds=scene.bounds)
+    return MavsdkConfig(connect_url, bounds=scene.bounds)
 
 
 async def test_window_episode_over_mavsdk_with_the_oracle() -> None:
@@ -113,7 +113,7 @@ async def test_mono_sitl_refuses_the_obstacle_task_frame() -> None:
         asyncio.timeout(60),
         launch_scene_vehicle(scene_path, seed=None, speed_factor=SPEED, instance=44) as launched,
     ):
-        config = MavsdkConfig(launched.connect_url, wall_per_vehicle_s=1.0 / SPEED)
+        config = MavsdkConfig(launched.connect_url)
         async with MavsdkPlatform(config) as platform:
             with pytest.raises(PlatformError, match="mono"):
                 await platform.frame(stereo=True)
@@ -162,7 +162,7 @@ async def test_fly_script_over_mavsdk_flies_back_between_episodes(
         launch_scene_vehicle(scene_path, seed=seed, speed_factor=SPEED, instance=43) as launched,
     ):
         vehicle = launched.vehicle
-        args = ["--connect", launched.connect_url, "--speed-factor", str(SPEED)]
+        args = ["--connect", launched.connect_url]
         args += ["--episodes", "2", "--learner", "oracle", "--quiet"]
         assert await fly_task(Task.WINDOW, args) == 0
         out = capsys.readouterr().out

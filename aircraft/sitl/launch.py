@@ -1,7 +1,7 @@
 """Start a SITL vehicle flying a scene in this process, and say where to connect to it.
 
     async with launch_scene_vehicle(scene_path, seed=2, speed_factor=5.0) as launched:
-        config = MavsdkConfig.at_speed_factor(launched.connect_url, 5.0)
+        config = MavsdkConfig(launched.connect_url)  # no speed factor: it keeps the vehicle's time
         async with MavsdkPlatform(config) as platform:
             ...
 
