@@ -212,6 +212,30 @@ def code_version() -> str | None:
 # ---- the writers ---------------------------------------------------------------------
 
 
+def utc_stamp(when: datetime | None = None) -> str:
+    """``yyyymmddThhmmssZ`` of ``when`` (default now), the run folders' prefix."""
+    return (when or datetime.now(UTC)).astimezone(UTC).strftime("%Y%m%dT%H%M%SZ")
+
+
+def make_run_folder(log_dir: Path, name: str) -> Path:
+    """Make and return ``log_dir/name`` (``name-2``, ``name-3``... if it exists already)."""
+    log_dir = Path(log_dir)
+    try:
+        log_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise MissionConfigError(f"cannot make the log folder {log_dir}: {exc}") from exc
+    folder = log_dir / name
+    for k in range(2, 1000):
+        try:
+            folder.mkdir()
+            return folder
+        except FileExistsError:
+            folder = log_dir / f"{name}-{k}"
+        except OSError as exc:
+            raise MissionConfigError(f"cannot make the run folder {folder}: {exc}") from exc
+    raise MissionConfigError(f"no free run folder name under {log_dir} for {name}")
+
+
 class FlightLog:
     """One run's folder: ``run.json`` and ``decisions.jsonl`` (``create`` makes it)."""
 
@@ -243,24 +267,8 @@ class FlightLog:
         if not isinstance(task, Task):
             raise MissionConfigError(f"FlightLog needs a pfcbg Task, got {task!r}")
         started = (now or datetime.now(UTC)).astimezone(UTC)
-        stamp = started.strftime("%Y%m%dT%H%M%SZ")
-        name = f"{stamp}-{task.value}-{learner.name}-seed{learner.seed}"
-        if label:
-            name += f"-{label}"
-        log_dir = Path(log_dir)
-        try:
-            log_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise MissionConfigError(f"cannot make the log folder {log_dir}: {exc}") from exc
-        folder = log_dir / name
-        for k in range(2, 1000):
-            try:
-                folder.mkdir()
-                break
-            except FileExistsError:
-                folder = log_dir / f"{name}-{k}"
-        else:
-            raise MissionConfigError(f"no free run folder name under {log_dir} for {name}")
+        name = f"{utc_stamp(started)}-{task.value}-{learner.name}-seed{learner.seed}"
+        folder = make_run_folder(log_dir, f"{name}-{label}" if label else name)
         run_info: dict[str, Any] = {
             "kind": "run",
             "schema_version": SCHEMA_VERSION,
@@ -434,6 +442,15 @@ class EpisodeLog:
         self.log.episodes_written += 1
         self.log.flush()
         self.log.update_run()
+
+
+def split_episodes(records: Iterable[Mapping[str, Any]]) -> list[list[Mapping[str, Any]]]:
+    """The records of each episode, in episode order (records without one are left out)."""
+    by_episode: dict[int, list[Mapping[str, Any]]] = {}
+    for r in records:
+        if "episode" in r:
+            by_episode.setdefault(int(r["episode"]), []).append(r)
+    return [by_episode[k] for k in sorted(by_episode)]
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:

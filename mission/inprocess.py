@@ -4,27 +4,51 @@ No wall-clock waits anywhere: every method advances the simulator by exactly the
 simulated time the manoeuvre takes and returns. This is the fast experiment path
 (thousands of episodes); ``scripts/bench_mission.py`` measures it.
 
+It must give what a flight over MAVSDK against the SITL gives (evaluation.path_agreement
+measures it), so it sees the vehicle as that path does:
+
+- the simulator at its default rates (``SimConfig()``: 400 Hz physics, 50 Hz control), the
+  SITL's;
+- the vehicle looked at every ``sample_period_s`` (1 / ``mission.settle.SAMPLE_HZ``, the
+  telemetry rate over MAVSDK and the SITL's physics chunk): checks, the settle detector
+  (rates from successive attitude samples, as MAVSDK's), the moves' setpoints;
+- the take-off as PX4 and the SITL fly it (``takeoff_hold``, the SITL's commander's rule: climb,
+  HOLD at the altitude from ``TAKEOFF_REACHED_TOL_M`` below it), settled in that hold, then
+  zero velocity as offboard;
+- the frame of a moment: the camera's first frame-grid instant at or after it
+  (``sim_camera.protocol.frame_due_at_or_after``, FRAME_RATE_HZ of simulated time), the
+  vehicle held until then, the image sent through JPEG at the SITL camera's quality;
+- ``noise`` (``mission.flight_noise``): the seeded model of what a MAVSDK flight adds by
+  nature (commands reaching the vehicle a little late, in whole samples); None for the
+  bit-exact deterministic platform.
+
 The methods are coroutines so that the episode loop is the same code as over MAVSDK,
 but they compute inline (they never await anything slow): an in-process run is the
 only work of its event loop. The simulator is not thread-safe and is only touched
 from the caller's thread.
 
-Collisions: ``Scene.first_collision`` of the vehicle's box at every check period
-(``check_period_s`` of simulated time) once it is airborne; the floor counts from the
-end of the takeoff on (touching any scene surface is a crash, spec: tasks.md). The
-simulator's own crash (impact, divergence) and a tilt beyond ``crash_tilt_deg`` count
-too. Out of the scene's bounds is ``out_of_bounds`` (the episode is lost).
+Collisions: ``Scene.first_collision`` of the vehicle's box at every sample once it is
+airborne; the floor counts from the end of the takeoff on (touching any scene surface is a
+crash, spec: tasks.md). The simulator's own crash (impact, divergence) and a tilt beyond
+``crash_tilt_deg`` count too. Out of the scene's bounds is ``out_of_bounds`` (the episode
+is lost).
 """
 
 import math
 from dataclasses import dataclass, field
 
-from aircraft.frames import Frd
-from aircraft.setpoints import Land, PositionNed, Takeoff, VelocityBody
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from aircraft.frames import Frd, Ned
+from aircraft.setpoints import Land, PositionNed, Setpoint, Takeoff, VelocityBody
 from aircraft.simulator import SimConfig, Simulator, Wind
+from aircraft.sitl.commander import TAKEOFF_REACHED_TOL_M
 from aircraft.state import VehicleState
 from mission import settle
 from mission.errors import ManoeuvreIncompleteError, MissionConfigError, VehicleCrashedError
+from mission.flight_noise import DEFAULT_FLIGHT_NOISE, FlightNoise, NoiseDraws
 from mission.manoeuvres import (
     DEFAULT_STEP,
     ForwardMove,
@@ -36,28 +60,34 @@ from mission.platform import ActionReport, FlightStatus, Frames
 from mission.vision.config import StereoCalibration
 from pfcbg.actions import Action
 from sim_camera.camera import PinholeCamera, StereoRig
+from sim_camera.protocol import FRAME_RATE_HZ, JPEG_QUALITY, frame_due_at_or_after
 from sim_camera.render import Renderer, SensorEffects
 from sim_camera.scene import Scene
+from sim_camera.stream import encode_jpeg
 
 _HOLD = VelocityBody(Frd(0.0, 0.0, 0.0), 0.0)
+# Simulated times are float sums of sample periods: this close counts as reached.
+_TIME_SLACK_S = 1e-9
 
 
 @dataclass(frozen=True)
 class InProcessConfig:
-    """Simulator, camera and check settings of the in-process platform.
+    """Simulator, camera, sampling and noise settings of the in-process platform.
 
-    ``physics_hz`` 250 is the simulator's lowest allowed rate (docs/aircraft.md): the
-    fastest; the decisions do not depend on it (the steps are slow manoeuvres).
+    The defaults are what a flight over MAVSDK against the SITL sees (module docstring);
+    ``noise`` None and the rest default is the deterministic platform of the bit-exact
+    tests (``DETERMINISTIC``).
     """
 
-    sim: SimConfig = field(default_factory=lambda: SimConfig(physics_hz=250.0, ctrl_hz=50.0))
+    sim: SimConfig = field(default_factory=SimConfig)  # the SITL's: the simulator's defaults
     camera: PinholeCamera = field(default_factory=PinholeCamera)  # spec: 640x480, 60 deg
     stereo_baseline_m: float = 0.15
     step: StepConfig = DEFAULT_STEP
-    check_period_s: float = 0.02  # collision and bounds checks during a step (simulated time)
-    # ... and during holds, the takeoff, the forward move and the landing, where the
-    # checks cost more than the physics they watch (a state and a collision test each)
-    hold_check_period_s: float = 0.04
+    # Checks, the settle and the moves' setpoints every this much simulated time.
+    sample_period_s: float = 1.0 / settle.SAMPLE_HZ
+    frame_rate_hz: float = FRAME_RATE_HZ  # the camera's frame grid (simulated time)
+    jpeg_quality: int | None = JPEG_QUALITY  # None: the rendered frames as they are
+    noise: FlightNoise | None = DEFAULT_FLIGHT_NOISE
     takeoff_timeout_s: float = 20.0
     land_timeout_s: float = 20.0
     crash_tilt_deg: float = 60.0  # PX4's FD_FAIL_R / FD_FAIL_P
@@ -70,39 +100,62 @@ class InProcessConfig:
             raise MissionConfigError("InProcessConfig.camera must be a sim_camera PinholeCamera")
         if not isinstance(self.step, StepConfig):
             raise MissionConfigError("InProcessConfig.step must be a StepConfig")
+        if self.noise is not None and not isinstance(self.noise, FlightNoise):
+            raise MissionConfigError("InProcessConfig.noise must be a FlightNoise or None")
         for name in (
             "stereo_baseline_m",
-            "check_period_s",
-            "hold_check_period_s",
+            "sample_period_s",
+            "frame_rate_hz",
             "takeoff_timeout_s",
             "land_timeout_s",
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
                 raise MissionConfigError(f"InProcessConfig.{name} must be positive, got {v!r}")
+        q = self.jpeg_quality
+        if q is not None and (isinstance(q, bool) or not isinstance(q, int) or not 1 <= q <= 100):
+            raise MissionConfigError(
+                f"InProcessConfig.jpeg_quality must be 1..100 or None, got {q!r}"
+            )
         if not 0.0 < self.crash_tilt_deg < 90.0:
             raise MissionConfigError("InProcessConfig.crash_tilt_deg must be in (0, 90)")
-        for name in ("check_period_s", "hold_check_period_s"):
-            period_steps = getattr(self, name) * self.sim.physics_hz
-            if abs(period_steps - round(period_steps)) > 1e-6:
-                raise MissionConfigError(f"{name} must be a whole number of physics steps")
-        if self.hold_check_period_s > 0.1:
-            raise MissionConfigError("hold_check_period_s above 0.1 s misses collisions")
+        period_steps = self.sample_period_s * self.sim.physics_hz
+        if abs(period_steps - round(period_steps)) > 1e-6:
+            raise MissionConfigError("sample_period_s must be a whole number of physics steps")
+        if self.sample_period_s > 0.1:
+            raise MissionConfigError("sample_period_s above 0.1 s misses collisions")
 
 
-def _motion(s: VehicleState) -> settle.MotionSample:
-    """The settle detector's sample: the body roll and pitch rates (p, q) in deg/s."""
-    r = s.rate_frd_radps
-    return settle.MotionSample(
-        s.time_s, s.vel_ned_mps, math.degrees(r.forward), math.degrees(r.right)
-    )
+# The platform without the noise model: the same seeds give the same flight bit for bit, and
+# any two runs with the same seeds too (the tests that pin behaviour use it).
+DETERMINISTIC = InProcessConfig(noise=None)
+
+
+def takeoff_hold(s: VehicleState, alt_m: float) -> PositionNed | None:
+    """The hold the SITL's TAKEOFF mode switches to on this sample, if it does (PX4's
+    navigator: ``TAKEOFF_REACHED_TOL_M`` below the altitude, hold there at the altitude)."""
+    if -s.pos_ned_m.down < alt_m - TAKEOFF_REACHED_TOL_M:
+        return None
+    return PositionNed(Ned(s.pos_ned_m.north, s.pos_ned_m.east, -alt_m), s.euler_rad.yaw)
+
+
+def _jpeg_round_trip(image_bgr: NDArray[np.uint8], quality: int) -> NDArray[np.uint8]:
+    """The image as a client of the SITL's camera stream gets it: encoded as that stream
+    encodes it (``sim_camera.stream.encode_jpeg``), decoded as ``mission.frame_source``
+    decodes it (``cv2.imdecode``, colour)."""
+    buf = np.frombuffer(encode_jpeg(image_bgr, quality), np.uint8)
+    decoded = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+    if decoded is None:  # cannot happen for an image encode_jpeg accepted
+        raise MissionConfigError("in-process JPEG round trip failed")
+    return np.ascontiguousarray(decoded, dtype=np.uint8)
 
 
 class InProcessPlatform:
     """A ``mission.platform.Platform`` over the in-process simulator and a rendered scene.
 
     ``reset(scene, seed)`` puts the vehicle back on the ground at the origin for a new
-    episode (a fresh JSBSim instance: same seed, same decisions, same trajectory).
+    episode (a fresh JSBSim instance and the noise drawn anew from the seed: same seed,
+    same decisions, same trajectory).
     """
 
     in_simulated_time = True
@@ -120,8 +173,7 @@ class InProcessPlatform:
         self._sim = Simulator(self.config.sim)
         self._rig = StereoRig(self.config.camera, self.config.stereo_baseline_m)
         self._calibration = StereoCalibration(self._rig.fx_px, self._rig.baseline_m)
-        self._period_s = self.config.check_period_s
-        self._hold_period_s = self.config.hold_check_period_s
+        self._period_s = self.config.sample_period_s
         self._tilt_max_rad = math.radians(self.config.crash_tilt_deg)
         self._scene: Scene | None = None
         self._renderer: Renderer | None = None
@@ -137,9 +189,14 @@ class InProcessPlatform:
                 self._scene = scene
                 self._renderer = Renderer(scene, self.config.camera)
         self._state = self._sim.reset(seed=seed, wind=wind)
+        noise = self.config.noise
+        self._noise: NoiseDraws | None = None if noise is None else noise.draws(seed)
+        self._rates = settle.AttitudeRates()
+        self._rates.update(self._state.time_s, *self._roll_pitch_deg(self._state))
         self._crash_reason = ""
         self._floor_counts = False  # from the end of the takeoff on
         self._out_of_bounds = False
+        self._frame_after_s = self._state.time_s  # the moment the next frame is taken at or after
 
     def close(self) -> None:
         self._sim.close()
@@ -159,44 +216,67 @@ class InProcessPlatform:
 
     # ---- the Platform protocol ------------------------------------------------------
     async def take_off(self, alt_m: float) -> FlightStatus:
+        """Arm and take off as over MAVSDK: PX4's climb and HOLD (the SITL's rule), from
+        ``takeoff_alt_tolerance_m`` below the altitude and in HOLD the settle, then zero
+        velocity (offboard); the first frame is taken at or after the settle."""
         alt_m = check_altitude(alt_m, "take_off: the altitude")
         self._require_flyable()
-        sim = self._sim
+        sim, step = self._sim, self.config.step
+        self._command_delay("command")  # set_takeoff_altitude, arm
         sim.arm()
+        self._command_delay("command")  # takeoff
         sim.set_setpoint(Takeoff(alt_m=alt_m))
+        in_hold = False
         t_end = sim.time_s + self.config.takeoff_timeout_s
-        while not settle.reached_altitude(self._state.pos_ned_m, alt_m, self.config.step):
+        while not (in_hold and settle.reached_altitude(self._state.pos_ned_m, alt_m, step)):
             if sim.time_s >= t_end:
                 raise ManoeuvreIncompleteError(
                     f"take_off: not at {alt_m} m after {self.config.takeoff_timeout_s} s"
                 )
-            self._advance(self._hold_period_s)
+            s = self._advance()
             if self._stopped():
                 return self._status()
-        self._hold_until_settled()  # still on the Takeoff setpoint: it holds the altitude
+            if not in_hold and (hold := takeoff_hold(s, alt_m)) is not None:
+                sim.set_setpoint(hold)  # what the SITL's TAKEOFF mode does, on the same sample
+                in_hold = True
+        self._hold_until_settled()  # in PX4's HOLD at the altitude
         if not self._stopped():
-            sim.set_setpoint(_HOLD)
+            self._set_after_delay(_HOLD, "command")  # offboard at zero velocity
             self._floor_counts = True
         return self._status()
 
     async def act(self, action: Action) -> ActionReport:
+        """The step as over MAVSDK: body velocity for ``duration_s`` of the vehicle's
+        clock, counted from the last sample before the command, ended on the first sample
+        at or after that; then zero velocity until settled."""
         step, sim = self.config.step, self._sim
         vel_frd_mps = step_velocity_frd(action, step)
         self._require_flyable()
-        sim.set_setpoint(VelocityBody(vel_frd_mps, 0.0))
-        t_step_end = sim.time_s + step.duration_s - 1e-9
-        while sim.time_s < t_step_end:
-            self._advance(self._period_s)
+        if not self._command_delay("decision"):  # the frame to the command: vision, choice
+            return ActionReport(action, False, sim.time_s)
+        t0_s = sim.time_s  # the vehicle's clock when the command is sent
+        if not self._set_after_delay(VelocityBody(vel_frd_mps, 0.0), "command"):
+            return ActionReport(action, False, sim.time_s)
+        while sim.time_s < t0_s + step.duration_s - _TIME_SLACK_S:
+            self._advance()
             if self._stopped():
                 return ActionReport(action, False, sim.time_s)
-        sim.set_setpoint(_HOLD)
+        if not self._set_after_delay(_HOLD, "command"):
+            return ActionReport(action, False, sim.time_s)
         settled = self._hold_until_settled()
         return ActionReport(action, settled, sim.time_s)
 
     async def frame(self, stereo: bool = False) -> Frames:
-        s, renderer = self._state, self._renderer
+        """The camera's first frame at or after the last settle (the vehicle held until
+        then), through JPEG as the SITL's camera stream sends it."""
+        renderer = self._renderer
         assert renderer is not None
-        effects = self.config.effects
+        due_s = frame_due_at_or_after(
+            max(self._frame_after_s, self._sim.time_s), self.config.frame_rate_hz
+        )
+        while self._sim.time_s < due_s - _TIME_SLACK_S and not self._crash_reason:
+            self._advance()
+        s, effects = self._state, self.config.effects
         if stereo:
             pair = renderer.render_stereo(
                 self._rig,
@@ -206,11 +286,12 @@ class InProcessPlatform:
                 ground_truth=False,
                 sim_time_s=s.time_s,
             )
-            return Frames(pair.left.image_bgr, s.time_s, pair.right.image_bgr)
+            left, right = self._sent(pair.left.image_bgr), self._sent(pair.right.image_bgr)
+            return Frames(left, s.time_s, right)
         f = renderer.render(
             s.pos_ned_m, s.euler_rad, effects, ground_truth=False, sim_time_s=s.time_s
         )
-        return Frames(f.image_bgr, s.time_s)
+        return Frames(self._sent(f.image_bgr), s.time_s)
 
     async def fly_forward(self, distance_m: float) -> FlightStatus:
         sim, step, s = self._sim, self.config.step, self._state
@@ -220,12 +301,12 @@ class InProcessPlatform:
         t_end = sim.time_s + move.budget_s
         while sim.time_s < t_end:
             target, arrived = move.setpoint(s.pos_ned_m)
-            sim.set_setpoint(PositionNed(target, move.yaw_rad))
-            s = self._advance(self._hold_period_s)
-            if self._stopped():
-                return self._status()
             if arrived and settle.stopped_after_move(s.vel_ned_mps, step):
-                sim.set_setpoint(_HOLD)
+                self._set_after_delay(_HOLD, "command")
+                return self._status()
+            sim.set_setpoint(PositionNed(target, move.yaw_rad))
+            s = self._advance()
+            if self._stopped():
                 return self._status()
         raise ManoeuvreIncompleteError(f"fly_forward: {move.distance_m} m not flown in time")
 
@@ -237,7 +318,7 @@ class InProcessPlatform:
         sim.set_setpoint(Land())
         t_end = sim.time_s + self.config.land_timeout_s
         while sim.time_s < t_end:
-            s = self._advance(self._hold_period_s)
+            s = self._advance()
             if (s.on_ground and abs(s.vel_ned_mps.down) < 0.05) or self._crash_reason:
                 sim.disarm()
                 return self._status()
@@ -265,21 +346,51 @@ class InProcessPlatform:
             math.degrees(s.euler_rad.yaw),
         )
 
-    def _hold_until_settled(self) -> bool:
-        """Hold (on the current setpoint) until mission.settle says settled or timed out."""
-        detector = settle.SettleDetector(self.config.step, self._sim.time_s)
-        while True:
-            s = self._advance(self._hold_period_s)
+    def _sent(self, image_bgr: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        q = self.config.jpeg_quality
+        return image_bgr if q is None else _jpeg_round_trip(image_bgr, q)
+
+    def _command_delay(self, kind: str) -> bool:
+        """Hold on (the current setpoint) for the noise model's delay of a ``kind`` command
+        (whole samples); False if the vehicle stopped meanwhile."""
+        if self._noise is None:
+            return True
+        for _ in range(self._noise.delay_samples(kind)):
+            self._advance()
             if self._stopped():
                 return False
-            verdict = detector.update(_motion(s))
+        return True
+
+    def _set_after_delay(self, setpoint: Setpoint, kind: str) -> bool:
+        """``setpoint`` once the command has reached the vehicle; False if it stopped first."""
+        if not self._command_delay(kind):
+            return False
+        self._sim.set_setpoint(setpoint)
+        return True
+
+    def _hold_until_settled(self) -> bool:
+        """Hold (on the current setpoint) until mission.settle says settled or timed out,
+        on every sample; the next frame is taken at or after that moment."""
+        detector = settle.SettleDetector(self.config.step, self._sim.time_s)
+        while True:
+            s = self._advance()
+            if self._stopped():
+                return False
+            verdict = detector.update(self._rates.sample(s.time_s, s.vel_ned_mps))
             if verdict is not settle.Verdict.HOLDING:
+                self._frame_after_s = s.time_s
                 return verdict is settle.Verdict.SETTLED
 
-    def _advance(self, duration_s: float) -> VehicleState:
-        """Step the physics, then check crash, tilt, collisions and bounds once."""
-        s = self._sim.step(duration_s)
+    @staticmethod
+    def _roll_pitch_deg(s: VehicleState) -> tuple[float, float]:
+        return math.degrees(s.euler_rad.roll), math.degrees(s.euler_rad.pitch)
+
+    def _advance(self) -> VehicleState:
+        """One sample period of physics, then the attitude sample and the checks of crash,
+        tilt, collisions and bounds."""
+        s = self._sim.step(self._period_s)
         self._state = s
+        self._rates.update(s.time_s, *self._roll_pitch_deg(s))
         if self._crash_reason:
             return s
         scene = self.scene

@@ -233,10 +233,12 @@ class MavsdkPlatform:
         self._source: FrameSource | None = None
         self._right_source: FrameSource | None = None
         self._sample = asyncio.Event()
+        self._attitude_sample = asyncio.Event()  # one per attitude stamp: the settle's clock
         self._pos: Ned | None = None
         self._vel: Ned | None = None
         self._euler_deg: tuple[float, float, float] | None = None
-        self._rates_degps: tuple[float, float] | None = None  # roll, pitch
+        self._rates = settle.AttitudeRates()  # roll and pitch rates, as in-process
+        self._flight_mode: object = None  # MAVSDK's FlightMode, as the last heartbeat said
         self._time_s: float | None = None
         self._clock = VehicleClock()  # the guards' pace, from the same stamps
         self.pos_xy_gain_per_s: float | None = None  # the vehicle's MPC_XY_P, read on connect
@@ -293,6 +295,7 @@ class MavsdkPlatform:
             asyncio.create_task(self._follow_attitude(), name="mission-attitude"),
             asyncio.create_task(self._follow_armed(), name="mission-armed"),
             asyncio.create_task(self._follow_statustext(), name="mission-statustext"),
+            asyncio.create_task(self._follow_flight_mode(), name="mission-flight-mode"),
         ]
         await self._wait_for(
             lambda: self._pos is not None and self._time_s is not None,
@@ -462,14 +465,14 @@ class MavsdkPlatform:
     async def _follow_attitude(self) -> None:
         async for a in self.telemetry.subscribe_attitude_euler():
             t_s = a.timestamp_us * 1e-6
-            prev, prev_t_s = self._euler_deg, self._time_s
-            if prev is not None and prev_t_s is not None and t_s > prev_t_s:
-                # roll and pitch rates from successive samples (vehicle clock)
-                dt_s = t_s - prev_t_s
-                self._rates_degps = ((a.roll_deg - prev[0]) / dt_s, (a.pitch_deg - prev[1]) / dt_s)
+            new_stamp = self._time_s is None or t_s > self._time_s
+            self._rates.update(t_s, a.roll_deg, a.pitch_deg)  # from successive samples
             self._euler_deg = (a.roll_deg, a.pitch_deg, a.yaw_deg)
             self._time_s = t_s
             self._clock.note(t_s)
+            if new_stamp:
+                self._attitude_sample.set()
+                self._attitude_sample = asyncio.Event()
             self._notify()
 
     async def _follow_armed(self) -> None:
@@ -485,6 +488,11 @@ class MavsdkPlatform:
             del self.statustexts[:-50]
             if self._flying and "crash" in st.text.lower() and not self._crash_reason:
                 self._crash_reason = st.text
+            self._notify()
+
+    async def _follow_flight_mode(self) -> None:
+        async for mode in self.telemetry.subscribe_flight_mode():
+            self._flight_mode = mode
             self._notify()
 
     def _last_crash_text(self) -> str:
@@ -506,6 +514,20 @@ class MavsdkPlatform:
                 f"waiting for {what}: no answer in {wall_timeout_s:.1f} s"
             ) from exc
 
+    async def _wait_for_sample(
+        self, predicate: Callable[[], bool], wall_timeout_s: float, what: str
+    ) -> None:
+        """Until ``predicate`` holds on an attitude sample (judged once per stamp of the
+        vehicle's clock, with the position sent before it: as in-process, once per sample)."""
+        try:
+            async with asyncio.timeout(wall_timeout_s):
+                while not predicate():
+                    await self._attitude_sample.wait()
+        except TimeoutError as exc:
+            raise PlatformTimeout(
+                f"waiting for {what}: no answer in {wall_timeout_s:.1f} s"
+            ) from exc
+
     def _wall(self, vehicle_s: float) -> float:
         """A wall-clock guard for something that takes ``vehicle_s`` of vehicle time."""
         return self._clock.wall_timeout_s(vehicle_s)
@@ -516,8 +538,7 @@ class MavsdkPlatform:
     def _motion(self) -> settle.MotionSample:
         """The latest sample for mission.settle; a part not received yet counts as moving."""
         vel = self._vel if self._vel is not None else _UNKNOWN_VEL_NED_MPS
-        roll_rate, pitch_rate = self._rates_degps or (math.inf, math.inf)
-        return settle.MotionSample(self._now_s(), vel, roll_rate, pitch_rate)
+        return self._rates.sample(self._now_s(), vel)
 
     def _calm(self) -> bool:
         return settle.is_calm(self._motion(), self.config.step)
@@ -560,27 +581,29 @@ class MavsdkPlatform:
         self._flying = True
         async with asyncio.timeout(cfg.command_timeout_s):
             await self.action.takeoff()
-        await self._wait_for(
+        # PX4 climbs and switches to HOLD at the altitude (the SITL 0.3 m below it); from
+        # takeoff_alt_tolerance_m below it and in HOLD, the settle, in that hold; then
+        # offboard at zero velocity. The in-process platform flies the same sequence.
+        await self._wait_for_sample(
             lambda: (
                 self._stopped()
-                or (self._pos is not None and settle.reached_altitude(self._pos, alt_m, cfg.step))
+                or (
+                    self._pos is not None
+                    and settle.reached_altitude(self._pos, alt_m, cfg.step)
+                    and self._flight_mode == FlightMode.HOLD
+                )
             ),
             self._wall(alt_m / 0.5 + 10.0),
-            "the takeoff altitude",
+            "the takeoff altitude and HOLD",
         )
         if self._stopped():
             return await self.status()
-        # PX4 switches to HOLD at the takeoff altitude; from there, offboard at zero velocity.
-        modes = self.telemetry.subscribe_flight_mode()
-        with contextlib.suppress(TimeoutError):
-            async with contextlib.aclosing(modes), asyncio.timeout(self._wall(5.0)):
-                async for mode in modes:
-                    if mode == FlightMode.HOLD:
-                        break
+        await self._hold_until_settled()
+        if self._stopped():
+            return await self.status()
         async with asyncio.timeout(cfg.command_timeout_s):
             await self.offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
             await self.offboard.start()
-        await self._hold_until_settled()
         return await self.status()
 
     @_vehicle_call
@@ -591,6 +614,7 @@ class MavsdkPlatform:
         vel_frd_mps = step_velocity_frd(action, step)
         if self._crash_reason:
             raise VehicleCrashedError(f"crashed ({self._crash_reason})")
+        await self._catch_up()
         t0 = self._now_s()
         async with asyncio.timeout(cfg.command_timeout_s):
             await self.offboard.set_velocity_body(VelocityBodyYawspeed(*vel_frd_mps, 0.0))
@@ -606,13 +630,33 @@ class MavsdkPlatform:
         settled = await self._hold_until_settled()
         return ActionReport(action, settled, self._now_s())
 
+    async def _catch_up(self) -> None:
+        """Bring the clock up to the vehicle's time now before a step is timed from it.
+
+        While the frame was fetched and the vision ran (threads that hold the GIL now and
+        then), the telemetry queued up undelivered; a step timed from the last sample then
+        is short by that backlog (at a speed factor of 10, 0.1 s of a 0.5 s step was seen).
+        So take the samples until none comes for half a sample period (wall): the backlog
+        arrives in a burst, the live samples one period apart."""
+        quiet_wall_s = 0.5 / settle.SAMPLE_HZ * self._clock.wall_per_vehicle_s()
+        with contextlib.suppress(TimeoutError):
+            async with asyncio.timeout(self._wall(10.0 / settle.SAMPLE_HZ)):
+                while True:
+                    try:
+                        async with asyncio.timeout(quiet_wall_s):
+                            await self._attitude_sample.wait()
+                    except TimeoutError:
+                        return
+
     async def _hold_until_settled(self) -> bool:
-        """Hold until mission.settle says settled or timed out, on every telemetry sample;
-        the next frame is one taken at or after that moment."""
+        """Hold until mission.settle says settled or timed out, on every attitude sample (a
+        new stamp of the vehicle's clock, with the latest velocity); the next frame is one
+        taken at or after that moment."""
         step = self.config.step
         detector = settle.SettleDetector(step, self._now_s())
         while True:
-            await self._next_sample(self._wall(step.settle_timeout_s))
+            async with asyncio.timeout(self._wall(step.settle_timeout_s)):
+                await self._attitude_sample.wait()
             if self._stopped():
                 return False
             sample = self._motion()

@@ -1,9 +1,12 @@
 """When a hold has settled, when a climb has reached its altitude, when a move has stopped.
 
 One detector for both platforms, so that what the in-process runs measure is what a flight
-over MAVSDK does. Each platform feeds it samples of the vehicle (in-process: one per hold
-check period of simulated time; over MAVSDK: one per telemetry sample) and acts on its
-verdict; the thresholds are ``StepConfig``'s (mission.manoeuvres), and nothing else.
+over MAVSDK does. Both look at the vehicle at SAMPLE_HZ of its clock (over MAVSDK: the
+telemetry, ``position_velocity_ned`` and ``attitude_euler``, requested at that rate, one
+sample per attitude stamp; in-process: every 1 / SAMPLE_HZ of simulated time), take the
+roll and pitch rates as differences of successive attitude samples (``AttitudeRates``, as
+MAVSDK's Euler angles give them), feed the detector and act on its verdict; the thresholds
+are ``StepConfig``'s (mission.manoeuvres), and nothing else.
 
 Settled (``SettleDetector``): for ``settle_dwell_s`` the speed stayed under
 ``settle_speed_mps`` and the roll and pitch rates under ``settle_rate_degps``, judged no
@@ -19,8 +22,13 @@ from enum import Enum
 from aircraft.frames import Ned
 from mission.manoeuvres import StepConfig
 
-# Simulated time is a float sum of check periods (0.04 s each): a settle_min_s or a dwell
-# that is a whole number of periods must count as reached on its sample.
+# Both platforms sample the vehicle at this rate (Hz of the vehicle's clock): 50 Hz is once
+# per control period of the simulator and once per physics chunk of the SITL (0.02 s), whose
+# streams run on simulated time and send no stream more often than once per chunk.
+SAMPLE_HZ = 50.0
+
+# Simulated time is a float sum of sample periods: a settle_min_s or a dwell that is a
+# whole number of periods must count as reached on its sample.
 _TIME_SLACK_S = 1e-9
 
 
@@ -34,14 +42,38 @@ def speed_mps(vel_ned_mps: Ned) -> float:
 class MotionSample:
     """What the detector needs of one vehicle sample (the vehicle's clock).
 
-    The rates are of roll and pitch, deg/s: the in-process platform gives the body rates
-    (p, q), MAVSDK the derivatives of successive Euler angles; near level they agree.
+    The rates are of roll and pitch, deg/s, differences of successive Euler angles on both
+    platforms (``AttitudeRates``).
     """
 
     time_s: float
     vel_ned_mps: Ned
     roll_rate_degps: float
     pitch_rate_degps: float
+
+
+class AttitudeRates:
+    """Roll and pitch rates (deg/s) from successive attitude samples (the vehicle's clock):
+    how both platforms get the rates the detector judges (MAVSDK's ``attitude_euler`` has
+    angles only). Until two samples of different times were seen, the rates are unknown
+    (None): the detector counts that as moving."""
+
+    def __init__(self) -> None:
+        self._last: tuple[float, float, float] | None = None  # time_s, roll_deg, pitch_deg
+        self.rates_degps: tuple[float, float] | None = None
+
+    def update(self, time_s: float, roll_deg: float, pitch_deg: float) -> None:
+        last = self._last
+        if last is not None and time_s > last[0]:
+            dt_s = time_s - last[0]
+            self.rates_degps = ((roll_deg - last[1]) / dt_s, (pitch_deg - last[2]) / dt_s)
+        if last is None or time_s >= last[0]:
+            self._last = (time_s, roll_deg, pitch_deg)
+
+    def sample(self, time_s: float, vel_ned_mps: Ned) -> MotionSample:
+        """The detector's sample at ``time_s`` with this velocity and the latest rates."""
+        roll_rate, pitch_rate = self.rates_degps or (math.inf, math.inf)
+        return MotionSample(time_s, vel_ned_mps, roll_rate, pitch_rate)
 
 
 def is_calm(sample: MotionSample, step: StepConfig) -> bool:

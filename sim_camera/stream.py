@@ -39,6 +39,7 @@ from sim_camera.protocol import (
     INFO_LATEST_SIM_TIME_KEY,
     INFO_PATH,
     INFO_STREAM_URL_KEY,
+    JPEG_QUALITY,
     MJPEG_PATH,
     SIM_TIME_HEADER,
     TIMEOUT_QUERY,
@@ -81,7 +82,7 @@ class CameraStream:
         self,
         host: str = "127.0.0.1",
         port: int = 0,
-        jpeg_quality: int = 90,
+        jpeg_quality: int = JPEG_QUALITY,
         history_frames: int = 256,
     ) -> None:
         if host not in ("127.0.0.1", "localhost", "::1"):

@@ -1,0 +1,88 @@
+"""The seeded noise model of the in-process platform: what a flight over MAVSDK adds by nature.
+
+Over MAVSDK a command reaches the vehicle when it does: the SITL applies a setpoint between
+its physics chunks (every 0.02 s of simulated time), after the mission has taken the frame,
+run the vision and the learner (wall time, which a speed factor F turns into F times as much
+simulated time) and MAVSDK has sent it. In simulated time these are small whole numbers of
+chunks that vary from command to command. The in-process platform draws them from this
+model, seeded by the episode's seed, so that it flies what a MAVSDK flight flies and stays
+reproducible; ``None`` (``mission.inprocess.DETERMINISTIC``) flies every command at once.
+
+A delay is a distribution over whole samples (``mission.settle.SAMPLE_HZ``: one sample is
+one SITL chunk): ``probabilities[k]`` is the chance of k samples. Kinds:
+
+- ``decision``: from the frame to the command of the next step (the frame's transfer and
+  decoding, the vision, the learner's choice);
+- ``command``: from sending a command (a setpoint, arm, take-off) to the vehicle applying it.
+
+The sizes are measured (evaluation.path_agreement, docs/mission.md, "The two paths agree").
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mission.errors import MissionConfigError
+
+# Mixed into the episode's seed so that the noise is not the simulator's own random stream.
+_NOISE_SEED_SALT = 0x5E77_1E
+
+
+def _check_probabilities(name: str, probabilities: tuple[float, ...]) -> None:
+    if not isinstance(probabilities, tuple) or not probabilities:
+        raise MissionConfigError(f"FlightNoise.{name} must be a non-empty tuple of probabilities")
+    for p in probabilities:
+        if isinstance(p, bool) or not isinstance(p, int | float) or not (0.0 <= p <= 1.0):
+            raise MissionConfigError(f"FlightNoise.{name}: {p!r} is not a probability")
+    if not math.isclose(sum(probabilities), 1.0, abs_tol=1e-6):
+        raise MissionConfigError(f"FlightNoise.{name} must add up to 1, got {sum(probabilities)}")
+
+
+@dataclass(frozen=True, slots=True)
+class FlightNoise:
+    """Delay distributions (probability of 0, 1, 2, ... samples) by kind of command."""
+
+    decision: tuple[float, ...] = (1.0,)
+    command: tuple[float, ...] = (1.0,)
+    kinds: tuple[str, ...] = field(default=("decision", "command"), init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for name in self.kinds:
+            _check_probabilities(name, getattr(self, name))
+
+    def mean_samples(self, kind: str) -> float:
+        return sum(k * p for k, p in enumerate(self._of(kind)))
+
+    def _of(self, kind: str) -> tuple[float, ...]:
+        if kind not in self.kinds:
+            raise MissionConfigError(f"FlightNoise: no delay of kind {kind!r}")
+        probabilities: tuple[float, ...] = getattr(self, kind)
+        return probabilities
+
+    def draws(self, seed: int) -> "NoiseDraws":
+        """The delays of one episode, drawn from ``seed``."""
+        return NoiseDraws(self, seed)
+
+
+class NoiseDraws:
+    """One episode's delays: each call draws the next one of its kind (seeded)."""
+
+    def __init__(self, noise: FlightNoise, seed: int) -> None:
+        self._noise = noise
+        self._rng = np.random.default_rng([_NOISE_SEED_SALT, int(seed) & 0xFFFF_FFFF])
+        self._cumulative = {
+            kind: np.cumsum(np.asarray(noise._of(kind), dtype=float)) for kind in noise.kinds
+        }
+
+    def delay_samples(self, kind: str) -> int:
+        cumulative = self._cumulative.get(kind)
+        if cumulative is None:
+            raise MissionConfigError(f"FlightNoise: no delay of kind {kind!r}")
+        k = int(np.searchsorted(cumulative, self._rng.random(), side="right"))
+        return min(k, len(cumulative) - 1)
+
+
+# On by default for experiments (mission.inprocess.InProcessConfig); the sizes measured
+# against the SITL at a speed factor of 10 (docs/mission.md).
+DEFAULT_FLIGHT_NOISE = FlightNoise()
