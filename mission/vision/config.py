@@ -208,6 +208,9 @@ class ObstacleConfig:
     blob_min_px: int = 300
     edge_refine_px: int = 10
     foot_reach_px: int = 40  # the bottom edge is searched this far above and below the blob's
+    # the obstacle's depth (the corridor's) is its nearest: this percentile of the blob's
+    # disparities (a high one, not the maximum: a few pixels of a disparity map are wrong)
+    near_disparity_percentile: float = 85.0
     vehicle_half_width_m: float = 0.5  # the spec's 1.0 m collision box
     # the pixel sizes above are for an image this wide; others are scaled to the image's width
     reference_width_px: int = 640
@@ -240,3 +243,8 @@ class ObstacleConfig:
         for name in ("edge_refine_px", "foot_reach_px"):
             if getattr(self, name) < 0:
                 raise VisionError(f"{owner}.{name} must be >= 0, got {getattr(self, name)}")
+        if not 50.0 <= self.near_disparity_percentile <= 100.0:
+            raise VisionError(
+                f"{owner}.near_disparity_percentile must be in [50, 100], "
+                f"got {self.near_disparity_percentile}"
+            )

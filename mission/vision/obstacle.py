@@ -9,7 +9,8 @@ row, to the strongest grey step of the left image (the disparity map widens
 objects, see _refine_sides) and a straight line is fitted through them. Its
 bottom is extended to the row where it meets the floor plane (the floor band removes a
 few rows of the object's foot) and snapped to a horizontal edge the same way,
-within ``foot_reach_px``. The flight corridor is the spec's band at the blob's median depth;
+within ``foot_reach_px``. The flight corridor is the spec's band at the obstacle's nearest
+depth (a high percentile of the blob's disparities, ``near_disparity_percentile``);
 left / right / clear follows pfcbg.states.classify_obstacle.
 """
 
@@ -306,8 +307,13 @@ def _blob_measures(
     bx, by, bw, bh = stat
     x0, x1 = float(bx * s), float(min(w_px, (bx + bw) * s))
     y0, y1 = float(by * s), float(min(h_px, (by + bh) * s))
-    blob_disp_px = float(np.median(disp[blob]))
-    depth_m = calibration.fx_px * calibration.baseline_m / blob_disp_px
+    # the median places the edge and foot searches; the corridor is at the obstacle's
+    # NEAREST depth (the spec's, as the ground truth's): a high percentile of its
+    # disparities, which a visible side face (farther) does not push back as it does the median
+    blob_disps_px = disp[blob]
+    blob_disp_px = float(np.median(blob_disps_px))
+    near_disp_px = float(np.percentile(blob_disps_px, config.near_disparity_percentile))
+    depth_m = calibration.fx_px * calibration.baseline_m / near_disp_px
     if config.edge_refine_px > 0:
         x0, x1 = _refine_sides(left_grey, blob, (x0, x1, y0, y1), blob_disp_px, config)
     if plane is not None and y1 < h_px:
