@@ -12,7 +12,7 @@ measures it), so it sees the vehicle as that path does:
 - the vehicle looked at every ``sample_period_s`` (1 / ``mission.settle.SAMPLE_HZ``, the
   telemetry rate over MAVSDK and the SITL's physics chunk): checks, the settle detector
   (rates from successive attitude samples, as MAVSDK's), the moves' setpoints;
-- the take-off as PX4 and the SITL fly it (``takeoff_hold``, the SITL's commander's rule: climb,
+- the take-off as PX4 and the SITL fly it (``aircraft.sitl.commander.takeoff_hold``: climb,
   HOLD at the altitude from ``TAKEOFF_REACHED_TOL_M`` below it), settled in that hold, then
   zero velocity as offboard;
 - the frame of a moment: the camera's first frame-grid instant at or after it
@@ -41,10 +41,10 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from aircraft.frames import Frd, Ned
+from aircraft.frames import Frd
 from aircraft.setpoints import Land, PositionNed, Setpoint, Takeoff, VelocityBody
 from aircraft.simulator import SimConfig, Simulator, Wind
-from aircraft.sitl.commander import TAKEOFF_REACHED_TOL_M
+from aircraft.sitl.commander import takeoff_hold
 from aircraft.state import VehicleState
 from mission import settle
 from mission.errors import ManoeuvreIncompleteError, MissionConfigError, VehicleCrashedError
@@ -129,14 +129,6 @@ class InProcessConfig:
 # The platform without the noise model: the same seeds give the same flight bit for bit, and
 # any two runs with the same seeds too (the tests that pin behaviour use it).
 DETERMINISTIC = InProcessConfig(noise=None)
-
-
-def takeoff_hold(s: VehicleState, alt_m: float) -> PositionNed | None:
-    """The hold the SITL's TAKEOFF mode switches to on this sample, if it does (PX4's
-    navigator: ``TAKEOFF_REACHED_TOL_M`` below the altitude, hold there at the altitude)."""
-    if -s.pos_ned_m.down < alt_m - TAKEOFF_REACHED_TOL_M:
-        return None
-    return PositionNed(Ned(s.pos_ned_m.north, s.pos_ned_m.east, -alt_m), s.euler_rad.yaw)
 
 
 def _jpeg_round_trip(image_bgr: NDArray[np.uint8], quality: int) -> NDArray[np.uint8]:

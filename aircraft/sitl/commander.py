@@ -50,6 +50,16 @@ OFFBOARD_FRESH_MIN_S = 0.5
 HOLD_BRAKE_DONE_MPS = 0.3
 
 
+def takeoff_hold(state: VehicleState, alt_m: float) -> PositionNed | None:
+    """The HOLD a TAKEOFF to ``alt_m`` (above home) switches to on this state, if it does:
+    as PX4's navigator, from TAKEOFF_REACHED_TOL_M below the altitude, holding where the
+    vehicle is at the altitude. The in-process platform (mission.inprocess) uses it too."""
+    pos = state.pos_ned_m
+    if -pos.down < alt_m - TAKEOFF_REACHED_TOL_M:
+        return None
+    return PositionNed(Ned(pos.north, pos.east, -alt_m), state.euler_rad.yaw)
+
+
 @dataclass(frozen=True, slots=True)
 class StatusEvent:
     severity: Severity
@@ -527,10 +537,10 @@ class Commander:
             self._progress = replace(progress, hold_braking=False)
             self._apply(PositionNed(pos, yaw))
         if self._mode == Px4Mode.TAKEOFF:
-            alt_m = progress.takeoff_alt_m
-            if height_m >= alt_m - TAKEOFF_REACHED_TOL_M:
+            hold = takeoff_hold(state, progress.takeoff_alt_m)
+            if hold is not None:
                 self._set_mode(Px4Mode.HOLD)
-                self._apply(PositionNed(Ned(pos.north, pos.east, -alt_m), yaw))
+                self._apply(hold)
         elif self._mode == Px4Mode.RTL:
             alt_m = progress.rtl_alt_m
             if progress.rtl_phase == RtlPhase.CLIMB:

@@ -1,7 +1,9 @@
 """The vehicle's forward camera over a sim_camera scene, served as an MJPEG stream.
 
-When the SITL is given a scene file it (1) renders the scene from the vehicle's pose at
-``frame_rate_hz`` of simulated time and publishes each frame, stamped with its simulated
+When the SITL is given a scene file it (1) renders the scene from the vehicle's pose on
+the frame grid of simulated time (``sim_camera.protocol``: due every 1 / ``frame_rate_hz``
+from boot, taken from the snapshot of the first physics chunk at or after; the vehicle
+offers it every snapshot in order) and publishes each frame, stamped with its simulated
 time, on a sim_camera.stream.CameraStream (MJPEG over HTTP on loopback); (2) advertises
 that stream's URL in the MAVLink camera component; (3) uses the scene's
 ``first_collision`` as the crash checker (the floor is left to the simulator's own
@@ -15,10 +17,10 @@ asking both for the frame at or after T gets the two images of one moment.
 """
 
 import asyncio
+import collections
 import contextlib
 import logging
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -26,6 +28,7 @@ from typing import TYPE_CHECKING
 from aircraft.frames import Ned
 from aircraft.sitl.commander import Snapshot
 from aircraft.sitl.errors import SitlConfigError
+from sim_camera.protocol import FRAME_DUE_SLACK_S, FRAME_RATE_HZ, frame_due_at_or_after
 
 if TYPE_CHECKING:  # sim_camera (and OpenCV) load when a scene camera is made
     import numpy as np
@@ -35,12 +38,16 @@ if TYPE_CHECKING:  # sim_camera (and OpenCV) load when a scene camera is made
 
 log = logging.getLogger(__name__)
 
+# Frames taken and waiting for the renderer at most; behind that the oldest is dropped
+# (counted in SceneCamera.frames_dropped): a client asking for it gets the next one.
+MAX_PENDING_FRAMES = 8
+
 
 @dataclass(frozen=True, slots=True)
 class SceneCameraConfig:
     scene_path: Path
     seed: int | None = None  # draws the scene's [[randomise]] fields
-    frame_rate_hz: float = 15.0  # frames per second of simulated time
+    frame_rate_hz: float = FRAME_RATE_HZ  # frames per second of simulated time
     width_px: int = 640
     height_px: int = 480
     hfov_deg: float = 60.0  # the spec's default camera (tasks.md)
@@ -82,7 +89,11 @@ class SceneCamera:
         self._stream: CameraStream | None = None
         self._right_stream: CameraStream | None = None  # stereo only
         self.frames_published = 0
+        self.frames_dropped = 0
         self.render_errors = 0
+        self._pending: collections.deque[Snapshot] = collections.deque(maxlen=MAX_PENDING_FRAMES)
+        self._due_s: float | None = None  # the next frame-grid instant
+        self._frame_taken: asyncio.Event | None = None
 
     @property
     def url(self) -> str:
@@ -111,6 +122,7 @@ class SceneCamera:
     async def start(self) -> None:
         from sim_camera.stream import CameraStream
 
+        self._frame_taken = asyncio.Event()
         self._stream = CameraStream(port=self.config.stream_port)
         if self.rig is not None:
             self._right_stream = CameraStream()
@@ -140,22 +152,34 @@ class SceneCamera:
         )
         return pair.left.image_bgr, pair.right.image_bgr
 
-    async def run(self, snapshot: Callable[[], Snapshot | None]) -> None:
-        """Render and publish frames until cancelled; ``snapshot()`` gives the latest state."""
-        stream, right_stream = self._stream, self._right_stream
-        if stream is None:
+    def offer(self, snap: Snapshot) -> None:
+        """Every snapshot, in order (event loop): the first at or after each frame-grid
+        instant is a frame taken, queued for the renderer."""
+        t_s = snap.state.time_s
+        rate_hz = self.config.frame_rate_hz
+        if self._due_s is None:
+            self._due_s = frame_due_at_or_after(t_s, rate_hz)
+        if t_s < self._due_s - FRAME_DUE_SLACK_S:
+            return
+        if len(self._pending) == self._pending.maxlen:
+            self.frames_dropped += 1
+        self._pending.append(snap)
+        # the next grid instant after this one (snapshots are 0.02 s apart, the grid 1/15 s)
+        self._due_s = frame_due_at_or_after(t_s + 2.0 * FRAME_DUE_SLACK_S, rate_hz)
+        if self._frame_taken is not None:
+            self._frame_taken.set()
+
+    async def run(self) -> None:
+        """Render and publish the frames taken (``offer``) until cancelled."""
+        stream, right_stream, taken = self._stream, self._right_stream, self._frame_taken
+        if stream is None or taken is None:
             raise SitlConfigError("scene camera not started")
-        period_s = 1.0 / self.config.frame_rate_hz
-        last_stamp_s = -math.inf
-        # Frames are due on a grid of simulated time (not ``period_s`` after the last
-        # stamp: snapshots come every physics chunk, so that would round every interval
-        # up to whole chunks, 12.5 instead of 15 Hz at 0.02 s chunks).
-        due_s = -math.inf
         while True:
-            snap: Snapshot | None = snapshot()
-            if snap is None or snap.state.time_s < due_s or snap.state.time_s <= last_stamp_s:
-                await asyncio.sleep(0.005)
+            if not self._pending:
+                taken.clear()
+                await taken.wait()
                 continue
+            snap = self._pending.popleft()
             stamp_s = snap.state.time_s
             try:
                 image, right = await asyncio.to_thread(self._render, snap)
@@ -172,6 +196,3 @@ class SceneCamera:
                     log.exception("rendering a camera frame failed")
                 with contextlib.suppress(Exception):
                     await asyncio.sleep(0.1)
-            last_stamp_s = stamp_s
-            # Behind the grid (slow rendering at a high speed factor): restart it here.
-            due_s = due_s + period_s if stamp_s < due_s + period_s else stamp_s + period_s

@@ -353,7 +353,7 @@ class SitlVehicle:
             tg.create_task(self._heartbeat_loop())
             tg.create_task(self._ack_loop())
             if self.scene_camera is not None:
-                tg.create_task(self.scene_camera.run(lambda: self.snapshot))
+                tg.create_task(self.scene_camera.run())
 
     def _wake_heartbeat(self) -> None:
         if self._heartbeat_now is not None:
@@ -395,6 +395,9 @@ class SitlVehicle:
         physics host hands them over in order, once per chunk or request)."""
         if self._main_task is None:
             return
+        if self.scene_camera is not None:  # its frames are due on simulated time too
+            for snap in snapshots:
+                self.scene_camera.offer(snap)
         min_spacing_s = self.runner.speed_factor / STREAM_WALL_CAP_HZ
         links = [(link, self._schedules[id(link)]) for link in self._outbox.links if link.peers()]
         for snap in snapshots:
