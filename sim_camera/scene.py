@@ -39,6 +39,28 @@ VEHICLE_BOX_FRD_M = (1.0, 1.0, 0.35)
 SKY_LABEL = 0
 FLOOR_LABEL = 1
 
+# ---- limits (docs/sim_camera.md, "Limits")
+# Every input of a scene is bounded, and checked while loading, before the work that grows
+# with it (parsing, the solids' pairs, the renderer's texture and floor grid): a hostile
+# file fails within about a second, in a few tens of MB, with a SceneError naming the field.
+MAX_FILE_BYTES = 1 << 20  # a scene file, or parse_scene's text (the defaults: about 1.5 kB)
+MAX_NESTING = 6  # tables and arrays within the top table (walls[0].opening.frame_pattern: 4)
+MAX_ARRAY_ITEMS = 128  # any array but walls, obstacles and randomise (their own limits below)
+MAX_STRING_CHARS = 100  # any string value (names, kinds, field paths)
+MAX_KEY_CHARS = 40  # any key
+MAX_INT_DIGITS = 15  # a TOML integer: |n| < 10**15 (exact as a float)
+MAX_ABS_COORD_M = 1000.0  # |north|, |east| of a face or centre, the bounds, heights above the floor
+MIN_SIZE_M = 0.001  # thicknesses, widths, lengths, heights, frame and stripe widths ...
+MAX_SIZE_M = 1000.0  # ... are within [MIN_SIZE_M, MAX_SIZE_M]
+MAX_WALLS = 16  # a wall with an opening is 8 boxes: at most 16 * 8 + 100 = 228 boxes
+MAX_OBSTACLES = 100
+MAX_RANDOMISE = 64
+MAX_STRIPES = 20_000  # the stripe texture's pieces, worst case over the scene (render set-up)
+MIN_TILE_M = 0.01  # floor grid spacing
+MAX_GRID_RADIUS_M = 10_000.0
+MAX_GRID_LINES = 4_000  # floor grid segments per frame: 4 * ceil(grid_radius_m / tile_m) + 4
+MAX_SHOWN_CHARS = 80  # a value (or field path) echoed in an error message is cut to this
+
 
 class SceneTask(Enum):
     """The task a scene is built for (its file's ``task``).
@@ -233,10 +255,95 @@ class Scene:
 
 
 _PATH_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?")
+_ARRAY_LIMITS = {"walls": MAX_WALLS, "obstacles": MAX_OBSTACLES, "randomise": MAX_RANDOMISE}
+
+
+def _cut(text: str, limit: int = MAX_SHOWN_CHARS) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _show(value: object) -> str:
+    """``repr(value)`` for an error message, cut to MAX_SHOWN_CHARS (values are bounded in
+    size by the structure check before any message shows them)."""
+    return _cut(repr(value))
 
 
 def _fail(path: str, message: str) -> SceneError:
-    return SceneError(f"{path}: {message}")
+    return SceneError(f"{_cut(path, 2 * MAX_SHOWN_CHARS)}: {message}")
+
+
+def _check_structure(data: dict[str, Any]) -> None:
+    """Bound the parsed TOML before anything reads it: nesting depth, array lengths, string
+    and key lengths, integer digits. Iterative (no recursion on hostile depth)."""
+    stack: list[tuple[object, str, int]] = [(data, "", 0)]
+    while stack:
+        node, path, depth = stack.pop()
+        where = path or "<top>"
+        if isinstance(node, dict | list) and depth > MAX_NESTING:
+            raise _fail(where, f"nested {depth} levels deep; at most {MAX_NESTING}")
+        if isinstance(node, dict):
+            for k in reversed(list(node)):
+                if len(k) > MAX_KEY_CHARS:
+                    raise _fail(where, f"a key of {len(k)} characters; at most {MAX_KEY_CHARS}")
+                stack.append((node[k], f"{path}.{k}" if path else k, depth + 1))
+        elif isinstance(node, list):
+            limit = _ARRAY_LIMITS.get(path, MAX_ARRAY_ITEMS)
+            if len(node) > limit:
+                raise _fail(where, f"an array of {len(node)} items; at most {limit}")
+            stack.extend((v, f"{path}[{i}]", depth + 1) for i, v in reversed(list(enumerate(node))))
+        elif isinstance(node, str):
+            if len(node) > MAX_STRING_CHARS:
+                raise _fail(
+                    where, f"a string of {len(node)} characters; at most {MAX_STRING_CHARS}"
+                )
+        elif (
+            isinstance(node, int) and not isinstance(node, bool) and abs(node) >= 10**MAX_INT_DIGITS
+        ):
+            raise _fail(
+                where,
+                f"an integer of about {int(node.bit_length() * math.log10(2)) + 1} digits; "
+                f"at most {MAX_INT_DIGITS} "
+                "(write large numbers as floats)",
+            )
+
+
+def _where_in_text(text: str, pattern: str) -> str:
+    """'line N (key)' of the first match of ``pattern`` in TOML ``text`` ('' if none)."""
+    m = re.search(pattern, text)
+    if m is None:
+        return ""
+    line_no = text.count("\n", 0, m.start()) + 1
+    line_start = text.rfind("\n", 0, m.start()) + 1
+    key = text[line_start : m.start()].partition("=")[0].strip()
+    return f"line {line_no}" + (f" ({_cut(key, MAX_KEY_CHARS)})" if key else "") + ": "
+
+
+def _toml(text: str, source: str) -> dict[str, Any]:
+    """Parse TOML text; every failure (Python's own limits included) a SceneError."""
+    if len(text) > MAX_FILE_BYTES:
+        raise SceneError(
+            f"{_cut(source)}: the scene text has {len(text)} characters; "
+            f"at most {MAX_FILE_BYTES} (MAX_FILE_BYTES)"
+        )
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{_cut(source)}: not valid TOML: {_cut(str(exc), 120)}") from None
+    except RecursionError:
+        where = _where_in_text(text, r"(?:[\[{]\s*){" + str(MAX_NESTING + 1) + ",}")
+        raise SceneError(
+            f"{_cut(source)}: {where}arrays or tables nested too deeply; "
+            f"at most {MAX_NESTING} levels"
+        ) from None
+    except ValueError as exc:  # Python's limit on an integer's digits (int_max_str_digits)
+        where = _where_in_text(text, r"\d[\d_]{1000,}")
+        if not where:
+            raise SceneError(f"{_cut(source)}: not valid TOML: {_cut(str(exc))}") from None
+        raise SceneError(
+            f"{_cut(source)}: {where}an integer with too many digits; at most {MAX_INT_DIGITS}"
+        ) from None
+    _check_structure(data)
+    return data
 
 
 class _Table:
@@ -268,25 +375,48 @@ class _Table:
         *,
         positive: bool = False,
         min_value: float | None = None,
+        max_value: float | None = None,
     ) -> float:
         value = default if key not in self.data and default is not None else self.raw(key)
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise _fail(self._p(key), f"must be a number, got {type(value).__name__} {value!r}")
-        value = float(value)
+            raise _fail(
+                self._p(key), f"must be a number, got {type(value).__name__} {_show(value)}"
+            )
+        value = float(value)  # exact: integers are below 10**MAX_INT_DIGITS (_check_structure)
         if not math.isfinite(value):
             raise _fail(self._p(key), f"must be finite, got {value}")
         if positive and value <= 0.0:
             raise _fail(self._p(key), f"must be positive, got {value}")
         if min_value is not None and value < min_value:
-            raise _fail(self._p(key), f"must be at least {min_value}, got {value}")
+            raise _fail(self._p(key), f"must be at least {min_value:g}, got {value:g}")
+        if max_value is not None and value > max_value:
+            raise _fail(self._p(key), f"must be at most {max_value:g}, got {value:g}")
         return value
+
+    def coordinate(self, key: str) -> float:
+        """A north or east position, metres, within +-MAX_ABS_COORD_M."""
+        value = self.number(key)
+        if abs(value) > MAX_ABS_COORD_M:
+            raise _fail(
+                self._p(key),
+                f"must be within +-{MAX_ABS_COORD_M:g} m (MAX_ABS_COORD_M), got {value:g}",
+            )
+        return value
+
+    def size(self, key: str) -> float:
+        """A length, metres, in [MIN_SIZE_M, MAX_SIZE_M]."""
+        return self.number(key, positive=True, min_value=MIN_SIZE_M, max_value=MAX_SIZE_M)
+
+    def height(self, key: str) -> float:
+        """A height above the floor, metres, in [0, MAX_ABS_COORD_M]."""
+        return self.number(key, min_value=0.0, max_value=MAX_ABS_COORD_M)
 
     def string(self, key: str, default: str | None = None) -> str:
         if key not in self.data and default is not None:
             return default
         value = self.raw(key)
         if not isinstance(value, str) or not value:
-            raise _fail(self._p(key), f"must be a non-empty string, got {value!r}")
+            raise _fail(self._p(key), f"must be a non-empty string, got {_show(value)}")
         return value
 
     def colour(self, key: str) -> tuple[int, int, int]:
@@ -297,7 +427,9 @@ class _Table:
             and all(isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 255 for v in value)
         )
         if not ok:
-            raise _fail(self._p(key), f"must be three integers 0..255 (B, G, R), got {value!r}")
+            raise _fail(
+                self._p(key), f"must be three integers 0..255 (B, G, R), got {_show(value)}"
+            )
         return (value[0], value[1], value[2])
 
     def vector3(self, key: str) -> tuple[float, float, float]:
@@ -305,7 +437,7 @@ class _Table:
         ok = isinstance(value, list) and len(value) == 3
         ok = ok and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
         if not ok or not all(math.isfinite(float(v)) for v in value):
-            raise _fail(self._p(key), f"must be three finite numbers, got {value!r}")
+            raise _fail(self._p(key), f"must be three finite numbers, got {_show(value)}")
         return (float(value[0]), float(value[1]), float(value[2]))
 
     def table(self, key: str) -> "_Table":
@@ -338,8 +470,8 @@ def _pattern(t: _Table, key: str) -> Stripes | None:
     if not t.has(key):
         return None
     p = t.table(key)
-    lo = p.number("min_width_m", positive=True)
-    hi = p.number("max_width_m", positive=True)
+    lo = p.size("min_width_m")
+    hi = p.size("max_width_m")
     if hi < lo:
         raise _fail(p._p("max_width_m"), f"must be at least min_width_m ({lo}), got {hi}")
     contrast = p.number("contrast")
@@ -351,13 +483,13 @@ def _pattern(t: _Table, key: str) -> Stripes | None:
 
 def _wall(t: _Table, label: int) -> tuple[list[SceneObject], Opening | None]:
     name = t.string("name")
-    north0 = t.number("south_face_north_m")
-    thick = t.number("thickness_m", positive=True)
-    east_min = t.number("east_min_m")
-    east_max = t.number("east_max_m")
+    north0 = t.coordinate("south_face_north_m")
+    thick = t.size("thickness_m")
+    east_min = t.coordinate("east_min_m")
+    east_max = t.coordinate("east_max_m")
     if east_max <= east_min:
         raise _fail(t._p("east_max_m"), f"must exceed east_min_m ({east_min}), got {east_max}")
-    height = t.number("height_m", positive=True)
+    height = t.size("height_m")
     colour = t.colour("colour_bgr")
     pattern = _pattern(t, "pattern")
     north = (north0, north0 + thick)
@@ -368,16 +500,16 @@ def _wall(t: _Table, label: int) -> tuple[list[SceneObject], Opening | None]:
     o = t.table("opening")
     kind_s = o.string("kind")
     if kind_s not in ("window", "door"):
-        raise _fail(o._p("kind"), f"must be 'window' or 'door', got {kind_s!r}")
+        raise _fail(o._p("kind"), f"must be 'window' or 'door', got {_show(kind_s)}")
     door = kind_s == "door"
     frame_name = o.string("name")
     if frame_name == name:
-        raise _fail(o._p("name"), f"must differ from the wall's name {name!r}")
-    c_e = o.number("centre_east_m")
-    w = o.number("width_m", positive=True)
-    h = o.number("height_m", positive=True)
-    f = o.number("frame_width_m", positive=True)
-    bottom = 0.0 if door else o.number("bottom_height_m", min_value=0.0)
+        raise _fail(o._p("name"), f"must differ from the wall's name {_show(name)}")
+    c_e = o.coordinate("centre_east_m")
+    w = o.size("width_m")
+    h = o.size("height_m")
+    f = o.size("frame_width_m")
+    bottom = 0.0 if door else o.height("bottom_height_m")
     frame_colour = o.colour("frame_colour_bgr")
     frame_pattern = _pattern(o, "frame_pattern")
     o.done()
@@ -443,13 +575,13 @@ def _obstacle(t: _Table, label: int) -> SceneObject:
     name = t.string("name")
     kind_s = t.string("kind")
     if kind_s not in ("box", "pole"):
-        raise _fail(t._p("kind"), f"must be 'box' or 'pole', got {kind_s!r}")
-    north0 = t.number("south_face_north_m")
-    c_e = t.number("centre_east_m")
-    w = t.number("width_m", positive=True)
-    length = w if kind_s == "pole" else t.number("length_m", positive=True)
-    bottom = t.number("bottom_height_m", min_value=0.0)
-    h = t.number("height_m", positive=True)
+        raise _fail(t._p("kind"), f"must be 'box' or 'pole', got {_show(kind_s)}")
+    north0 = t.coordinate("south_face_north_m")
+    c_e = t.coordinate("centre_east_m")
+    w = t.size("width_m")
+    length = w if kind_s == "pole" else t.size("length_m")
+    bottom = t.height("bottom_height_m")
+    h = t.size("height_m")
     colour = t.colour("colour_bgr")
     pattern = _pattern(t, "pattern")
     t.done()
@@ -458,29 +590,32 @@ def _obstacle(t: _Table, label: int) -> SceneObject:
     return SceneObject(name, kind, label, colour, (box,), pattern, t.path)
 
 
-def _set_path(data: dict[str, Any], path: str, value: float, where: str) -> None:  # TOML tables
+def _set_path(data: dict[str, Any], path: str, value: float, where: str, write: bool) -> None:
+    """Set the number at ``path`` (e.g. ``walls[0].opening.centre_east_m``) in the TOML tables
+    ``data``; with ``write=False`` only check that it names a number."""
     node: Any = data
     parts = path.split(".")
     for k, part in enumerate(parts):
         m = _PATH_PART.fullmatch(part)
         if m is None:
-            raise _fail(where, f"malformed field path {path!r}")
+            raise _fail(where, f"malformed field path {_show(path)}")
         key, index = m.group(1), m.group(2)
         last = k == len(parts) - 1
         if not isinstance(node, dict) or key not in node:
-            raise _fail(where, f"field {path!r} does not exist")
+            raise _fail(where, f"field {_show(path)} does not exist")
         if index is not None:
             seq = node[key]
             if not isinstance(seq, list) or int(index) >= len(seq):
-                raise _fail(where, f"field {path!r} does not exist")
+                raise _fail(where, f"field {_show(path)} does not exist")
             if last:
-                raise _fail(where, f"field {path!r} must name a number, not a table")
+                raise _fail(where, f"field {_show(path)} must name a number, not a table")
             node = seq[int(index)]
         elif last:
             old = node[key]
             if isinstance(old, bool) or not isinstance(old, int | float):
-                raise _fail(where, f"field {path!r} must name a number, got {old!r}")
-            node[key] = value
+                raise _fail(where, f"field {_show(path)} must name a number, got {_show(old)}")
+            if write:
+                node[key] = value
         else:
             node = node[key]
 
@@ -493,49 +628,97 @@ def _randomise(top: _Table, seed: int | None) -> None:
         spec = r.raw("uniform")
         ok = isinstance(spec, list) and len(spec) == 2
         ok = ok and all(isinstance(v, int | float) and not isinstance(v, bool) for v in spec)
-        if not ok or not all(math.isfinite(float(v)) for v in spec) or spec[1] < spec[0]:
-            raise _fail(r._p("uniform"), f"must be [lo, hi] with finite lo <= hi, got {spec!r}")
+        ok = ok and all(abs(float(v)) <= MAX_ABS_COORD_M for v in spec) and spec[0] <= spec[1]
+        if not ok:
+            raise _fail(
+                r._p("uniform"),
+                f"must be [lo, hi] with lo <= hi within +-{MAX_ABS_COORD_M:g}, got {_show(spec)}",
+            )
         r.done()
-        if rng is not None:
-            _set_path(top.data, field_path, float(rng.uniform(spec[0], spec[1])), r.path)
-        else:  # still check the path names a number
-            node_copy = _deep_copy(top.data)
-            _set_path(node_copy, field_path, 0.0, r.path)
-
-
-def _deep_copy(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _deep_copy(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_deep_copy(v) for v in x]
-    return x
+        value = 0.0 if rng is None else float(rng.uniform(spec[0], spec[1]))
+        # without a seed the file's nominal values stand; the path must still name a number
+        _set_path(top.data, field_path, value, r.path, write=rng is not None)
 
 
 def _check_overlaps(objects: list[SceneObject]) -> None:
-    flat = [(o, b) for o in objects for b in o.boxes]
-    for i in range(len(flat)):
-        oi, bi = flat[i]
-        for j in range(i + 1, len(flat)):
-            oj, bj = flat[j]
-            if oi is oj:
-                continue
-            if all(
-                bi.lo_ned_m[a] < bj.hi_ned_m[a] and bj.lo_ned_m[a] < bi.hi_ned_m[a]
-                for a in range(3)
-            ):
-                raise SceneError(f"{oj.source}: {oj.name!r} overlaps {oi.name!r} ({oi.source})")
+    """Refuse two objects whose volumes overlap (touching is fine); all pairs of boxes at
+    once (at most 228 boxes: 26 k pairs)."""
+    owner = np.array([k for k, o in enumerate(objects) for _ in o.boxes], dtype=int)
+    if len(owner) < 2:
+        return
+    lo = np.array([b.lo_ned_m for o in objects for b in o.boxes], dtype=float)
+    hi = np.array([b.hi_ned_m for o in objects for b in o.boxes], dtype=float)
+    # [i, j]: boxes i and j overlap on every axis
+    overlap = np.all((lo[:, None, :] < hi[None, :, :]) & (lo[None, :, :] < hi[:, None, :]), axis=2)
+    overlap &= np.triu(np.ones_like(overlap), k=1) & (owner[:, None] != owner[None, :])
+    hits = np.argwhere(overlap)
+    if len(hits):
+        i, j = hits[0]  # the first pair in file order
+        oi, oj = objects[owner[i]], objects[owner[j]]
+        raise SceneError(f"{oj.source}: {_show(oj.name)} overlaps {_show(oi.name)} ({oi.source})")
+
+
+def stripe_work(obj: SceneObject) -> float:
+    """An upper bound of the renderer's set-up work for ``obj``'s stripes (render.Renderer):
+    the stripes drawn along each horizontal axis over the object's extent, and the pieces
+    cut for each vertical face (each stripe is at least ``min_width_m`` wide)."""
+    p = obj.pattern
+    if p is None:
+        return 0.0
+    work = 0.0
+    for axis in (0, 1):
+        extent = max(b.hi_ned_m[axis] for b in obj.boxes) - min(b.lo_ned_m[axis] for b in obj.boxes)
+        work += (extent + p.max_width_m) / p.min_width_m + 1.0
+    for b in obj.boxes:
+        for axis in (0, 1):  # two faces across each horizontal axis
+            work += 2.0 * ((b.hi_ned_m[axis] - b.lo_ned_m[axis]) / p.min_width_m + 2.0)
+    return work
+
+
+def _check_texture(objects: list[SceneObject]) -> None:
+    total = 0.0
+    for o in objects:
+        work = stripe_work(o)
+        total += work
+        if total > MAX_STRIPES:
+            key = (
+                "frame_pattern"
+                if o.kind in (ObjectKind.WINDOW_FRAME, ObjectKind.DOOR_FRAME)
+                else "pattern"
+            )
+            raise _fail(
+                f"{o.source}.{key}.min_width_m",
+                f"the stripes of {_show(o.name)} come to about {work:.0f} pieces "
+                f"({total:.0f} in the scene so far); at most {MAX_STRIPES} in a scene "
+                "(MAX_STRIPES): use wider stripes",
+            )
+
+
+def _floor(fl: _Table) -> Floor:
+    tile = fl.number("tile_m", positive=True, min_value=MIN_TILE_M, max_value=MAX_SIZE_M)
+    radius = fl.number("grid_radius_m", positive=True, max_value=MAX_GRID_RADIUS_M)
+    lines = 4 * math.ceil(radius / tile) + 4  # render: 2 k + 2 lines each way, k = radius / tile
+    if lines > MAX_GRID_LINES:
+        raise _fail(
+            fl._p("grid_radius_m"),
+            f"{radius:g} m at tile_m {tile:g} m draws {lines} grid lines per frame; at most "
+            f"{MAX_GRID_LINES} (MAX_GRID_LINES: grid_radius_m / tile_m <= "
+            f"{(MAX_GRID_LINES - 4) // 4})",
+        )
+    floor = Floor(fl.colour("colour_bgr"), fl.colour("line_colour_bgr"), tile, radius)
+    fl.done()
+    return floor
 
 
 def parse_scene(text: str, seed: int | None = None, source: str = "<string>") -> Scene:
     """Build a scene from TOML text; ``seed`` draws the ``[[randomise]]`` fields."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{source}: not valid TOML: {exc}") from exc
+    if not isinstance(text, str):
+        raise SceneError(f"{_cut(source)}: the scene text must be a str, got {type(text).__name__}")
+    data = _toml(text, source)
     if seed is not None and (
         isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0
     ):
-        raise SceneError(f"seed: must be a non-negative integer, got {seed!r}")
+        raise SceneError(f"seed: must be a non-negative integer, got {_show(seed)}")
     seed = None if seed is None else int(seed)
     top = _Table(data, "")
     _randomise(top, seed)
@@ -547,11 +730,11 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
             task = SceneTask(task_s)
         except ValueError:
             raise _fail(
-                "task", f"must be one of {[t.value for t in SceneTask]}, got {task_s!r}"
+                "task", f"must be one of {[t.value for t in SceneTask]}, got {_show(task_s)}"
             ) from None
-    decision_alt = top.number("decision_altitude_m", positive=True)
+    decision_alt = top.number("decision_altitude_m", positive=True, max_value=MAX_ABS_COORD_M)
     light = top.vector3("light_direction_ned")
-    norm = math.sqrt(sum(v * v for v in light))
+    norm = math.hypot(*light)  # no overflow or underflow for any finite components
     if norm == 0.0:
         raise _fail("light_direction_ned", "must not be the zero vector")
     ambient = top.number("ambient")
@@ -559,11 +742,11 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
         raise _fail("ambient", f"must be in [0, 1], got {ambient}")
     b = top.table("bounds")
     bounds = Bounds(
-        b.number("north_min_m"),
-        b.number("north_max_m"),
-        b.number("east_min_m"),
-        b.number("east_max_m"),
-        b.number("altitude_max_m", positive=True),
+        b.coordinate("north_min_m"),
+        b.coordinate("north_max_m"),
+        b.coordinate("east_min_m"),
+        b.coordinate("east_max_m"),
+        b.number("altitude_max_m", positive=True, max_value=MAX_ABS_COORD_M),
     )
     if bounds.north_max_m <= bounds.north_min_m:
         raise _fail("bounds.north_max_m", "must exceed bounds.north_min_m")
@@ -573,14 +756,7 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
     s = top.table("sky")
     sky = s.colour("colour_bgr")
     s.done()
-    fl = top.table("floor")
-    floor = Floor(
-        fl.colour("colour_bgr"),
-        fl.colour("line_colour_bgr"),
-        fl.number("tile_m", positive=True),
-        fl.number("grid_radius_m", positive=True),
-    )
-    fl.done()
+    floor = _floor(top.table("floor"))
     objects: list[SceneObject] = []
     label = FLOOR_LABEL + 1
     openings: list[Opening] = []
@@ -596,13 +772,16 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
     seen: dict[str, str] = {}
     for o in objects:
         if o.name in ("sky", "floor") or o.name in seen:
-            raise _fail(f"{o.source}.name", f"name {o.name!r} is used twice (or reserved)")
+            raise _fail(f"{o.source}.name", f"name {_show(o.name)} is used twice (or reserved)")
         seen[o.name] = o.source
     target = top.string("target")
     if target not in seen:
-        raise _fail("target", f"names no object of the scene: {target!r} (have {sorted(seen)})")
+        raise _fail(
+            "target", f"names no object of the scene: {_show(target)} (have {_show(sorted(seen))})"
+        )
     top.done()
     _check_overlaps(objects)
+    _check_texture(objects)
     return Scene(
         name=name,
         task=task,
@@ -620,12 +799,22 @@ def parse_scene(text: str, seed: int | None = None, source: str = "<string>") ->
 
 
 def load_scene(path: str | Path, seed: int | None = None) -> Scene:
-    """Load a scene file (TOML); ``seed`` draws its ``[[randomise]]`` fields."""
+    """Load a scene file (TOML, at most MAX_FILE_BYTES); ``seed`` draws its ``[[randomise]]``
+    fields."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{p}: cannot read the scene file: {exc}") from exc
+        with p.open("rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)  # never more: a huge file (or /dev/zero) is cut
+    except OSError as exc:
+        raise SceneError(f"{_cut(str(p))}: cannot read the scene file: {exc.strerror}") from exc
+    if len(data) > MAX_FILE_BYTES:
+        raise SceneError(
+            f"{_cut(str(p))}: the scene file is larger than {MAX_FILE_BYTES} bytes (MAX_FILE_BYTES)"
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{_cut(str(p))}: not UTF-8 text (byte {exc.start})") from None
     return parse_scene(text, seed=seed, source=str(p))
 
 
