@@ -27,9 +27,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from aircraft.frames import Euler, Ned
 from sim_camera.camera import CameraPose, PinholeCamera, StereoRig, as_euler, as_ned
-from sim_camera.errors import CameraError
+from sim_camera.errors import CameraError, SceneError
 from sim_camera.geometry import clip_quads_near, inset_polygons
-from sim_camera.scene import FLOOR_LABEL, SKY_LABEL, Scene, stripe_seed
+from sim_camera.scene import (
+    FLOOR_LABEL,
+    MAX_GRID_LINES,
+    MAX_STRIPES,
+    SKY_LABEL,
+    Scene,
+    SceneObject,
+    stripe_seed,
+    stripe_work,
+)
 from sim_camera.solids import SceneSolids, solids_of
 
 SHIFT = 4  # sub-pixel bits for OpenCV's drawing functions
@@ -37,6 +46,11 @@ _SCALE = float(1 << SHIFT)
 SKY_ID = 0
 FLOOR_ID = 1
 FIRST_FACE_ID = 2
+# The largest canvas a camera may need (docs/sim_camera.md, "Limits"): its image, or with
+# distortion the larger undistorted canvas; about 20 bytes a pixel (image, ids, pixel grid,
+# sky), so 335 MB at the limit. Checked when a camera is first used, before allocating.
+MAX_CANVAS_SIDE_PX = 8192
+MAX_CANVAS_PIXELS = 4096 * 4096
 
 
 @dataclass(frozen=True)
@@ -123,6 +137,7 @@ class _Raster:
     def __init__(self, cam: PinholeCamera) -> None:
         self.cam = cam
         w, h = cam.width_px, cam.height_px
+        _check_canvas(w, h, "the camera's image")
         self.maps: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None
         self.uv: tuple[NDArray[np.float32], NDArray[np.float32]]
         if not cam.distorted:
@@ -147,7 +162,10 @@ class _Raster:
         x0, x1 = float(xu.min()) - pad, float(xu.max()) + pad
         y0, y1 = float(yv.min()) - pad, float(yv.max()) + pad
         self.cx, self.cy = -x0, -y0
+        if not all(math.isfinite(v) for v in (x0, x1, y0, y1)):
+            raise CameraError("k1, k2: the distortion cannot be inverted over the image")
         self.w, self.h = math.ceil(x1 - x0) + 1, math.ceil(y1 - y0) + 1
+        _check_canvas(self.w, self.h, "k1, k2: the undistorted canvas")
         mapx = (xu + self.cx).astype(np.float32)
         mapy = (yv + self.cy).astype(np.float32)
         self.maps = (mapx, mapy)
@@ -172,6 +190,14 @@ class _Raster:
         return img, ids
 
 
+def _check_canvas(w: int, h: int, what: str) -> None:
+    if w > MAX_CANVAS_SIDE_PX or h > MAX_CANVAS_SIDE_PX or w * h > MAX_CANVAS_PIXELS:
+        raise CameraError(
+            f"{what} would be {w} x {h} px; at most {MAX_CANVAS_SIDE_PX} px a side and "
+            f"{MAX_CANVAS_PIXELS} px in all (render.MAX_CANVAS_PIXELS)"
+        )
+
+
 def _shade(
     colour: tuple[int, int, int],
     normal: NDArray[np.float64],
@@ -182,6 +208,32 @@ def _shade(
     k = ambient + (1.0 - ambient) * lam
     b, g, r = (round(min(255.0, c * k)) for c in colour)
     return b, g, r
+
+
+def _stripe_run(obj: SceneObject, h_ax: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(starts, ends) of the drawn ("on") stripes of ``obj`` along axis ``h_ax``: widths
+    uniform in [min_width_m, max_width_m], the first starting up to max_width_m before the
+    object, on and off in turn, until past the object's end (at most stripe_work steps)."""
+    p = obj.pattern
+    if p is None:
+        return np.zeros(0), np.zeros(0)
+    obj_lo = min(b.lo_ned_m[h_ax] for b in obj.boxes)
+    obj_hi = max(b.hi_ned_m[h_ax] for b in obj.boxes)
+    rng = np.random.default_rng([stripe_seed(obj.name), h_ax])
+    x = obj_lo - rng.uniform(0.0, p.max_width_m)
+    steps = math.ceil((obj_hi - obj_lo + p.max_width_m) / p.min_width_m) + 2
+    starts, ends = [], []
+    on = True
+    for _ in range(steps):  # x grows by at least min_width_m a step
+        if x >= obj_hi:
+            break
+        wd = rng.uniform(p.min_width_m, p.max_width_m)
+        if on:
+            starts.append(x)
+            ends.append(x + wd)
+        x += wd
+        on = not on
+    return np.array(starts, dtype=float), np.array(ends, dtype=float)
 
 
 class Renderer:
@@ -231,37 +283,53 @@ class Renderer:
         self._floor_line_colour = _shade(
             sc.floor.line_colour_bgr, floor_normal_up, light, sc.ambient
         )
+        ratio = sc.floor.grid_radius_m / sc.floor.tile_m  # 4 ceil(ratio) + 4 lines a frame
+        if not (math.isfinite(ratio) and 4 * math.ceil(ratio) + 4 <= MAX_GRID_LINES):
+            # parse_scene refuses such files: this is a hand-made Scene
+            raise SceneError(
+                f"floor: grid_radius_m / tile_m = {ratio:g} draws more than {MAX_GRID_LINES} "
+                "grid lines per frame"
+            )
         self._build_stripes()
 
     def _build_stripes(self) -> None:
-        """Vertical stripes on vertical faces, continuous across an object's boxes."""
+        """Vertical stripes on vertical faces, continuous across an object's boxes.
+
+        An object's stripes along each horizontal axis are one sequence, drawn once from
+        ``default_rng([stripe_seed(name), axis])`` over the object's extent, and cut to
+        each face. The work is bounded by ``scene.stripe_work`` (MAX_STRIPES in a scene)."""
         sc, geo = self.scene, self._geo
-        quads, owner = [], []
+        work = sum(stripe_work(o) for o in sc.objects)
+        if work > MAX_STRIPES:  # parse_scene refuses such files; this is a hand-made Scene
+            raise SceneError(
+                f"the scene's stripe texture needs about {work:.0f} pieces; at most {MAX_STRIPES}"
+            )
+        runs: dict[tuple[int, int], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+        quads: list[NDArray[np.float64]] = []
+        owner: list[int] = []
         for f in range(geo.n_faces):
-            obj = sc.objects[geo.face_obj[f]]
-            a = geo.face_axis[f]
+            oi = int(geo.face_obj[f])
+            obj = sc.objects[oi]
+            a = int(geo.face_axis[f])
             if obj.pattern is None or a == 2 or geo.face_hidden[f]:
                 continue
             h_ax = 1 - a  # the face's horizontal axis (east for north/south faces)
+            run = runs.get((oi, h_ax))
+            if run is None:
+                run = runs[(oi, h_ax)] = _stripe_run(obj, h_ax)
+            starts, ends = run
             q = geo.face_quads[f]
             lo, hi = q.min(axis=0), q.max(axis=0)
-            obj_lo = min(b.lo_ned_m[h_ax] for b in obj.boxes)
-            obj_hi = max(b.hi_ned_m[h_ax] for b in obj.boxes)
-            rng = np.random.default_rng([stripe_seed(obj.name), h_ax])
-            x = obj_lo - rng.uniform(0.0, obj.pattern.max_width_m)
-            on = True
-            while x < obj_hi:
-                wd = rng.uniform(obj.pattern.min_width_m, obj.pattern.max_width_m)
-                x0, x1 = max(x, lo[h_ax]), min(x + wd, hi[h_ax])
-                if on and x1 > x0:
-                    s = np.empty((4, 3))
-                    s[:, a] = q[0, a]
-                    s[:, h_ax] = [x0, x1, x1, x0]
-                    s[:, 2] = [lo[2], lo[2], hi[2], hi[2]]
-                    quads.append(s)
-                    owner.append(f)
-                x += wd
-                on = not on
+            x0 = np.maximum(starts, lo[h_ax])
+            x1 = np.minimum(ends, hi[h_ax])
+            cut = x1 > x0
+            x0, x1 = x0[cut], x1[cut]
+            s = np.empty((len(x0), 4, 3))
+            s[:, :, a] = q[0, a]
+            s[:, :, h_ax] = np.stack([x0, x1, x1, x0], axis=1)
+            s[:, :, 2] = [lo[2], lo[2], hi[2], hi[2]]
+            quads.extend(s)
+            owner.extend([f] * len(x0))
         self._stripe_quads = np.array(quads).reshape(len(quads), 4, 3)
         self._stripe_face = np.array(owner, dtype=int)
 

@@ -54,10 +54,13 @@ class SceneSolids:
         self.box_faces = [list(range(6 * bi, 6 * bi + 6)) for bi in range(nb)]
         self.face_hidden = self._hidden_faces()
         self.edge_adjacent, self.edge_coplanar, self.edge_coplanar_full = self._edge_neighbours()
-        self._pairs = self._separating_planes()
-        self._pair_axis = np.array([p[2] for p in self._pairs], dtype=int)
-        self._pair_s = np.array([p[3] for p in self._pairs], dtype=float)
-        self._pair_ilow = np.array([p[4] for p in self._pairs], dtype=bool)
+        (
+            self._pair_i,
+            self._pair_j,
+            self._pair_axis,
+            self._pair_s,
+            self._pair_ilow,
+        ) = self._separating_planes()
         self._order_cache: dict[bytes, list[int]] = {}
 
     def face_normal(self, f: int) -> NDArray[np.float64]:
@@ -157,22 +160,29 @@ class SceneSolids:
         shared: NDArray[np.bool_] = around_corner | in_plane
         return shared
 
-    def _separating_planes(self) -> list[tuple[int, int, int, float, bool]]:
-        """For each pair of boxes (i, j): an axis-aligned plane x[axis] = s between them."""
-        pairs = []
-        for i in range(self.n_boxes):
-            for j in range(i + 1, self.n_boxes):
-                best = None
-                for a in range(3):
-                    g1 = self.lo[j, a] - self.hi[i, a]  # i below j on axis a
-                    g2 = self.lo[i, a] - self.hi[j, a]  # j below i
-                    if g1 >= 0.0 and (best is None or g1 > best[0]):
-                        best = (g1, a, self.hi[i, a] + g1 / 2.0, True)
-                    if g2 >= 0.0 and (best is None or g2 > best[0]):
-                        best = (g2, a, self.hi[j, a] + g2 / 2.0, False)
-                if best is not None:  # overlapping boxes are refused by the scene loader
-                    pairs.append((i, j, best[1], best[2], best[3]))
-        return pairs
+    def _separating_planes(
+        self,
+    ) -> tuple[
+        NDArray[np.int_], NDArray[np.int_], NDArray[np.int_], NDArray[np.float64], NDArray[np.bool_]
+    ]:
+        """For each pair of boxes i < j (in order): an axis-aligned plane x[axis] = s between
+        them, and whether i is on its low side. All pairs at once (the scene's limits keep
+        them below 26 k); the plane is the widest gap, the first in the order axis 0, 1, 2
+        and on each axis "i below j" before "j below i"."""
+        nb = self.n_boxes
+        i, j = np.triu_indices(nb, k=1)
+        gaps = np.empty((len(i), 6))
+        gaps[:, 0::2] = self.lo[j] - self.hi[i]  # i below j on axis a
+        gaps[:, 1::2] = self.lo[i] - self.hi[j]  # j below i
+        best = np.argmax(gaps, axis=1)  # the first of the widest
+        width = gaps[np.arange(len(i)), best]
+        keep = width >= 0.0  # overlapping boxes are refused by the scene loader
+        i, j, best, width = i[keep], j[keep], best[keep], width[keep]
+        axis = best // 2
+        i_low = best % 2 == 0
+        below = np.where(i_low, i, j)  # the box whose high face the gap starts at
+        s = self.hi[below, axis] + width / 2.0
+        return i, j, axis, s, i_low
 
     def front_faces(self, centre_ned_m: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Mask of the faces that face a camera at ``centre_ned_m`` and can be seen at all."""
@@ -192,7 +202,7 @@ class SceneSolids:
         is the order (cached per pattern of plane sides).
         """
         nb = self.n_boxes
-        if not self._pairs:
+        if len(self._pair_i) == 0:
             return list(range(nb))
         high = centre_ned_m[self._pair_axis] > self._pair_s
         i_first = high == self._pair_ilow
@@ -200,12 +210,13 @@ class SceneSolids:
         cached = self._order_cache.get(key)
         if cached is not None:
             return cached
-        succ: list[list[int]] = [[] for _ in range(nb)]
-        indeg = [0] * nb
-        for (i, j, *_), first in zip(self._pairs, i_first, strict=True):
-            a, b = (i, j) if first else (j, i)
-            succ[a].append(b)
-            indeg[b] += 1
+        first = np.where(i_first, self._pair_i, self._pair_j)
+        then = np.where(i_first, self._pair_j, self._pair_i)
+        by_first = np.argsort(first, kind="stable")  # each box's successors in pair order
+        bounds = np.searchsorted(first[by_first], np.arange(nb + 1))
+        then_sorted = then[by_first].tolist()
+        succ = [then_sorted[bounds[k] : bounds[k + 1]] for k in range(nb)]
+        indeg = np.bincount(then, minlength=nb).tolist()
         dist = np.linalg.norm((self.lo + self.hi) / 2 - centre_ned_m, axis=1)
         remaining = set(range(nb))
         ready = [k for k in range(nb) if indeg[k] == 0]
