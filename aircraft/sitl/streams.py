@@ -133,7 +133,8 @@ class StreamSchedule:
                 self._intervals_s.pop(msg_id, None)
         else:
             self._intervals_s[msg_id] = max(interval_us * 1e-6, 1.0 / MAX_RATE_HZ)
-        self._next_s.pop(msg_id, None)
+        self._next_s.pop(msg_id, None)  # a fresh grid from the next snapshot on
+        self._sent_s.pop(msg_id, None)
 
     def due(self, now_s: float, min_spacing_s: float = 0.0) -> list[int]:
         """Message ids due at simulated time ``now_s`` (and schedules their next time).

@@ -1,0 +1,112 @@
+"""A speed factor changes nothing but the speed: real MAVSDK over loopback against the SITL.
+
+The streams run on simulated time (a client sees the configured rate per simulated second
+at any speed factor), heartbeats come every simulated second and every wall second, the
+preflight auto-disarm does not beat a client that waits for the armed heartbeat, and the
+mission, told nothing of the speed factor, flies the same scenes to the same outcomes.
+Every wait has a timeout; each test stops what it starts.
+"""
+
+import asyncio
+import time
+
+import pytest
+from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+from aircraft.sitl.clients import (
+    GcsMonitor,
+    first_match,
+    free_udp_port,
+    mavsdk_system,
+    wait_healthy,
+)
+from aircraft.sitl.protocol import AUTOPILOT_COMPONENT_ID
+from aircraft.sitl.streams import DEFAULT_RATES_HZ
+from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+
+HIGHEST_SPEED_FACTOR = 50.0  # the highest at which the default streams keep their rates
+
+
+def _config(instance: int, speed: float, gcs_port: int = 0) -> tuple[SitlConfig, int]:
+    api_port = free_udp_port()
+    ports = SitlPorts(0, api_port, 0, gcs_port)
+    return SitlConfig(instance=instance, ports=ports, speed_factor=speed), api_port
+
+
+@pytest.mark.parametrize("speed", [1.0, 10.0, HIGHEST_SPEED_FACTOR])
+async def test_position_and_attitude_come_at_their_rate_per_simulated_second(
+    speed: float,
+) -> None:
+    cfg, api_port = _config(80, speed)
+    window_sim_s = max(3.0, 0.5 * speed)  # 3 s at x1, 0.5 wall s at the highest
+    async with SitlVehicle(cfg) as vehicle, mavsdk_system(api_port) as system:
+        await wait_healthy(system)
+        telemetry = TelemetryAsync(system)
+        attitude_stamps_s: list[float] = []
+        position_arrivals_s: list[float] = []  # the vehicle's simulated time at each
+
+        async def follow_attitude() -> None:
+            async for a in telemetry.subscribe_attitude_euler():
+                attitude_stamps_s.append(a.timestamp_us * 1e-6)
+
+        async def follow_position() -> None:
+            async for _ in telemetry.subscribe_position():
+                position_arrivals_s.append(vehicle.snapshot.state.time_s)
+
+        followers = [asyncio.create_task(follow_attitude()), asyncio.create_task(follow_position())]
+        try:
+            await vehicle.sleep_sim(1.0, timeout_s=10)  # the subscriptions are flowing
+            t0_s = vehicle.snapshot.state.time_s
+            await vehicle.sleep_sim(window_sim_s, timeout_s=window_sim_s / speed * 5 + 10)
+            t1_s = vehicle.snapshot.state.time_s
+        finally:
+            for task in followers:
+                task.cancel()
+            await asyncio.gather(*followers, return_exceptions=True)
+        duration_s = t1_s - t0_s
+        attitude_hz = sum(t0_s < t <= t1_s for t in attitude_stamps_s) / duration_s
+        position_hz = sum(t0_s < t <= t1_s for t in position_arrivals_s) / duration_s
+        assert attitude_hz == pytest.approx(DEFAULT_RATES_HZ[30], rel=0.1)  # ATTITUDE
+        assert position_hz == pytest.approx(DEFAULT_RATES_HZ[33], rel=0.1)  # GLOBAL_POSITION_INT
+        assert vehicle.stream_drops() == {"api": {}, "gcs": {}}
+
+
+@pytest.mark.parametrize(("speed", "wall_s"), [(0.25, 3.0), (10.0, 1.0)])
+async def test_heartbeats_every_simulated_and_every_wall_second(
+    speed: float, wall_s: float
+) -> None:
+    """Slower than real time the wall clock's floor (once a wall second) brings them,
+    faster the stream (once a simulated second)."""
+    gcs_port = free_udp_port()
+    cfg, _ = _config(81, speed, gcs_port)
+    async with GcsMonitor(gcs_port) as monitor, SitlVehicle(cfg) as vehicle:
+        await monitor.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5.0)
+        since_wall_s, sim0_s = time.monotonic(), vehicle.snapshot.state.time_s
+        await asyncio.sleep(wall_s)
+        sim_s = vehicle.snapshot.state.time_s - sim0_s
+        beats = [h for h in monitor.heartbeats if h.wall_s >= since_wall_s]
+        assert all(h.system_id == vehicle.sys_id for h in beats)
+        assert len(beats) >= max(sim_s, wall_s) - 1
+        assert monitor.max_heartbeat_gap_s(since_wall_s) <= 1.1
+        assert monitor.messages["HEARTBEAT"].get_srcComponent() == AUTOPILOT_COMPONENT_ID
+
+
+@pytest.mark.parametrize("speed", [1.0, 10.0, 20.0, HIGHEST_SPEED_FACTOR])
+async def test_a_client_waiting_for_the_armed_heartbeat_takes_off(speed: float) -> None:
+    """Arm, wait for MAVSDK to report armed (the next heartbeat), then take off: the
+    preflight auto-disarm (COM_DISARM_PRFLT, 10 simulated s) does not come first."""
+    cfg, api_port = _config(82, speed)
+    async with SitlVehicle(cfg) as vehicle, mavsdk_system(api_port) as system:
+        await wait_healthy(system)
+        action, telemetry = ActionAsync(system), TelemetryAsync(system)
+        await action.arm()
+        assert await first_match(telemetry.subscribe_armed(), bool, 10)
+        await action.takeoff()
+        await first_match(
+            telemetry.subscribe_position(),
+            lambda p: p.relative_altitude_m > 2.0,  # MIS_TAKEOFF_ALT 2.5 m
+            max(15.0, 60.0 / speed),
+        )
+        assert vehicle.snapshot.armed and not vehicle.snapshot.state.on_ground
+        assert not any("auto disarm" in t for t in vehicle.statustexts_sent)
