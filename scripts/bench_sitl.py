@@ -1,12 +1,14 @@
 """Benchmark the MAVLink SITL as a MAVSDK 4 client sees it.
 
 Prints: command-ack latency (median, p99) for DO_SET_MODE (action.hold), ARM/DISARM and
-PARAM_SET round trips; achieved telemetry rates; and, for rising speed factors, whether
-a full MAVSDK flight (connect, health, arm, takeoff, offboard leg, land, auto-disarm)
-completes, with the simulated/wall time ratio achieved.
+PARAM_SET round trips; achieved telemetry rates; the position and attitude samples
+MAVSDK gets per simulated second at each speed factor (the streams run on simulated
+time), with the samples the SITL's wall-time cap dropped; and, for rising speed
+factors, whether a full MAVSDK flight (connect, health, arm, takeoff, offboard leg,
+land, auto-disarm) completes, with the simulated/wall time ratio achieved.
 
     .venv/bin/python scripts/bench_sitl.py                 # everything
-    .venv/bin/python scripts/bench_sitl.py --speeds 5 10 20 40
+    .venv/bin/python scripts/bench_sitl.py --speeds 5 10 20 40 --rate-speeds 1 10 50 100
 """
 
 import argparse
@@ -33,6 +35,7 @@ from aircraft.sitl.clients import (
     wait_healthy,
 )
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+from mission.fly import route_mavsdk_logs
 
 
 def _config(instance: int, speed: float) -> tuple[SitlConfig, int]:
@@ -97,6 +100,52 @@ async def bench_latency_and_rates(samples: int, rate_window_s: float) -> None:
             print(f"  {name:45s} {hz:6.1f} Hz")
 
 
+async def sim_rates(speed: float, instance: int) -> tuple[float, float, int, float]:
+    """(attitude, position samples per simulated second as MAVSDK gets them, samples the
+    wall-time cap dropped, achieved speed) over max(3, speed / 2) simulated seconds."""
+    cfg, api_port = _config(instance, speed)
+    window_sim_s = max(3.0, speed / 2.0)
+    async with SitlVehicle(cfg) as vehicle, mavsdk_system(api_port) as system:
+        await wait_healthy(system, timeout_s=15)
+        telemetry = TelemetryAsync(system)
+        stamps_s: list[float] = []
+        arrivals_s: list[float] = []
+
+        async def follow_attitude() -> None:
+            async for a in telemetry.subscribe_attitude_euler():
+                stamps_s.append(a.timestamp_us * 1e-6)
+
+        async def follow_position() -> None:
+            async for _ in telemetry.subscribe_position():
+                arrivals_s.append(vehicle.snapshot.state.time_s)
+
+        tasks = [asyncio.create_task(follow_attitude()), asyncio.create_task(follow_position())]
+        try:
+            await vehicle.sleep_sim(1.0, timeout_s=30)
+            t0_s, wall0_s = vehicle.snapshot.state.time_s, time.monotonic()
+            await vehicle.sleep_sim(window_sim_s, timeout_s=60)
+            t1_s, wall_s = vehicle.snapshot.state.time_s, time.monotonic() - wall0_s
+        finally:
+            for task in tasks:
+                task.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+        d_s = t1_s - t0_s
+        attitude_hz = sum(t0_s < t <= t1_s for t in stamps_s) / d_s
+        position_hz = sum(t0_s < t <= t1_s for t in arrivals_s) / d_s
+        dropped = sum(n for link in vehicle.stream_drops().values() for n in link.values())
+        return attitude_hz, position_hz, dropped, d_s / wall_s
+
+
+async def bench_sim_rates(speeds: list[float]) -> None:
+    print("samples MAVSDK gets per simulated second (ATTITUDE, GLOBAL_POSITION_INT at 20 Hz):")
+    for i, speed in enumerate(speeds):
+        att_hz, pos_hz, dropped, achieved = await sim_rates(speed, 60 + i)
+        print(
+            f"  speed x{speed:<5g} attitude {att_hz:5.1f}  position {pos_hz:5.1f}"
+            f"  (dropped by the wall cap {dropped}, achieved x{achieved:.1f})"
+        )
+
+
 async def full_flight(speed: float, instance: int) -> tuple[bool, float, float, str]:
     """(completed, sim/wall ratio, wall s, note) for one MAVSDK flight at ``speed``."""
     cfg, api_port = _config(instance, speed)
@@ -143,9 +192,13 @@ async def main() -> None:
     parser.add_argument("--samples", type=int, default=100)
     parser.add_argument("--rate-window", type=float, default=5.0)
     parser.add_argument("--speeds", type=float, nargs="*", default=[5, 10, 20, 30, 40, 60])
+    parser.add_argument("--rate-speeds", type=float, nargs="*", default=[1, 10, 50, 100])
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
+    route_mavsdk_logs()  # MAVSDK's own lines (its C++ core prints them) off stdout
     await bench_latency_and_rates(args.samples, args.rate_window)
+    if args.rate_speeds:
+        await bench_sim_rates(args.rate_speeds)
     if args.speeds:
         await bench_speeds(args.speeds)
 
