@@ -11,10 +11,12 @@ was looked at (seeds 0-7 were not compared to pick one); ``--seed`` takes any ot
    the MAVLink camera protocol) flying scene k of the sequence at a speed factor of 5;
    MAVSDK 4 connects and PFC-BG (one learner across the episodes) flies the window task,
    printing every decision.
-2. In-process, in simulated time: the same episode code over the first ``--episodes``
+2. In-process, in simulated time, in ``--processes`` (2) worker processes started before
+   part 1 and flying while it does: the same episode code over the first ``--episodes``
    scenes of the same sequence (so its first episodes are the MAVSDK ones), PFC-BG against
    Q-learning and actor-critic (both on the basic reward R_b, as in the paper) and the
-   hand-coded oracle, each from scratch with the same seed.
+   hand-coded oracle, each from scratch with the same seed. Their results do not depend
+   on the wall clock, so they are the same on every run.
 3. The report: success and decisions per episode in blocks, over the episodes that asked
    for a decision (a scene whose first frame is already the goal is counted apart: no
    decision was made in it); per state, the trial at which each learner first chose the
@@ -190,39 +192,38 @@ def fly_inprocess_run(
     return results, log.folder, time.perf_counter() - wall0
 
 
+InProcessRuns = dict[str, "asyncio.Future[tuple[list[EpisodeResult], Path, float]]"]
+
+
+def start_in_process(
+    pool: ProcessPoolExecutor, scene_seeds: Sequence[int], learner_seed: int, demo_dir: Path
+) -> InProcessRuns:
+    """Start every learner's in-process run in ``pool``: they fly while the MAVSDK episodes
+    do (in-process results do not depend on the wall clock; the SITL's pace may, and the
+    MAVSDK platform follows the pace it observes)."""
+    loop = asyncio.get_running_loop()
+    # the slowest runs first (the baselines time out most), so that the workers end together
+    order = sorted(LEARNERS, key=lambda name: name not in ("q-learning", "actor-critic"))
+    return {
+        name: loop.run_in_executor(
+            pool, fly_inprocess_run, name, learner_seed, list(scene_seeds), demo_dir
+        )
+        for name in order
+    }
+
+
 async def compare_in_process(
-    scene_seeds: Sequence[int], learner_seed: int, block: int, demo_dir: Path, processes: int
+    started: InProcessRuns, n: int, learner_seed: int, block: int, processes: int
 ) -> dict[str, tuple[list[EpisodeResult], Path]]:
-    n = len(scene_seeds)
+    """Wait for the runs of ``start_in_process`` and print them."""
     print(
         f"\n== 2. In-process, simulated time: scenes 1-{n} of the sequence, each learner"
         f" from scratch (seed {learner_seed}), learning across the run"
-        f" ({processes} worker process{'es' if processes > 1 else ''})"
+        f" ({processes} worker process{'es' if processes > 1 else ''}, while part 1 flew)"
     )
-    # the slowest runs first (the baselines time out most), so that the workers end together
-    order = sorted(LEARNERS, key=lambda name: name not in ("q-learning", "actor-critic"))
-    done: dict[str, tuple[list[EpisodeResult], Path, float]] = {}
-    if processes == 1:
-        for name in order:
-            done[name] = await asyncio.to_thread(
-                fly_inprocess_run, name, learner_seed, scene_seeds, demo_dir
-            )
-    else:
-        # spawn: a clean interpreter per worker (no inherited threads or JSBSim state)
-        context = multiprocessing.get_context("spawn")
-        loop = asyncio.get_running_loop()
-        with ProcessPoolExecutor(max_workers=processes, mp_context=context) as pool:
-            futures = {
-                name: loop.run_in_executor(
-                    pool, fly_inprocess_run, name, learner_seed, list(scene_seeds), demo_dir
-                )
-                for name in order
-            }
-            for name, future in futures.items():
-                done[name] = await future
     runs: dict[str, tuple[list[EpisodeResult], Path]] = {}
     for name in LEARNERS:
-        results, folder, wall_s = done[name]
+        results, folder, wall_s = await started[name]
         runs[name] = (results, folder)
         blocks = []
         for b in range(0, n, block):
@@ -334,19 +335,24 @@ async def run(argv: list[str] | None = None) -> int:
     route_mavsdk_logs()  # MAVSDK's info lines to logging (dropped at WARNING)
     wall0 = time.perf_counter()
     scene_seeds = scene_sequence(args.seed, max(args.episodes, args.sitl_episodes))
+    # spawn: a clean interpreter per worker (no inherited threads or JSBSim state)
+    pool = ProcessPoolExecutor(args.processes, mp_context=multiprocessing.get_context("spawn"))
     try:
         demo_dir = make_run_folder(args.log_dir, f"{utc_stamp()}-demo-window-seed{args.seed}")
         print(f"logs and pictures: {demo_dir}/\n")
+        started = start_in_process(pool, scene_seeds[: args.episodes], args.seed, demo_dir)
         sitl_results, mavsdk_folder = await fly_over_mavsdk(
             scene_seeds[: args.sitl_episodes], args.seed, demo_dir
         )
         wall_mavsdk_s = time.perf_counter() - wall0
         runs = await compare_in_process(
-            scene_seeds[: args.episodes], args.seed, args.block, demo_dir, args.processes
+            started, args.episodes, args.seed, args.block, args.processes
         )
     except (MissionError, TimeoutError) as exc:
         print(f"demo failed: {exc!r}")
         return 1
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     summaries = report_trials(mavsdk_folder, runs)
     pngs = draw(demo_dir, mavsdk_folder, runs, summaries, args.seed)
     print("\n== 4. Pictures:")
