@@ -19,6 +19,7 @@ from pfcbg.actions import Action
 from pfcbg.errors import PersistenceError
 from pfcbg.learner import Transition
 from pfcbg.persistence import (
+    MAX_ABS_VALUE,
     document_checksum,
     learner_to_document,
     load_learner,
@@ -269,7 +270,7 @@ def test_str_and_int_states_round_trip(tmp_path):
         st.tuples(
             st.sampled_from(list(WindowState)),
             st.sampled_from(list(Action)),
-            st.floats(allow_nan=False, allow_infinity=False),
+            st.floats(-MAX_ABS_VALUE, MAX_ABS_VALUE),  # any value within the file's limit
         ),
         max_size=30,
     ),
