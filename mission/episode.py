@@ -20,7 +20,7 @@ decision log) is told the start, the take-off's first observation, every decisio
 import asyncio
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Protocol
 
@@ -121,6 +121,8 @@ class Observation:
     vision: VisionResult
     reward: Reward
     time_s: float
+    # the pixels the vision saw (for recorders: mission.rerun_log); not compared nor shown
+    frames: Frames | None = field(default=None, compare=False, repr=False)
 
     @property
     def state(self) -> TaskState:
@@ -150,7 +152,7 @@ async def observe(platform: Platform, config: EpisodeConfig) -> Observation:
     else:  # a live vehicle: keep the event loop (MAVSDK, camera) free during the OpenCV work
         vision = await asyncio.to_thread(recognise, config, frames, calibration)
     reward = task_reward(config.task, vision.measures, config.reward, state=vision.state)
-    return Observation(vision, reward, frames.time_s)
+    return Observation(vision, reward, frames.time_s, frames)
 
 
 DecisionCallback = Callable[[Decision, Observation], None]

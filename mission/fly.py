@@ -34,7 +34,8 @@ from mission.episode import (
 from mission.errors import CameraError, MissionConfigError, MissionError
 from mission.flight_log import FlightLog, default_log_dir
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
-from mission.runs import run_inprocess, summarise
+from mission.rerun_log import add_rerun_arguments, combine_logs, open_rerun
+from mission.runs import RunLog, run_inprocess, summarise
 from mission.vision.config import StereoCalibration
 from pfcbg.learner import Learner
 from pfcbg.persistence import load_learner, save_learner
@@ -181,6 +182,7 @@ def parser(task: Task, prog: str | None = None) -> argparse.ArgumentParser:
         "(default %(default)s/, or $PFCBG_LOG_DIR)",
     )
     p.add_argument("--no-log", action="store_true", help="write no decision log")
+    add_rerun_arguments(p)  # --rerun FILE.rrd, --rerun-connect [URL] (mission.rerun_log)
     return p
 
 
@@ -242,6 +244,7 @@ async def _fly_in_process(
 
     seeds = range(args.seed, args.seed + args.episodes)
     log = open_log(task, learner, args, "in-process")
+    rerun = open_rerun(task, args)
     try:
         results = await run_inprocess(
             task,
@@ -250,11 +253,13 @@ async def _fly_in_process(
             max_decisions=args.max_decisions,
             on_episode=on_episode,
             on_decision=on_decision,
-            flight_log=log,
+            flight_log=combine_logs(log, rerun),
         )
     finally:
         if log is not None:
             log.close()
+        if rerun is not None:
+            rerun.close()
     print(summarise(results).line())
     return any(r.outcome is Outcome.CRASH for r in results)
 
@@ -282,11 +287,15 @@ async def _fly_mavsdk(
     episode_config = EpisodeConfig(task, alt_m, max_decisions=args.max_decisions)
     results: list[EpisodeResult] = []
     log = open_log(task, learner, args, "mavsdk")
+    rerun = open_rerun(task, args)
     try:
-        await _fly_episodes(learner, args, config, episode_config, results, log)
+        logs = combine_logs(log, rerun)
+        await _fly_episodes(learner, args, config, episode_config, results, logs)
     finally:
         if log is not None:
             log.close()
+        if rerun is not None:
+            rerun.close()
     print(summarise(results).line())
     return any(r.outcome is Outcome.CRASH for r in results)
 
@@ -297,7 +306,7 @@ async def _fly_episodes(
     config: MavsdkConfig,
     episode_config: EpisodeConfig,
     results: list[EpisodeResult],
-    log: FlightLog | None,
+    log: RunLog | None,
 ) -> None:
     """Connect and fly ``args.episodes`` episodes, appending each result to ``results``."""
     async with MavsdkPlatform(config) as platform:

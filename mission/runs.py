@@ -11,16 +11,33 @@ reset with the same seed. The learner persists across the run: it is what learns
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Protocol
 
 from aircraft.simulator import Wind
-from mission.episode import DecisionCallback, EpisodeConfig, EpisodeResult, Outcome, run_episode
-from mission.flight_log import FlightLog
+from mission.episode import (
+    DecisionCallback,
+    EpisodeConfig,
+    EpisodeRecorder,
+    EpisodeResult,
+    Outcome,
+    run_episode,
+)
 from mission.inprocess import InProcessConfig, InProcessPlatform
 from mission.scenes import default_scene
 from pfcbg.learner import Learner
 from pfcbg.states import Task
+from sim_camera.scene import Scene
 
 EpisodeCallback = Callable[[int, EpisodeResult], None]
+
+
+class RunLog(Protocol):
+    """Where a run's episodes are recorded: ``mission.flight_log.FlightLog`` (the decision
+    log), ``mission.rerun_log.RerunLog``, or both (``mission.rerun_log.combine_logs``)."""
+
+    def episode(
+        self, index: int, scene: Scene | None = None, scene_seed: int | None = None
+    ) -> EpisodeRecorder: ...
 
 
 async def run_inprocess(
@@ -32,7 +49,7 @@ async def run_inprocess(
     on_episode: EpisodeCallback | None = None,
     on_decision: DecisionCallback | None = None,
     wind: Wind | None = None,
-    flight_log: FlightLog | None = None,
+    flight_log: RunLog | None = None,
 ) -> list[EpisodeResult]:
     """Fly one in-process episode per seed with ``learner``; the results in order.
 

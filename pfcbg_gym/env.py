@@ -57,10 +57,8 @@ from mission.errors import MissionError
 from mission.fly import DEFAULT_ALT_M
 from mission.inprocess import InProcessConfig, InProcessPlatform
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
-from mission.platform import ActionReport, FlightStatus, Frames, Platform
+from mission.platform import FlightStatus, Frames, Platform
 from mission.scenes import default_scene
-from mission.vision.config import StereoCalibration
-from pfcbg.actions import Action
 from pfcbg.rewards import DEFAULT_REWARD_CONFIG
 from pfcbg.states import Task, allowed_actions, is_goal
 from pfcbg_gym import observations as spaces
@@ -78,39 +76,6 @@ from pfcbg_gym.runner import InlineRunner, LoopThreadRunner, Runner
 EnvObs = np.int64 | NDArray[np.float32] | NDArray[np.uint8]
 PLATFORM_NAME = "pfcbg_uav"
 _MAX_SEED = 2**31 - 1  # an unseeded reset draws the scene's seed below this
-
-
-class FrameTap:
-    """A ``Platform`` that passes everything through and keeps the latest frames (the
-    episode's ``observe`` returns what the vision made of them, not the pixels)."""
-
-    def __init__(self, platform: Platform) -> None:
-        self.platform = platform
-        self.in_simulated_time = platform.in_simulated_time
-        self.last: Frames | None = None
-
-    @property
-    def stereo_calibration(self) -> StereoCalibration | None:
-        return self.platform.stereo_calibration
-
-    async def take_off(self, alt_m: float) -> FlightStatus:
-        return await self.platform.take_off(alt_m)
-
-    async def act(self, action: Action) -> ActionReport:
-        return await self.platform.act(action)
-
-    async def frame(self, stereo: bool = False) -> Frames:
-        self.last = await self.platform.frame(stereo)
-        return self.last
-
-    async def fly_forward(self, distance_m: float) -> FlightStatus:
-        return await self.platform.fly_forward(distance_m)
-
-    async def land(self) -> FlightStatus:
-        return await self.platform.land()
-
-    async def status(self) -> FlightStatus:
-        return await self.platform.status()
 
 
 @dataclass(frozen=True, slots=True)
@@ -208,7 +173,7 @@ class PfcbgUavEnv(Env[EnvObs, int]):
         self._runner: Runner | None = None
         self._inprocess: InProcessPlatform | None = None
         self._mavsdk: MavsdkPlatform | None = None
-        self._tap: FrameTap | None = None
+        self._platform: Platform | None = None  # the one of the two flying
         self._episode: EpisodeConfig | None = None
         self._obs: Observation | None = None
         self._frames: Frames | None = None
@@ -287,7 +252,7 @@ class PfcbgUavEnv(Env[EnvObs, int]):
         self._require_open()
         super().reset(seed=seed)
         runner = self._start_episode(seed)
-        platform = self._tap
+        platform = self._platform
         assert platform is not None and self._episode is not None
         self._trace = []
         self._result = None
@@ -309,7 +274,7 @@ class PfcbgUavEnv(Env[EnvObs, int]):
             raise EnvStateError("step() before reset(): reset the environment first")
         if self._result is not None:
             raise EnvStateError("the episode has ended: reset the environment to fly another")
-        runner, platform, episode = self._runner, self._tap, self._episode
+        runner, platform, episode = self._runner, self._platform, self._episode
         assert runner is not None and platform is not None and episode is not None
         prev = self._obs
         allowed = allowed_actions(self.task, prev.state)
@@ -376,7 +341,7 @@ class PfcbgUavEnv(Env[EnvObs, int]):
         finally:
             if runner is not None:
                 runner.close()
-            self._runner = self._tap = self._inprocess = self._mavsdk = None
+            self._runner = self._platform = self._inprocess = self._mavsdk = None
         super().close()
 
     # ---- the episode, step by step -------------------------------------------------------
@@ -397,7 +362,7 @@ class PfcbgUavEnv(Env[EnvObs, int]):
             self._inprocess = InProcessPlatform(
                 scene, self.platform_config, seed=scene_seed, wind=self.wind
             )
-            self._tap = FrameTap(self._inprocess)
+            self._platform = self._inprocess
             self._runner = InlineRunner()
         else:
             self._inprocess.reset(scene, seed=scene_seed, wind=self.wind)
@@ -420,7 +385,7 @@ class PfcbgUavEnv(Env[EnvObs, int]):
                 return platform
 
             self._mavsdk = runner.run(connect())
-            self._tap = FrameTap(self._mavsdk)
+            self._platform = self._mavsdk
         else:
             runner = self._require_runner()
             if self._status is not None and self._status.crashed:
@@ -440,10 +405,10 @@ class PfcbgUavEnv(Env[EnvObs, int]):
         return self._runner
 
     def _take_frame(self, runner: Runner) -> None:
-        tap, episode = self._tap, self._episode
-        assert tap is not None and episode is not None
-        self._obs = runner.run(observe(tap, episode))
-        self._frames = tap.last
+        platform, episode = self._platform, self._episode
+        assert platform is not None and episode is not None
+        self._obs = runner.run(observe(platform, episode))
+        self._frames = self._obs.frames
         if self._frames is not None and self.obs_type in (ObsType.IMAGE, ObsType.STEREO):
             h_px, w_px = self._frames.image_bgr.shape[:2]
             if (w_px, h_px) != self.image_size_px:
