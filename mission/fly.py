@@ -37,6 +37,7 @@ from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.rerun_log import add_rerun_arguments, combine_logs, open_rerun
 from mission.runs import RunLog, run_inprocess, summarise
 from mission.vision.config import StereoCalibration
+from pfcbg.errors import PfcbgError
 from pfcbg.learner import Learner
 from pfcbg.persistence import load_learner, save_learner
 from pfcbg.registry import LearnerConfig, available_learners, make_learner
@@ -212,7 +213,11 @@ async def fly_task(task: Task, argv: list[str] | None = None, prog: str | None =
     if args.episodes < 1:
         print("--episodes must be at least 1")
         return 2
-    learner = _learner(task, args)
+    try:
+        learner = _learner(task, args)
+    except PfcbgError as exc:  # a --load file refused (pfcbg.persistence): one line, no trace
+        print(f"{prog or COMMAND}: {exc}", file=sys.stderr)
+        return 2
     if not args.in_process:
         route_mavsdk_logs()
     crashed = False
@@ -221,7 +226,7 @@ async def fly_task(task: Task, argv: list[str] | None = None, prog: str | None =
             crashed = await _fly_in_process(task, learner, args)
         else:
             crashed = await _fly_mavsdk(task, learner, args)
-    except (MissionError, TimeoutError) as exc:
+    except (MissionError, PfcbgError, TimeoutError) as exc:  # PfcbgError: a --save refused
         print(f"mission error: {exc!r}")
         return 1
     return 1 if crashed else 0

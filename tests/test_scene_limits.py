@@ -159,34 +159,41 @@ def test_parse_scene_bounds_its_text_too() -> None:
         parse_scene(WINDOW + "#" * MAX_FILE_BYTES)
 
 
-def test_the_largest_scene_within_the_limits_loads_and_renders() -> None:
+def largest_scene_text() -> str:
+    """A scene at the limits: MAX_WALLS walls with windows, MAX_OBSTACLES boxes, all striped."""
     head = OBSTACLE.split("[[obstacles]]")[0].replace('target = "pole"', 'target = "b0"')
     walls = [
-        f"""
-[[walls]]
-name = "w{i}"
-south_face_north_m = {20 + 3 * i}
-thickness_m = 0.2
-east_min_m = -10.0
-east_max_m = 10.0
-height_m = 5.0
-colour_bgr = [175, 185, 195]
-pattern = {{ min_width_m = 0.25, max_width_m = 0.8, contrast = 0.1 }}
-[walls.opening]
-kind = "window"
-name = "f{i}"
-centre_east_m = 0.0
-bottom_height_m = 1.55
-width_m = 1.6
-height_m = 1.4
-frame_width_m = 0.15
-frame_colour_bgr = [40, 190, 40]
-"""
+        textwrap.dedent(
+            f"""
+            [[walls]]
+            name = "w{i}"
+            south_face_north_m = {20 + 3 * i}
+            thickness_m = 0.2
+            east_min_m = -10.0
+            east_max_m = 10.0
+            height_m = 5.0
+            colour_bgr = [175, 185, 195]
+            pattern = {{ min_width_m = 0.25, max_width_m = 0.8, contrast = 0.1 }}
+            [walls.opening]
+            kind = "window"
+            name = "f{i}"
+            centre_east_m = 0.0
+            bottom_height_m = 1.55
+            width_m = 1.6
+            height_m = 1.4
+            frame_width_m = 0.15
+            frame_colour_bgr = [40, 190, 40]
+            """
+        )
         for i in range(MAX_WALLS)
     ]
-    boxes = _obstacles(MAX_OBSTACLES).split("\n", 1)[1].split("[[obstacles]]")[1:]
-    text = head + "".join(walls) + "".join("[[obstacles]]" + b for b in boxes)
-    scene = parse_scene(text)
+    boxes = _obstacles(MAX_OBSTACLES).split("[[obstacles]]")[1:]
+    pattern = "pattern = { min_width_m = 0.04, max_width_m = 0.08, contrast = 0.35 }\n"
+    return head + "".join(walls) + "".join("[[obstacles]]" + b + pattern for b in boxes)
+
+
+def test_the_largest_scene_within_the_limits_loads_and_renders() -> None:
+    scene = parse_scene(largest_scene_text())
     assert len(scene.obstacles) == MAX_OBSTACLES
     frame = Renderer(scene).render((0.0, 0.0, -2.0), (0.0, 0.0, 0.0))
     assert frame.image_bgr.shape == (480, 640, 3)

@@ -2,6 +2,7 @@
 
 import argparse
 import asyncio
+import contextlib
 import logging
 import signal
 import sys
@@ -108,12 +109,24 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
 
 
 async def run(config: SitlConfig) -> None:
-    vehicle = SitlVehicle(config)
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
-    await vehicle.start()
+    vehicle = SitlVehicle(config)
+    # A signal while starting (the scene loads in a worker thread) stops the start at once;
+    # the worker finishes its bounded load (sim_camera.scene's limits) before the exit.
+    starting = asyncio.ensure_future(vehicle.start())
+    stopping = asyncio.ensure_future(stop.wait())
+    await asyncio.wait((starting, stopping), return_when=asyncio.FIRST_COMPLETED)
+    stopping.cancel()
+    if not starting.done():
+        starting.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await starting  # start() undoes what it had started
+        print("m100-sitl: stopped while starting", flush=True)
+        return
+    starting.result()  # a failed start raises here
     try:
         ports = config.resolved_ports
         if vehicle.scene_camera is not None:
@@ -137,17 +150,20 @@ async def run(config: SitlConfig) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(
-        level=logging.DEBUG if args.verbose else logging.INFO,
-        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
-    )
+    signal.signal(signal.SIGTERM, signal.default_int_handler)  # as SIGINT until run()'s own
     try:
+        args = build_parser().parse_args(argv)
+        logging.basicConfig(
+            level=logging.DEBUG if args.verbose else logging.INFO,
+            format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+        )
         config = config_from_args(args)
         asyncio.run(run(config))
     except (AircraftError, ValueError) as exc:
         print(f"m100-sitl: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # SIGINT or SIGTERM before run() took them over
+        print("m100-sitl: stopped while starting", flush=True)
     return 0
 
 
