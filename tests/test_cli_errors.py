@@ -26,7 +26,7 @@ WALL_1E300 = (
 )
 
 
-def _run(*args: str) -> subprocess.CompletedProcess[str]:
+def _run(*args: str | Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [str(a) for a in args], capture_output=True, text=True, timeout=TIMEOUT_S, check=False
     )
