@@ -322,25 +322,24 @@ def _toml(text: str, source: str) -> dict[str, Any]:
     """Parse TOML text; every failure (Python's own limits included) a SceneError."""
     if len(text) > MAX_FILE_BYTES:
         raise SceneError(
-            f"{_cut(source)}: the scene text has {len(text)} characters; "
+            f"{source}: the scene text has {len(text)} characters; "
             f"at most {MAX_FILE_BYTES} (MAX_FILE_BYTES)"
         )
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{_cut(source)}: not valid TOML: {_cut(str(exc), 120)}") from None
+        raise SceneError(f"{source}: not valid TOML: {_cut(str(exc), 120)}") from None
     except RecursionError:
         where = _where_in_text(text, r"(?:[\[{]\s*){" + str(MAX_NESTING + 1) + ",}")
         raise SceneError(
-            f"{_cut(source)}: {where}arrays or tables nested too deeply; "
-            f"at most {MAX_NESTING} levels"
+            f"{source}: {where}arrays or tables nested too deeply; at most {MAX_NESTING} levels"
         ) from None
     except ValueError as exc:  # Python's limit on an integer's digits (int_max_str_digits)
         where = _where_in_text(text, r"\d[\d_]{1000,}")
         if not where:
-            raise SceneError(f"{_cut(source)}: not valid TOML: {_cut(str(exc))}") from None
+            raise SceneError(f"{source}: not valid TOML: {_cut(str(exc))}") from None
         raise SceneError(
-            f"{_cut(source)}: {where}an integer with too many digits; at most {MAX_INT_DIGITS}"
+            f"{source}: {where}an integer with too many digits; at most {MAX_INT_DIGITS}"
         ) from None
     _check_structure(data)
     return data
@@ -713,7 +712,7 @@ def _floor(fl: _Table) -> Floor:
 def parse_scene(text: str, seed: int | None = None, source: str = "<string>") -> Scene:
     """Build a scene from TOML text; ``seed`` draws the ``[[randomise]]`` fields."""
     if not isinstance(text, str):
-        raise SceneError(f"{_cut(source)}: the scene text must be a str, got {type(text).__name__}")
+        raise SceneError(f"{source}: the scene text must be a str, got {type(text).__name__}")
     data = _toml(text, source)
     if seed is not None and (
         isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0
@@ -806,15 +805,15 @@ def load_scene(path: str | Path, seed: int | None = None) -> Scene:
         with p.open("rb") as f:
             data = f.read(MAX_FILE_BYTES + 1)  # never more: a huge file (or /dev/zero) is cut
     except OSError as exc:
-        raise SceneError(f"{_cut(str(p))}: cannot read the scene file: {exc.strerror}") from exc
+        raise SceneError(f"{p}: cannot read the scene file: {exc.strerror or exc}") from exc
     if len(data) > MAX_FILE_BYTES:
         raise SceneError(
-            f"{_cut(str(p))}: the scene file is larger than {MAX_FILE_BYTES} bytes (MAX_FILE_BYTES)"
+            f"{p}: the scene file is larger than {MAX_FILE_BYTES} bytes (MAX_FILE_BYTES)"
         )
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise SceneError(f"{_cut(str(p))}: not UTF-8 text (byte {exc.start})") from None
+        raise SceneError(f"{p}: not UTF-8 text (byte {exc.start})") from None
     return parse_scene(text, seed=seed, source=str(p))
 
 
