@@ -24,22 +24,33 @@ import contextlib
 import math
 import tempfile
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 from pathlib import Path
 
 import numpy as np
 
-from mission.episode import Decision, EpisodeConfig, EpisodeResult, Observation, run_episode
+from aircraft.frames import Ned
+from mission.episode import (
+    DecisionStep,
+    EpisodeConfig,
+    EpisodeResult,
+    Observation,
+    run_episode,
+)
 from mission.inprocess import InProcessConfig, InProcessPlatform
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
-from mission.platform import Platform
+from mission.platform import FlightStatus, Platform
 from mission.scenes import default_scene, default_scene_text
+from pfcbg.actions import Action
 from pfcbg.learner import Learner
 from pfcbg.registry import make_learner
 from pfcbg.states import Task, TaskState
 
-DEFAULT_SPEED_FACTOR = 10.0
+# The SITL's speed factor for the MAVSDK side: at 10 on this project's shared 2-core machine
+# the SITL, its camera and the mission in one process fell behind (commands reached the
+# vehicle up to 1.4 s of simulated time late); at 4 they kept up (docs/mission.md).
+DEFAULT_SPEED_FACTOR = 4.0
 CONNECT_TIMEOUT_S = 60.0  # wall: start a SITL and connect MAVSDK to it
 
 
@@ -57,10 +68,25 @@ class EpisodeRecord:
     result: EpisodeResult
     start_time_s: float  # the vehicle's clock at the takeoff command
     # Every observation (the first frame's, then one after each action): its state, the
-    # time its frame was taken and its reward. Without any decision, only the state.
+    # time its frame was taken, its reward, and where the vehicle held when it was taken
+    # (the platform's status after the hold: the simulator's, or the telemetry's).
     states: tuple[TaskState, ...]
     frame_times_s: tuple[float, ...]
     rewards: tuple[float, ...]  # the continuous reward r(t)
+    poses_ned_m: tuple[Ned, ...]
+    actions: tuple[Action, ...]  # the action taken after each observation but the last
+
+    def step_lengths_m(self) -> list[float]:
+        """How far each action moved the vehicle along its own direction (hold to hold)."""
+        out = []
+        for a, p0, p1 in zip(self.actions, self.poses_ned_m, self.poses_ned_m[1:], strict=False):
+            d = a.direction_frd  # yaw 0 in the spec's scenes: FRD along NED
+            out.append(
+                (p1.north - p0.north) * d.forward
+                + (p1.east - p0.east) * d.right
+                + (p1.down - p0.down) * d.down
+            )
+        return out
 
     @property
     def decisions(self) -> int:
@@ -81,22 +107,39 @@ class EpisodeRecord:
         return self.frame_times_s[-1] - self.frame_times_s[0] if self.frame_times_s else 0.0
 
 
-@dataclass
 class _Recorder:
-    """An ``on_decision`` that keeps every observation's state, frame time and reward."""
+    """An ``EpisodeRecorder`` that keeps every observation's state, frame time, reward and
+    pose, and the actions."""
 
-    states: list[TaskState]
-    times_s: list[float]
-    rewards: list[float]
+    def __init__(self) -> None:
+        self.states: list[TaskState] = []
+        self.times_s: list[float] = []
+        self.rewards: list[float] = []
+        self.poses: list[Ned] = []
+        self.actions: list[Action] = []
 
-    def __call__(self, decision: Decision, nxt: Observation) -> None:
-        if not self.states:  # the first observation, seen through the first decision
-            self.states.append(decision.state)
-            self.times_s.append(decision.time_s)
-            self.rewards.append(decision.reward.continuous)
-        self.states.append(nxt.state)
-        self.times_s.append(nxt.time_s)
-        self.rewards.append(nxt.reward.continuous)
+    def _observed(self, obs: Observation, status: FlightStatus) -> None:
+        self.states.append(obs.state)
+        self.times_s.append(obs.time_s)
+        self.rewards.append(obs.reward.continuous)
+        self.poses.append(status.pos_ned_m)
+
+    def start(self, status: FlightStatus) -> None:
+        pass
+
+    def take_off(self, status: FlightStatus, first: Observation) -> None:
+        self._observed(first, status)
+
+    def decision(self, step: DecisionStep) -> None:
+        if step.next_observation is not None:
+            self.actions.append(step.decision.action)
+            self._observed(step.next_observation, step.status_after)
+
+    def end(self, result: EpisodeResult, status: FlightStatus) -> None:
+        pass
+
+    def abort(self, error: BaseException) -> None:
+        pass
 
 
 async def _fly_one(
@@ -107,12 +150,18 @@ async def _fly_one(
     seed: int,
 ) -> EpisodeRecord:
     start_s = (await platform.status()).time_s
-    seen = _Recorder([], [], [])
-    result = await run_episode(platform, learner, config, seen)
-    if not seen.states and result.final_state is not None:  # the goal at the first frame
-        seen.states.append(result.final_state)
+    seen = _Recorder()
+    result = await run_episode(platform, learner, config, recorder=seen)
     return EpisodeRecord(
-        path, seed, result, start_s, tuple(seen.states), tuple(seen.times_s), tuple(seen.rewards)
+        path,
+        seed,
+        result,
+        start_s,
+        tuple(seen.states),
+        tuple(seen.times_s),
+        tuple(seen.rewards),
+        tuple(seen.poses),
+        tuple(seen.actions),
     )
 
 
@@ -210,6 +259,8 @@ class PathStats:
     decisions_interval: tuple[float, float]
     time_per_decision_s: float  # all decisions' flight time over all decisions
     mean_takeoff_s: float
+    step_length_m: float  # the mean of every step's length along its action
+    step_length_sd_m: float
 
 
 def path_stats(records: Sequence[EpisodeRecord], seed: int = 0) -> PathStats:
@@ -218,6 +269,7 @@ def path_stats(records: Sequence[EpisodeRecord], seed: int = 0) -> PathStats:
     n_decisions = sum(r.decisions for r in records)
     decided = [r for r in records if r.decisions]
     takeoffs = [r.takeoff_time_s for r in records if math.isfinite(r.takeoff_time_s)]
+    steps = [x for r in records for x in r.step_lengths_m()]
     return PathStats(
         len(records),
         float(np.mean(successes)) if records else math.nan,
@@ -226,26 +278,31 @@ def path_stats(records: Sequence[EpisodeRecord], seed: int = 0) -> PathStats:
         bootstrap_interval(decisions, seed=seed),
         sum(r.decision_time_s for r in decided) / n_decisions if n_decisions else math.nan,
         float(np.mean(takeoffs)) if takeoffs else math.nan,
+        float(np.mean(steps)) if steps else math.nan,
+        float(np.std(steps)) if steps else math.nan,
     )
 
 
 @dataclass(frozen=True, slots=True)
 class Comparison:
-    """One task and learner flown over the same scenes both ways."""
+    """One task and learner flown over the same scenes both ways: in-process with its
+    default configuration (the noise model on, as experiments fly) and, to compare scene
+    by scene, also without the noise model (``deterministic``), and over MAVSDK."""
 
     task: Task
     learner: str
     inprocess: tuple[EpisodeRecord, ...]
     mavsdk: tuple[EpisodeRecord, ...]
+    deterministic: tuple[EpisodeRecord, ...] = ()
 
-    @property
-    def same_states(self) -> tuple[bool, ...]:
-        """Per scene: whether the two state sequences are equal."""
-        return tuple(a.states == b.states for a, b in zip(self.inprocess, self.mavsdk, strict=True))
+    def same_states(self, deterministic: bool = True) -> tuple[bool, ...]:
+        """Per scene: whether MAVSDK's state sequence equals the in-process one (the
+        deterministic platform's, or the default's with its own noise drawn)."""
+        ours = self.deterministic if deterministic else self.inprocess
+        return tuple(a.states == b.states for a, b in zip(ours, self.mavsdk, strict=True))
 
-    @property
-    def same_states_rate(self) -> float:
-        same = self.same_states
+    def same_states_rate(self, deterministic: bool = True) -> float:
+        same = self.same_states(deterministic)
         return sum(same) / len(same) if same else math.nan
 
     def stats(self, path: FlightPath) -> PathStats:
@@ -288,13 +345,18 @@ async def compare(
     inprocess_config: InProcessConfig | None = None,
     max_decisions: int = 60,
 ) -> Comparison:
-    """``learner_name`` (a fresh one per path, seeded alike) over ``scene_seeds`` both ways."""
+    """``learner_name`` (a fresh one per path, seeded alike) over ``scene_seeds`` both ways:
+    in-process with ``inprocess_config`` (None: the default, noise on) and without noise."""
     seeds = list(scene_seeds)
-    learner = make_learner(learner_name, task=task, seed=learner_seed)
-    inproc = await fly_inprocess(task, learner, seeds, inprocess_config, max_decisions)
-    learner = make_learner(learner_name, task=task, seed=learner_seed)
-    over = await fly_mavsdk(task, learner, seeds, speed_factor, max_decisions)
-    return Comparison(task, learner_name, tuple(inproc), tuple(over))
+
+    def fresh() -> Learner[object]:
+        return make_learner(learner_name, task=task, seed=learner_seed)
+
+    inproc = await fly_inprocess(task, fresh(), seeds, inprocess_config, max_decisions)
+    exact_config = replace(inprocess_config or InProcessConfig(), noise=None)
+    exact = await fly_inprocess(task, fresh(), seeds, exact_config, max_decisions)
+    over = await fly_mavsdk(task, fresh(), seeds, speed_factor, max_decisions)
+    return Comparison(task, learner_name, tuple(inproc), tuple(over), tuple(exact))
 
 
 def quiet_mavsdk() -> None:

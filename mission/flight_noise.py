@@ -11,9 +11,14 @@ reproducible; ``None`` (``mission.inprocess.DETERMINISTIC``) flies every command
 A delay is a distribution over whole samples (``mission.settle.SAMPLE_HZ``: one sample is
 one SITL chunk): ``probabilities[k]`` is the chance of k samples. Kinds:
 
-- ``decision``: from the frame to the command of the next step (the frame's transfer and
-  decoding, the vision, the learner's choice);
-- ``command``: from sending a command (a setpoint, arm, take-off) to the vehicle applying it.
+- ``decision``: from the frame to the sample on whose arrival the next step's command is
+  sent, which times the step (the frame's transfer and decoding, the vision, the
+  learner's choice);
+- ``command``: from the sample on which the mission sends a setpoint (a step's start, its
+  end) to the vehicle applying it. A step's start and end are sent alike, so a step lasts
+  ``duration_s`` plus the end's delay minus the start's: on average the spec's step;
+- ``acknowledged``: a command the mission waits for the vehicle to acknowledge (arm,
+  take-off, offboard), from sending it to the next command.
 
 The sizes are measured (evaluation.path_agreement, docs/mission.md, "The two paths agree").
 """
@@ -45,7 +50,10 @@ class FlightNoise:
 
     decision: tuple[float, ...] = (1.0,)
     command: tuple[float, ...] = (1.0,)
-    kinds: tuple[str, ...] = field(default=("decision", "command"), init=False, repr=False)
+    acknowledged: tuple[float, ...] = (1.0,)
+    kinds: tuple[str, ...] = field(
+        default=("decision", "command", "acknowledged"), init=False, repr=False
+    )
 
     def __post_init__(self) -> None:
         for name in self.kinds:
@@ -83,6 +91,16 @@ class NoiseDraws:
         return min(k, len(cumulative) - 1)
 
 
-# On by default for experiments (mission.inprocess.InProcessConfig); the sizes measured
-# against the SITL at a speed factor of 10 (docs/mission.md).
-DEFAULT_FLIGHT_NOISE = FlightNoise()
+# No delay at all: every command takes effect on the sample it is sent on.
+NO_DELAYS = FlightNoise()
+
+# On by default for experiments (mission.inprocess.InProcessConfig): measured over MAVSDK
+# against the SITL in the same process at a speed factor of 4, the window oracle on scenes
+# 0..7 (docs/mission.md, "The two paths agree"): the step's command went out 2-4 samples
+# after the frame (3 in three of four), setpoints took effect on the sample they were sent
+# on in 95 of 100, and an acknowledged command took one to two samples.
+DEFAULT_FLIGHT_NOISE = FlightNoise(
+    decision=(0.0, 0.0, 0.16, 0.74, 0.10),
+    command=(0.95, 0.03, 0.01, 0.0, 0.01),
+    acknowledged=(0.0, 0.7, 0.3),
+)

@@ -214,9 +214,9 @@ class InProcessPlatform:
         alt_m = check_altitude(alt_m, "take_off: the altitude")
         self._require_flyable()
         sim, step = self._sim, self.config.step
-        self._command_delay("command")  # set_takeoff_altitude, arm
+        self._command_delay("acknowledged")  # set_takeoff_altitude, arm
         sim.arm()
-        self._command_delay("command")  # takeoff
+        self._command_delay("acknowledged")  # takeoff
         sim.set_setpoint(Takeoff(alt_m=alt_m))
         in_hold = False
         t_end = sim.time_s + self.config.takeoff_timeout_s
@@ -233,20 +233,21 @@ class InProcessPlatform:
                 in_hold = True
         self._hold_until_settled()  # in PX4's HOLD at the altitude
         if not self._stopped():
-            self._set_after_delay(_HOLD, "command")  # offboard at zero velocity
+            self._set_after_delay(_HOLD, "acknowledged")  # offboard at zero velocity
             self._floor_counts = True
         return self._status()
 
     async def act(self, action: Action) -> ActionReport:
-        """The step as over MAVSDK: body velocity for ``duration_s`` of the vehicle's
-        clock, counted from the last sample before the command, ended on the first sample
-        at or after that; then zero velocity until settled."""
+        """The step as over MAVSDK: timed from the sample on which its command is sent (the
+        noise model's ``decision`` delay after the frame), body velocity from when the
+        command takes effect (``command``) until ``duration_s`` after that sample, then
+        zero velocity from when that command takes effect (``command``) until settled."""
         step, sim = self.config.step, self._sim
         vel_frd_mps = step_velocity_frd(action, step)
         self._require_flyable()
-        if not self._command_delay("decision"):  # the frame to the command: vision, choice
+        if not self._command_delay("decision"):  # the frame to the command, on the hold
             return ActionReport(action, False, sim.time_s)
-        t0_s = sim.time_s  # the vehicle's clock when the command is sent
+        t0_s = sim.time_s  # the step is timed from here
         if not self._set_after_delay(VelocityBody(vel_frd_mps, 0.0), "command"):
             return ActionReport(action, False, sim.time_s)
         while sim.time_s < t0_s + step.duration_s - _TIME_SLACK_S:

@@ -614,7 +614,12 @@ class MavsdkPlatform:
         vel_frd_mps = step_velocity_frd(action, step)
         if self._crash_reason:
             raise VehicleCrashedError(f"crashed ({self._crash_reason})")
+        # The step's command goes out as its end's does, right on the arrival of a live
+        # attitude sample (after any backlog), and is timed from that sample: both then
+        # reach the vehicle alike late, and the step lasts duration_s of its clock.
         await self._catch_up()
+        async with asyncio.timeout(self._wall(2.0 / settle.SAMPLE_HZ)):
+            await self._attitude_sample.wait()
         t0 = self._now_s()
         async with asyncio.timeout(cfg.command_timeout_s):
             await self.offboard.set_velocity_body(VelocityBodyYawspeed(*vel_frd_mps, 0.0))
@@ -635,9 +640,9 @@ class MavsdkPlatform:
 
         While the frame was fetched and the vision ran (threads that hold the GIL now and
         then), the telemetry queued up undelivered; a step timed from the last sample then
-        is short by that backlog (at a speed factor of 10, 0.1 s of a 0.5 s step was seen).
-        So take the samples until none comes for half a sample period (wall): the backlog
-        arrives in a burst, the live samples one period apart."""
+        was short by that backlog (at a speed factor of 10, up to 0.2 s of a 0.5 s step).
+        So take the samples until none comes for half a sample period (wall): a backlog
+        arrives in a burst, live samples a period apart."""
         quiet_wall_s = 0.5 / settle.SAMPLE_HZ * self._clock.wall_per_vehicle_s()
         with contextlib.suppress(TimeoutError):
             async with asyncio.timeout(self._wall(10.0 / settle.SAMPLE_HZ)):

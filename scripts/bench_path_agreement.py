@@ -18,6 +18,7 @@ import math
 import time
 
 from evaluation.path_agreement import (
+    DEFAULT_SPEED_FACTOR,
     Comparison,
     FlightPath,
     compare,
@@ -35,7 +36,7 @@ def reward_gaps(c: Comparison) -> list[float]:
     """|r_mavsdk - r_inprocess| of every observation both paths saw in the same state
     sequence so far (the equal prefix of each scene)."""
     gaps: list[float] = []
-    for a, b in zip(c.inprocess, c.mavsdk, strict=True):
+    for a, b in zip(c.deterministic, c.mavsdk, strict=True):
         k = first_divergence(a, b)
         n = min(len(a.rewards), len(b.rewards)) if k is None else k
         gaps += [abs(x - y) for x, y in zip(a.rewards[:n], b.rewards[:n], strict=True)]
@@ -44,22 +45,27 @@ def reward_gaps(c: Comparison) -> list[float]:
 
 def print_oracle(c: Comparison, wall_s: float) -> None:
     inp, mav = c.stats(FlightPath.INPROCESS), c.stats(FlightPath.MAVSDK)
-    same = c.same_states
+    same = c.same_states()
     differ = [
         f"{a.scene_seed}@{first_divergence(a, b)}"
-        for a, b, eq in zip(c.inprocess, c.mavsdk, same, strict=True)
+        for a, b, eq in zip(c.deterministic, c.mavsdk, same, strict=True)
         if not eq
     ]
     gaps = reward_gaps(c)
     print(
         f"{c.task.value:8s} oracle  {len(same)} scenes: state sequences equal on {sum(same)}"
-        f" ({c.same_states_rate:.0%})"
+        f" ({c.same_states_rate():.0%}) against the deterministic platform, on"
+        f" {sum(c.same_states(False))} against the default (noise on)"
         + (f"; differ (seed@observation): {' '.join(differ)}" if differ else "")
     )
     print(
         f"{'':17s}flight time per decision {inp.time_per_decision_s:.3f} s in-process,"
         f" {mav.time_per_decision_s:.3f} s MAVSDK ({(c.time_per_decision_ratio - 1) * 100:+.1f} %);"
         f" take-off {inp.mean_takeoff_s:.2f} / {mav.mean_takeoff_s:.2f} s"
+    )
+    print(
+        f"{'':17s}step length {inp.step_length_m * 100:.2f} +- {inp.step_length_sd_m * 100:.2f} cm"
+        f" in-process, {mav.step_length_m * 100:.2f} +- {mav.step_length_sd_m * 100:.2f} cm MAVSDK"
     )
     print(
         f"{'':17s}success {inp.success_rate:.2f} / {mav.success_rate:.2f},"
@@ -82,7 +88,7 @@ def print_learner(c: Comparison, wall_s: float) -> None:
     print(
         f"{'':21s}flight time per decision {inp.time_per_decision_s:.3f} / {mav.time_per_decision_s:.3f} s"
         f" ({(c.time_per_decision_ratio - 1) * 100:+.1f} %); same state sequences"
-        f" {sum(c.same_states)}/{len(c.same_states)}; {wall_s:.0f} s wall"
+        f" {sum(c.same_states())}/{len(c.mavsdk)}; {wall_s:.0f} s wall"
     )
 
 
@@ -114,7 +120,7 @@ def main() -> None:
     ap.add_argument("--obstacle", type=int, default=10, help="oracle obstacle scenes")
     ap.add_argument("--learner-scenes", type=int, default=30, help="window scenes per learner")
     ap.add_argument("--learners", nargs="*", default=["pfcbg", "q-learning"])
-    ap.add_argument("--speed-factor", type=float, default=10.0)
+    ap.add_argument("--speed-factor", type=float, default=DEFAULT_SPEED_FACTOR)
     ap.add_argument("--first-seed", type=int, default=0)
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING)

@@ -1,0 +1,34 @@
+"""PFC-BG learns over MAVSDK: episodes against SITL vehicles in this process, one learner.
+
+The window scene drawn with seed 3 (the window off to the left: many decisions until it
+has learned), five episodes, each against a fresh SITL vehicle of that scene (so every
+episode starts where the first did) at ``evaluation.path_agreement.DEFAULT_SPEED_FACTOR``;
+the same learner (seeded alike) flown in-process as the reference. Everything started
+here is stopped here (``fly_mavsdk`` stops each vehicle and its MAVSDK connection).
+"""
+
+import asyncio
+
+from evaluation.path_agreement import fly_inprocess, fly_mavsdk, quiet_mavsdk
+from pfcbg.registry import make_learner
+from pfcbg.states import Task
+
+SCENE_SEED = 3
+EPISODES = 5
+
+
+async def test_pfcbg_learns_over_mavsdk_as_in_process() -> None:
+    quiet_mavsdk()
+    seeds = [SCENE_SEED] * EPISODES
+    async with asyncio.timeout(240):
+        over = await fly_mavsdk(Task.WINDOW, make_learner("pfcbg", Task.WINDOW, 0), seeds)
+    here = await fly_inprocess(Task.WINDOW, make_learner("pfcbg", Task.WINDOW, 0), seeds)
+    decisions = [r.decisions for r in over]
+    reference = [r.decisions for r in here]
+    assert all(r.success for r in over), [r.result.outcome for r in over]
+    # it learns: the first episode explores, the last ones go (nearly) straight there
+    late = decisions[-3:]
+    assert decisions[0] >= 1.5 * max(late), (decisions, reference)
+    assert max(late) <= min(late) + 2, decisions
+    # ... as in-process: the learnt episodes take what they take there
+    assert abs(sum(late) / 3 - sum(reference[-3:]) / 3) <= 2.0, (decisions, reference)
