@@ -8,7 +8,9 @@ Every wait has a timeout; each test stops what it starts.
 """
 
 import asyncio
+import tempfile
 import time
+from pathlib import Path
 
 import pytest
 from mavsdk.asyncio.plugins.action import ActionAsync
@@ -21,9 +23,15 @@ from aircraft.sitl.clients import (
     mavsdk_system,
     wait_healthy,
 )
+from aircraft.sitl.launch import launch_scene_vehicle
 from aircraft.sitl.protocol import AUTOPILOT_COMPONENT_ID
 from aircraft.sitl.streams import DEFAULT_RATES_HZ
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+from mission.episode import EpisodeConfig, Outcome, run_episode
+from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+from mission.scenes import default_scene, default_scene_text
+from pfcbg.registry import make_learner
+from pfcbg.states import Task
 
 HIGHEST_SPEED_FACTOR = 50.0  # the highest at which the default streams keep their rates
 
@@ -110,3 +118,54 @@ async def test_a_client_waiting_for_the_armed_heartbeat_takes_off(speed: float) 
         )
         assert vehicle.snapshot.armed and not vehicle.snapshot.state.on_ground
         assert not any("auto disarm" in t for t in vehicle.statustexts_sent)
+
+
+MISSION_HIGHEST_SPEED_FACTOR = 20.0  # the mission's 50 Hz telemetry keeps its rate up to here
+
+
+async def _oracle_window_episode(seed: int, speed: float) -> tuple[Outcome, int]:
+    """The oracle flies the window task's default scene ``seed`` over MAVSDK against a SITL
+    at ``speed``; the platform is not told the speed factor."""
+    scene = default_scene(Task.WINDOW, seed=seed)
+    with tempfile.TemporaryDirectory(prefix="speed-factor-") as tmp:
+        scene_path = Path(tmp) / "window.toml"
+        scene_path.write_text(default_scene_text(Task.WINDOW), encoding="utf-8")
+        async with (
+            asyncio.timeout(120),
+            launch_scene_vehicle(
+                scene_path, seed=seed, speed_factor=speed, instance=83
+            ) as launched,
+            MavsdkPlatform(MavsdkConfig(launched.connect_url, bounds=scene.bounds)) as platform,
+        ):
+            result = await run_episode(
+                platform,
+                make_learner("oracle", task=Task.WINDOW, seed=0),
+                EpisodeConfig(Task.WINDOW, scene.decision_alt_m),
+            )
+    return result.outcome, result.decisions
+
+
+async def test_the_mission_flies_the_same_scenes_to_the_same_outcomes_at_any_speed_factor() -> None:
+    """The same window scenes at x1 (one, to keep it short), x5 and x20: every one a success,
+    in as many decisions within the spread of a wall-clock client's timing.
+
+    Not lockstepped with its client, the SITL lets a step run on for the client's reaction
+    time, in wall time, times the speed factor: at x20 the 0.2 m steps were flown 0.11-0.30 m
+    (at x5 0.20-0.21 m), so a scene can take a decision or two more or fewer. Measured
+    with scripts/bench_speed_factor.py, 10 scenes: every episode a success at x1, x5, x10
+    and x20, mean decisions 6.7, 6.7, 6.9 and 6.9, the same count as at x1 in 10, 6 and 7
+    of the 10 scenes at x5, x10 and x20.
+    """
+    seeds = (2, 5)
+    flown = {(5.0, s): await _oracle_window_episode(s, 5.0) for s in seeds}
+    flown[(1.0, 2)] = await _oracle_window_episode(2, 1.0)
+    for seed in seeds:
+        flown[(MISSION_HIGHEST_SPEED_FACTOR, seed)] = await _oracle_window_episode(
+            seed, MISSION_HIGHEST_SPEED_FACTOR
+        )
+    assert {outcome for outcome, _ in flown.values()} == {Outcome.SUCCESS}, flown
+    assert flown[(1.0, 2)] == flown[(5.0, 2)], flown
+    for seed in seeds:
+        _, at_x5 = flown[(5.0, seed)]
+        _, at_highest = flown[(MISSION_HIGHEST_SPEED_FACTOR, seed)]
+        assert abs(at_highest - at_x5) <= 3, flown
