@@ -33,7 +33,7 @@ printed). Stops everything it started; exit status 0 only if every MAVSDK episod
 flown without a crash, nothing failed, and PFC-BG succeeded in at least 90 % of the
 in-process episodes.
 
-Usage: pfcbg-demo [--sitl-episodes N] [--episodes N] [--seed N] [--log-dir DIR] (or
+Usage: pfcbg-demo [--sitl-episodes N] [--episodes N] [--seed N] [--log-dir DIR] [--rerun FILE.rrd] (or
 ./dev demo, which runs scripts/demo.py).
 """
 
@@ -67,6 +67,7 @@ from mission.flight_log import (
 )
 from mission.fly import decision_printer, outcome_line, route_mavsdk_logs
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+from mission.rerun_log import RerunLog, add_rerun_arguments, open_rerun, with_rerun
 from mission.runs import run_inprocess
 from mission.scenes import default_scene, default_scene_text
 from pfcbg.registry import make_learner
@@ -119,9 +120,10 @@ def episode_stats(results: Sequence[EpisodeResult]) -> EpisodeStats:
 
 
 async def fly_over_mavsdk(
-    scene_seeds: Sequence[int], learner_seed: int, demo_dir: Path
+    scene_seeds: Sequence[int], learner_seed: int, demo_dir: Path, rerun: RerunLog | None = None
 ) -> tuple[list[EpisodeResult], Path]:
-    """PFC-BG over MAVSDK, one SITL vehicle per scene; the results and the run folder."""
+    """PFC-BG over MAVSDK, one SITL vehicle per scene; the results and the run folder
+    (and, with ``rerun``, the episodes recorded there too: ``--rerun FILE.rrd``)."""
     print(
         f"== 1. MAVSDK: a SITL vehicle per episode at x{SPEED_FACTOR:g}, PFC-BG (seed"
         f" {learner_seed}) on scenes 1-{len(scene_seeds)} of the sequence"
@@ -156,7 +158,7 @@ async def fly_over_mavsdk(
                         learner,
                         EpisodeConfig(TASK, scene.decision_alt_m, max_decisions=MAX_DECISIONS),
                         on_decision=decision_printer(k),
-                        recorder=log.episode(k, scene, scene_seed),
+                        recorder=with_rerun(log, rerun).episode(k, scene, scene_seed),
                     )
                 tlog = launched.vehicle.tlog_path
             if tlog is not None:  # closed with the vehicle
@@ -328,6 +330,7 @@ async def run(argv: list[str] | None = None) -> int:
         default=default_log_dir(),
         help="the demo's folder goes under this one (default %(default)s/, or $PFCBG_LOG_DIR)",
     )
+    add_rerun_arguments(ap)  # --rerun FILE.rrd: the MAVSDK episodes (mission.rerun_log)
     args = ap.parse_args(argv)
     if args.sitl_episodes < 0 or min(args.episodes, args.block, args.processes) < 1:
         ap.error("--sitl-episodes must be >= 0, --episodes, --block and --processes >= 1")
@@ -337,12 +340,14 @@ async def run(argv: list[str] | None = None) -> int:
     scene_seeds = scene_sequence(args.seed, max(args.episodes, args.sitl_episodes))
     # spawn: a clean interpreter per worker (no inherited threads or JSBSim state)
     pool = ProcessPoolExecutor(args.processes, mp_context=multiprocessing.get_context("spawn"))
+    rerun: RerunLog | None = None
     try:
+        rerun = open_rerun(TASK, args, name="pfcbg-demo")
         demo_dir = make_run_folder(args.log_dir, f"{utc_stamp()}-demo-window-seed{args.seed}")
         print(f"logs and pictures: {demo_dir}/\n")
         started = start_in_process(pool, scene_seeds[: args.episodes], args.seed, demo_dir)
         sitl_results, mavsdk_folder = await fly_over_mavsdk(
-            scene_seeds[: args.sitl_episodes], args.seed, demo_dir
+            scene_seeds[: args.sitl_episodes], args.seed, demo_dir, rerun
         )
         wall_mavsdk_s = time.perf_counter() - wall0
         runs = await compare_in_process(
@@ -353,6 +358,8 @@ async def run(argv: list[str] | None = None) -> int:
         return 1
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+        if rerun is not None:
+            rerun.close()
     summaries = report_trials(mavsdk_folder, runs)
     pngs = draw(demo_dir, mavsdk_folder, runs, summaries, args.seed)
     print("\n== 4. Pictures:")

@@ -58,6 +58,7 @@ from sim_camera.scene import Scene
 
 if TYPE_CHECKING:
     import rerun as rr
+    import rerun.blueprint as rrb
 
 APPLICATION_ID = "pfcbg_uav"
 RERUN_MISSING = (
@@ -114,8 +115,8 @@ _STATES: dict[Task, tuple[TaskState, ...]] = {
 _ACTIONS = tuple(Action)
 _TARGET_COLOUR = (255, 64, 64)  # RGB
 _EDGE_COLOUR = (255, 220, 0)
-_TRAJECTORY_COLOUR = (0, 160, 255)
-_BOUNDS_COLOUR = (160, 160, 160)
+_TRAJECTORY_COLOUR = (0, 200, 255)
+_BOUNDS_COLOUR = (110, 110, 110)
 
 
 def import_rerun() -> ModuleType:
@@ -149,6 +150,42 @@ def pose_of(status: FlightStatus) -> tuple[tuple[float, float, float], float]:
     p = status.pos_ned_m
     yaw_rad = 0.0 if math.isnan(status.yaw_deg) else math.radians(status.yaw_deg)
     return (float(p.north), float(p.east), float(p.down)), yaw_rad
+
+
+def default_blueprint() -> "rrb.Blueprint":
+    """The viewer's layout of a recording: the 3D scene and the decision log on the left,
+    the camera and the time series on the right, the time panel on ``sim_time``."""
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(
+                    origin=WORLD,
+                    name="scene and vehicle (world NED)",
+                    # from behind the start point (south), a little west, above it
+                    eye_controls=rrb.archetypes.EyeControls3D(
+                        position=(-6.0, -2.5, -5.5),
+                        look_target=(3.0, 0.0, -1.5),
+                        eye_up=(0.0, 0.0, -1.0),
+                    ),
+                ),
+                rrb.TextLogView(origin=LOG, name="decisions"),
+                row_shares=[3, 1],
+            ),
+            rrb.Vertical(
+                rrb.Spatial2DView(origin=CAMERA, name="camera and the recognised target"),
+                rrb.TimeSeriesView(origin="reward", name="rewards r, R_b"),
+                rrb.TimeSeriesView(
+                    origin="decision", contents=[STATE, ACTION], name="state and action index"
+                ),
+                row_shares=[2, 1, 1],
+            ),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(timeline=SIM_TIMELINE),
+        collapse_panels=True,
+    )
 
 
 class RerunLog:
@@ -204,6 +241,7 @@ class RerunLog:
         stream = rr.RecordingStream(APPLICATION_ID)
         if recording_name:
             stream.send_recording_name(recording_name)
+        blueprint = default_blueprint()
         if path is not None:
             target = Path(path)
             if target.suffix != ".rrd":
@@ -212,9 +250,9 @@ class RerunLog:
                 target.parent.mkdir(parents=True, exist_ok=True)
             except OSError as exc:
                 raise MissionConfigError(f"cannot make the folder of {target}: {exc}") from exc
-            stream.save(target)
+            stream.save(target, default_blueprint=blueprint)
         else:
-            stream.connect_grpc(connect_url)
+            stream.connect_grpc(connect_url, default_blueprint=blueprint)
         log = cls(stream, task, hfov_deg)
         log.path = None if path is None else Path(path)
         return log
@@ -303,10 +341,12 @@ class RerunEpisode:
             f" decisions, {result.flight_time_s:.1f} s of flight",
             level="WARN" if result.outcome.value != "success" else "INFO",
         )
+        self._break_series()
         self.stream.flush()
 
     def abort(self, error: BaseException) -> None:
         self._text(f"episode {self.index} raised {error!r}", level="ERROR")
+        self._break_series()
         self.stream.flush()
 
     # ---- what is logged ---------------------------------------------------------------
@@ -314,6 +354,11 @@ class RerunEpisode:
         t = time_s + self._offset_s
         self.stream.set_time(SIM_TIMELINE, duration=t)
         self.log._time_end_s = max(self.log._time_end_s, t)
+
+    def _break_series(self) -> None:
+        """End the episode's lines in the time series (the next episode's start anew)."""
+        for entity in (STATE, ACTION, REWARD_CONTINUOUS, REWARD_BASIC):
+            self.stream.log(entity, self.rr.Clear(recursive=False))
 
     def _text(self, line: str, level: str = "INFO") -> None:
         self.stream.log(LOG, self.rr.TextLog(line, level=level))
@@ -330,7 +375,7 @@ class RerunEpisode:
         self._trajectory.append(pos)
         self.stream.log(
             TRAJECTORY,
-            rr.LineStrips3D([self._trajectory], colors=[_TRAJECTORY_COLOUR], radii=[0.02]),
+            rr.LineStrips3D([self._trajectory], colors=[_TRAJECTORY_COLOUR], radii=[0.04]),
         )
 
     def _log_scene(self, scene: Scene) -> None:
@@ -360,7 +405,8 @@ class RerunEpisode:
                     (b.north_max_m - b.north_min_m, b.east_max_m - b.east_min_m, b.altitude_max_m)
                 ],
                 colors=[_BOUNDS_COLOUR],
-                labels=["bounds"],
+                radii=[0.01],
+                fill_mode="majorwireframe",
             ),
         )
 
@@ -449,6 +495,11 @@ class LogTee:
         self, index: int, scene: Scene | None = None, scene_seed: int | None = None
     ) -> RecorderTee:
         return RecorderTee([log.episode(index, scene, scene_seed) for log in self.logs])
+
+
+def with_rerun(log: RunLog, rerun: "RerunLog | None") -> RunLog:
+    """``log`` and, when given, ``rerun`` as one."""
+    return log if rerun is None else LogTee([log, rerun])
 
 
 def combine_logs(*logs: RunLog | None) -> RunLog | None:

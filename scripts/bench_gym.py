@@ -39,16 +39,31 @@ class Throughput:
     episodes: int
     wall_s: float
     sim_s: float
+    step_wall_s: float  # of wall_s, in step() (and render())
+    step_sim_s: float  # of sim_s, flown in step()
+    cpu_s: float  # this process's CPU time over wall_s: below wall_s when the core is shared
 
     @property
     def real_time_factor(self) -> float:
         return self.sim_s / self.wall_s
+
+    @property
+    def step_real_time_factor(self) -> float:
+        return self.step_sim_s / self.step_wall_s
+
+    @property
+    def cpu_real_time_factor(self) -> float:
+        """Simulated seconds per CPU second: what a core of its own gives."""
+        return self.sim_s / self.cpu_s
 
     def line(self) -> str:
         return (
             f"{self.name:44s} {self.steps:6d} steps {self.episodes:4d} episodes"
             f" {self.wall_s:6.1f} s wall: {self.steps / self.wall_s:8.1f} steps/s,"
             f" {self.sim_s:7.1f} s simulated, {self.real_time_factor:8.2f}x real time"
+            f" ({self.step_real_time_factor:.2f}x in the steps alone);"
+            f" {self.cpu_real_time_factor:8.2f}x per CPU second ({self.cpu_s / self.wall_s:.0%} of"
+            " the core)"
         )
 
 
@@ -67,12 +82,15 @@ def bench_ours(task: str, obs_type: str, seconds: float, seed: int) -> Throughpu
     env = gymnasium.make(pfcbg_gym.ENV_IDS[task], obs_type=obs_type)
     rng = np.random.default_rng(seed)
     steps = episodes = 0
-    sim_s = 0.0
-    t0 = time.perf_counter()
+    sim_s = step_wall_s = step_sim_s = 0.0
+    t0, c0 = time.perf_counter(), time.process_time()
     _, info = env.reset(seed=seed)
     while True:
         allowed = np.flatnonzero(info["action_mask"])
+        before_s, w0 = info["time_s"], time.perf_counter()
         _, _, terminated, truncated, info = env.step(int(rng.choice(allowed)))
+        step_wall_s += time.perf_counter() - w0
+        step_sim_s += info["time_s"] - before_s
         steps += 1
         if terminated or truncated:
             episodes += 1
@@ -80,9 +98,10 @@ def bench_ours(task: str, obs_type: str, seconds: float, seed: int) -> Throughpu
             if time.perf_counter() - t0 >= seconds:
                 break
             _, info = env.reset()
-    wall_s = time.perf_counter() - t0
+    wall_s, cpu_s = time.perf_counter() - t0, time.process_time() - c0
     env.close()
-    return Throughput(f"pfcbg_uav/{task.title()}-v0 obs {obs_type}", steps, episodes, wall_s, sim_s)
+    name = f"pfcbg_uav/{task.title()}-v0 obs {obs_type}"
+    return Throughput(name, steps, episodes, wall_s, sim_s, step_wall_s, step_sim_s, cpu_s)
 
 
 def bench_pyflyt(camera: bool, seconds: float, seed: int) -> Throughput:
@@ -95,13 +114,16 @@ def bench_pyflyt(camera: bool, seconds: float, seed: int) -> Throughput:
     env = gymnasium.make("PyFlyt/QuadX-Hover-v4", agent_hz=PYFLYT_AGENT_HZ, **kwargs)
     env.action_space.seed(seed)
     steps = episodes = 0
-    t0 = time.perf_counter()
+    step_wall_s = 0.0
+    t0, c0 = time.perf_counter(), time.process_time()
     env.reset(seed=seed)
     while True:
+        w0 = time.perf_counter()
         _, _, terminated, truncated, _ = env.step(env.action_space.sample())
         if camera:
             image = env.render()
             assert image is not None and image.shape[:2] == (IMAGE_H_PX, IMAGE_W_PX)
+        step_wall_s += time.perf_counter() - w0
         steps += 1
         if terminated or truncated:
             episodes += 1
@@ -110,12 +132,12 @@ def bench_pyflyt(camera: bool, seconds: float, seed: int) -> Throughput:
             env.reset()
         elif time.perf_counter() - t0 >= 3 * seconds:  # a long episode: stop mid-way
             break
-    wall_s = time.perf_counter() - t0
+    wall_s, cpu_s = time.perf_counter() - t0, time.process_time() - c0
     env.close()
     label = "camera 640x480 via render()" if camera else "no camera"
-    return Throughput(
-        f"PyFlyt/QuadX-Hover-v4 {label}", steps, episodes, wall_s, steps / PYFLYT_AGENT_HZ
-    )
+    sim_s = steps / PYFLYT_AGENT_HZ
+    name = f"PyFlyt/QuadX-Hover-v4 {label}"
+    return Throughput(name, steps, episodes, wall_s, sim_s, step_wall_s, sim_s, cpu_s)
 
 
 def pyflyt_results(args: argparse.Namespace) -> list[Throughput] | str:
@@ -181,6 +203,8 @@ def main() -> int:
     print(
         f"{mine.name} / {camera.name}: {mine.real_time_factor / camera.real_time_factor:.0f}x"
         " the simulated seconds per wall second"
+        f" ({mine.step_real_time_factor / camera.step_real_time_factor:.0f}x in the steps alone,"
+        f" {mine.cpu_real_time_factor / camera.cpu_real_time_factor:.0f}x per CPU second)"
     )
     return 0
 
