@@ -5,12 +5,14 @@ MissionError
 +-- MissionConfigError     a configuration or an argument is invalid
 +-- PlatformError          the vehicle or its camera did not do what the mission asked
     +-- NotConnectedError         no link to the vehicle, or no telemetry from it yet
+    +-- VehicleLinkLost           the vehicle's telemetry stopped in flight (link or vehicle dead)
     +-- CommandRefusedError       the vehicle refused or failed a command
     +-- VehicleCrashedError       asked to fly a vehicle that has crashed
     +-- ManoeuvreIncompleteError  a take-off, forward move or landing ran out of time
     +-- CameraError               the camera's stream failed or cannot be used
     |   +-- StereoUnavailableError   no usable stereo pair from this camera
     |   +-- CameraTimeout            no frame in time (also a PlatformTimeout)
+    |   +-- CameraLost               the camera failed in flight; the mission landed
     +-- PlatformTimeout           the vehicle or its camera did not answer in time
 """
 
@@ -33,6 +35,15 @@ class PlatformError(MissionError):
 
 class NotConnectedError(PlatformError):
     """There is no link to the vehicle, or it has sent no telemetry yet."""
+
+
+class VehicleLinkLost(PlatformError):
+    """The vehicle's telemetry stopped for longer than the link timeout after it had
+    started: the link or the vehicle is gone (``mission.fly``: exit status 3)."""
+
+    def __init__(self, silent_s: float) -> None:
+        super().__init__(f"vehicle link lost: no telemetry for {silent_s:.1f} s")
+        self.silent_s = silent_s
 
 
 class CommandRefusedError(PlatformError):
@@ -62,3 +73,8 @@ class PlatformTimeout(PlatformError, TimeoutError):
 
 class CameraTimeout(PlatformTimeout, CameraError):
     """No camera frame at or after the time asked for within the timeout."""
+
+
+class CameraLost(CameraError):
+    """The camera stalled or died in flight: the mission sent no more steps and landed the
+    vehicle (``mission.fly``: exit status 4)."""

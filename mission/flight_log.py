@@ -239,14 +239,75 @@ def make_run_folder(log_dir: Path, name: str) -> Path:
 class FlightLog:
     """One run's folder: ``run.json`` and ``decisions.jsonl`` (``create`` makes it)."""
 
-    def __init__(self, folder: Path, task: Task, run_info: dict[str, Any]) -> None:
+    def __init__(
+        self, folder: Path, task: Task, run_info: dict[str, Any], append: bool = False
+    ) -> None:
         self.folder = folder
         self.task = task
         self._run_info = run_info
-        self._file: IO[str] | None = (folder / DECISIONS_FILE).open("w", encoding="utf-8")
         self.episodes_written = 0
         self.decisions_written = 0
+        self.completed: set[int] = set()  # episodes that ended (an ``episode`` line)
+        self.attempts: dict[int, int] = {}  # episode -> how many times it was started
+        path = folder / DECISIONS_FILE
+        if append:
+            self._read_back(path)
+        self._file: IO[str] | None = path.open("a" if append else "w", encoding="utf-8")
         self.update_run()
+
+    def _read_back(self, path: Path) -> None:
+        """The bookkeeping of an earlier run's ``decisions.jsonl`` (``resume``): what it
+        completed and started; a last line cut short (the process killed while writing
+        it) is ended so that appended lines start on their own."""
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            return
+        except OSError as exc:
+            raise MissionConfigError(f"cannot read the decision log {path}: {exc}") from exc
+        for line in text.splitlines():
+            try:
+                record = json.loads(line)
+            except ValueError:
+                continue  # the cut line
+            if not isinstance(record, dict) or not isinstance(record.get("episode"), int):
+                continue
+            k, kind = record["episode"], record.get("kind")
+            if kind == "episode_start":
+                self.attempts[k] = self.attempts.get(k, 0) + 1
+            elif kind == "episode":
+                self.completed.add(k)
+            if kind in ("episode", "episode_error"):
+                self.episodes_written += 1
+            elif kind == "decision":
+                self.decisions_written += 1
+        if text and not text.endswith("\n"):
+            with path.open("a", encoding="utf-8") as f:
+                f.write("\n")
+
+    @classmethod
+    def resume(cls, folder: Path) -> "FlightLog":
+        """Reopen an earlier run's folder to append to its decision log (docs/mission.md,
+        "Faults": the rerun of an interrupted run). ``next_episode`` is where it goes on."""
+        folder = Path(folder)
+        try:
+            run_info = json.loads((folder / RUN_FILE).read_text(encoding="utf-8"))
+            task = Task(run_info["task"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise MissionConfigError(f"cannot resume the run in {folder}: {exc}") from exc
+        run_info["finished_utc"] = None
+        run_info.setdefault("resumed_utc", []).append(
+            datetime.now(UTC).isoformat(timespec="seconds")
+        )
+        return cls(folder, task, run_info, append=True)
+
+    @property
+    def next_episode(self) -> int:
+        """The first episode (1, 2, ...) not completed: the one a resumed run flies next."""
+        k = 1
+        while k in self.completed:
+            k += 1
+        return k
 
     @classmethod
     def create(
@@ -353,6 +414,7 @@ class FlightLog:
         """Rewrite ``run.json`` (atomically) with the counts so far."""
         self._run_info["episodes"] = self.episodes_written
         self._run_info["decisions"] = self.decisions_written
+        self._run_info["completed_episodes"] = len(self.completed)
         text = json.dumps(self._run_info, indent=2, allow_nan=False) + "\n"
         tmp = self.run_path.with_suffix(".json.tmp")
         tmp.write_text(text, encoding="utf-8")
@@ -387,7 +449,12 @@ class EpisodeLog:
 
     def start(self, status: FlightStatus) -> None:
         scene = None if self.scene is None else scene_record(self.scene, self.scene_seed)
-        self._write("episode_start", **pose_record(status), scene=scene)
+        # attempt 2, 3...: the episode flown again from its start after a run was
+        # interrupted in it (docs/mission.md, "Faults"); only its ``episode`` line counts
+        attempt = self.log.attempts.get(self.index, 0) + 1
+        self.log.attempts[self.index] = attempt
+        self._write("episode_start", **pose_record(status), scene=scene, attempt=attempt)
+        self.log.flush()
 
     def take_off(self, status: FlightStatus, first: Observation) -> None:
         self._write("take_off", **pose_record(status), **observation_record(first))
@@ -416,6 +483,7 @@ class EpisodeLog:
         )
         self.decisions += 1
         self.log.decisions_written += 1
+        self.log.flush()  # each decision on disk as the learner saved after it is
 
     def end(self, result: EpisodeResult, status: FlightStatus) -> None:
         self._write(
@@ -432,6 +500,7 @@ class EpisodeLog:
             crash_reason=result.crash_reason,
             scene_seed=self.scene_seed,
         )
+        self.log.completed.add(self.index)
         self._finished()
 
     def abort(self, error: BaseException) -> None:
@@ -442,6 +511,41 @@ class EpisodeLog:
         self.log.episodes_written += 1
         self.log.flush()
         self.log.update_run()
+
+
+def find_resumable(
+    log_dir: Path, *, task: Task, learner: str, platform: str, save: Path, episodes: int
+) -> Path | None:
+    """The latest run folder under ``log_dir`` that a rerun resumes (docs/mission.md,
+    "Faults"): the same task, learner name, platform and ``--save`` file, fewer than
+    ``episodes`` episodes completed; None if there is none."""
+    try:
+        folders = sorted(p for p in Path(log_dir).iterdir() if (p / RUN_FILE).is_file())
+    except OSError:
+        return None
+    want = str(save)
+    for folder in reversed(folders):
+        try:
+            info = json.loads((folder / RUN_FILE).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if not isinstance(info, dict):
+            continue
+        config = info.get("config") or {}
+        learner_info = info.get("learner") or {}
+        if (
+            info.get("task") == task.value
+            and info.get("platform") == platform
+            and isinstance(learner_info, dict)
+            and learner_info.get("name") == learner
+            and isinstance(config, dict)
+            and config.get("save") == want
+        ):
+            done = info.get("completed_episodes", 0)
+            if isinstance(done, int) and done < episodes:
+                return folder
+            return None  # the latest such run completed: a rerun starts a new one
+    return None
 
 
 def split_episodes(records: Iterable[Mapping[str, Any]]) -> list[list[Mapping[str, Any]]]:

@@ -14,26 +14,45 @@ $PFCBG_LOG_DIR; mission.flight_log, docs/mission.md "Flight logs"):
 Over MAVSDK the vehicle must start on the ground at the task's start point, facing the
 target; between episodes it flies back over the scene (``--return-alt``) and lands
 there. A crash ends the run. ``--load``/``--save`` keep a learner across runs
-(pfcbg.persistence: atomic, checksummed).
+(pfcbg.persistence: atomic, checksummed); with ``--save`` it is saved after every
+decision, and a rerun of an interrupted run (the same ``--save`` and ``--log-dir``)
+resumes it (docs/mission.md, "Faults").
+
+Exit status: 0 done, no crash; 1 a crash or a mission error; 2 bad arguments or a refused
+``--load`` file; 3 the vehicle link lost (``EXIT_LINK_LOST``); 4 the camera lost in
+flight, the vehicle landed (``EXIT_CAMERA_LOST``).
 """
 
 import argparse
 import asyncio
+import contextlib
 import sys
+import time
+from collections.abc import Awaitable
 from pathlib import Path
+from typing import NoReturn, TypeVar
 
 from mission.episode import (
     Decision,
     DecisionCallback,
     EpisodeConfig,
+    EpisodeRecorder,
     EpisodeResult,
     Observation,
     Outcome,
     run_episode,
 )
-from mission.errors import CameraError, MissionConfigError, MissionError
-from mission.flight_log import FlightLog, default_log_dir
+from mission.errors import (
+    CameraError,
+    CameraLost,
+    MissionConfigError,
+    MissionError,
+    PlatformTimeout,
+    VehicleLinkLost,
+)
+from mission.flight_log import FlightLog, default_log_dir, find_resumable
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
+from mission.platform import Platform
 from mission.rerun_log import add_rerun_arguments, combine_logs, open_rerun
 from mission.runs import RunLog, run_inprocess, summarise
 from mission.vision.config import StereoCalibration
@@ -42,11 +61,20 @@ from pfcbg.learner import Learner
 from pfcbg.persistence import load_learner, save_learner
 from pfcbg.registry import LearnerConfig, available_learners, make_learner
 from pfcbg.states import Task
+from sim_camera.scene import Scene
 
 # Decision altitudes of the spec's default scenes (the door's is drawn per scene in
 # [0.8, 2.5] m in-process; over MAVSDK give the real one with --altitude).
 SPEC_HFOV_DEG = 60.0  # spec: tasks.md, the default camera
 DEFAULT_ALT_M = {Task.WINDOW: 2.0, Task.DOOR: 1.5, Task.OBSTACLE: 1.5}
+EXIT_LINK_LOST = 3  # the vehicle's telemetry stopped for --link-timeout-s
+EXIT_CAMERA_LOST = 4  # the camera stalled or died in flight; the vehicle was landed
+LINK_TIMEOUT_S = 3.0  # wall s without a new telemetry stamp: the link is lost (MAVSDK
+# itself drops a system after about 3 s without a heartbeat); below the platform's
+# shortest wall guard (GUARD_MARGIN_S, 5 s), so the loss is named before a wait times out
+LINK_POLL_S = 0.1  # how often the watch looks at the vehicle's clock, wall s
+LAND_WALL_TIMEOUT_S = 120.0  # the landing after a camera loss, at most
+T = TypeVar("T")
 
 
 def route_mavsdk_logs() -> None:
@@ -167,7 +195,18 @@ def parser(task: Task, prog: str | None = None) -> argparse.ArgumentParser:
     )
     p.add_argument("--load", type=Path, default=None, help="load the learner from this file")
     p.add_argument(
-        "--save", type=Path, default=None, help="save the learner here after each episode"
+        "--save",
+        type=Path,
+        default=None,
+        help="save the learner here after every decision; a rerun with the same --save "
+        "and --log-dir resumes an interrupted run",
+    )
+    p.add_argument(
+        "--link-timeout-s",
+        type=float,
+        default=LINK_TIMEOUT_S,
+        help="over MAVSDK: wall seconds without telemetry that mean the vehicle link is "
+        "lost (default %(default)s)",
     )
     p.add_argument(
         "--any-fov",
@@ -187,12 +226,40 @@ def parser(task: Task, prog: str | None = None) -> argparse.ArgumentParser:
     return p
 
 
+def platform_name(args: argparse.Namespace) -> str:
+    return "in-process" if args.in_process else "mavsdk"
+
+
+def resumable_run(task: Task, args: argparse.Namespace) -> Path | None:
+    """The interrupted run this one resumes (docs/mission.md, "Faults"), if any: only
+    with ``--save`` and a decision log."""
+    if args.save is None or args.no_log:
+        return None
+    return find_resumable(
+        args.log_dir,
+        task=task,
+        learner=args.learner,
+        platform=platform_name(args),
+        save=args.save,
+        episodes=args.episodes,
+    )
+
+
 def open_log(
-    task: Task, learner: Learner[LearnerConfig], args: argparse.Namespace, platform: str
+    task: Task,
+    learner: Learner[LearnerConfig],
+    args: argparse.Namespace,
+    platform: str,
+    resume: Path | None = None,
 ) -> FlightLog | None:
-    """The run's flight log under ``--log-dir`` (None with ``--no-log``); says where."""
+    """The run's flight log under ``--log-dir`` (None with ``--no-log``), or the
+    interrupted run's it resumes; says where."""
     if args.no_log:
         return None
+    if resume is not None:
+        log = FlightLog.resume(resume)
+        print(f"decision log: {log.decisions_path} (resumed at episode {log.next_episode})")
+        return log
     options = {k: v for k, v in vars(args).items() if k not in ("log_dir", "no_log")}
     log = FlightLog.create(
         args.log_dir, task=task, learner=learner, platform=platform, config=options
@@ -201,7 +268,10 @@ def open_log(
     return log
 
 
-def _learner(task: Task, args: argparse.Namespace) -> Learner[LearnerConfig]:
+def _learner(task: Task, args: argparse.Namespace, resume: Path | None) -> Learner[LearnerConfig]:
+    if resume is not None and args.save is not None and args.save.exists():
+        print(f"resuming from the learner saved in {args.save}")
+        return load_learner(args.save, name=args.learner, task=task)
     if args.load is not None:
         return load_learner(args.load, name=args.learner, task=task)
     return make_learner(args.learner, task=task, seed=args.seed)
@@ -213,8 +283,9 @@ async def fly_task(task: Task, argv: list[str] | None = None, prog: str | None =
     if args.episodes < 1:
         print("--episodes must be at least 1")
         return 2
+    resume = resumable_run(task, args)
     try:
-        learner = _learner(task, args)
+        learner = _learner(task, args, resume)
     except PfcbgError as exc:  # a --load file refused (pfcbg.persistence): one line, no trace
         print(f"{prog or COMMAND}: {exc}", file=sys.stderr)
         return 2
@@ -223,34 +294,72 @@ async def fly_task(task: Task, argv: list[str] | None = None, prog: str | None =
     crashed = False
     try:
         if args.in_process:
-            crashed = await _fly_in_process(task, learner, args)
+            crashed = await _fly_in_process(task, learner, args, resume)
         else:
-            crashed = await _fly_mavsdk(task, learner, args)
+            crashed = await _fly_mavsdk(task, learner, args, resume)
+    except VehicleLinkLost as exc:
+        print(f"{prog or COMMAND}: {exc}", file=sys.stderr)
+        return EXIT_LINK_LOST
+    except CameraLost as exc:
+        print(f"{prog or COMMAND}: {exc}", file=sys.stderr)
+        return EXIT_CAMERA_LOST
     except (MissionError, PfcbgError, TimeoutError) as exc:  # PfcbgError: a --save refused
         print(f"mission error: {exc!r}")
         return 1
     return 1 if crashed else 0
 
 
-async def _fly_in_process(
-    task: Task, learner: Learner[LearnerConfig], args: argparse.Namespace
-) -> bool:
-    current = {"episode": 1}
+class _OffsetLog:
+    """A ``RunLog`` whose episode k is the run's episode ``k + offset`` (a resumed run
+    starts at its first episode not completed)."""
+
+    def __init__(self, log: RunLog, offset: int) -> None:
+        self._log = log
+        self._offset = offset
+
+    def episode(
+        self, index: int, scene: Scene | None = None, scene_seed: int | None = None
+    ) -> EpisodeRecorder:
+        return self._log.episode(index + self._offset, scene, scene_seed)
+
+
+def _saver(learner: Learner[LearnerConfig], args: argparse.Namespace) -> DecisionCallback:
+    """An ``on_decision`` that saves the learner after every decision (with ``--save``)."""
 
     def on_decision(d: Decision, nxt: Observation) -> None:
+        if args.save is not None:
+            save_learner(learner, args.save)
+
+    return on_decision
+
+
+def _first_episode(log: FlightLog | None) -> int:
+    return 1 if log is None else log.next_episode
+
+
+async def _fly_in_process(
+    task: Task, learner: Learner[LearnerConfig], args: argparse.Namespace, resume: Path | None
+) -> bool:
+    log = open_log(task, learner, args, "in-process", resume)
+    first = _first_episode(log)
+    current = {"episode": first}
+    save = _saver(learner, args)
+
+    def on_decision(d: Decision, nxt: Observation) -> None:
+        save(d, nxt)
         if not args.quiet:
             print(decision_line(current["episode"], d, nxt))
 
     def on_episode(k: int, r: EpisodeResult) -> None:
-        print(outcome_line(k + 1, r))
-        current["episode"] = k + 2
+        print(outcome_line(k + first, r))
+        current["episode"] = k + first + 1
         if args.save is not None:
             save_learner(learner, args.save)
 
-    seeds = range(args.seed, args.seed + args.episodes)
-    log = open_log(task, learner, args, "in-process")
+    seeds = range(args.seed + first - 1, args.seed + args.episodes)
     rerun = open_rerun(task, args)
     try:
+        logs = combine_logs(log, rerun)
         results = await run_inprocess(
             task,
             learner,
@@ -258,7 +367,7 @@ async def _fly_in_process(
             max_decisions=args.max_decisions,
             on_episode=on_episode,
             on_decision=on_decision,
-            flight_log=combine_logs(log, rerun),
+            flight_log=None if logs is None else _OffsetLog(logs, first - 1),
         )
     finally:
         if log is not None:
@@ -270,7 +379,7 @@ async def _fly_in_process(
 
 
 async def _fly_mavsdk(
-    task: Task, learner: Learner[LearnerConfig], args: argparse.Namespace
+    task: Task, learner: Learner[LearnerConfig], args: argparse.Namespace, resume: Path | None
 ) -> bool:
     stereo = None
     if args.right_camera is not None:
@@ -291,11 +400,12 @@ async def _fly_mavsdk(
     )
     episode_config = EpisodeConfig(task, alt_m, max_decisions=args.max_decisions)
     results: list[EpisodeResult] = []
-    log = open_log(task, learner, args, "mavsdk")
+    log = open_log(task, learner, args, "mavsdk", resume)
     rerun = open_rerun(task, args)
     try:
         logs = combine_logs(log, rerun)
-        await _fly_episodes(learner, args, config, episode_config, results, logs)
+        first = _first_episode(log)
+        await _fly_episodes(learner, args, config, episode_config, results, logs, first)
     finally:
         if log is not None:
             log.close()
@@ -312,8 +422,11 @@ async def _fly_episodes(
     episode_config: EpisodeConfig,
     results: list[EpisodeResult],
     log: RunLog | None,
+    first: int = 1,
 ) -> None:
-    """Connect and fly ``args.episodes`` episodes, appending each result to ``results``."""
+    """Connect and fly episodes ``first`` to ``args.episodes``, appending each result to
+    ``results``; the learner saved after every decision (``--save``). The vehicle link is
+    watched throughout (``guard_link``); a camera failure in flight lands the vehicle."""
     async with MavsdkPlatform(config) as platform:
         hfov = platform.camera_hfov_deg
         print(f"connected to {args.connect}; camera {platform.camera_url}, hfov {hfov} deg")
@@ -324,10 +437,27 @@ async def _fly_episodes(
                 f"the camera's field of view is {hfov:g} deg; the vision and the goal "
                 f"tolerance assume {SPEC_HFOV_DEG:g} deg (pass --any-fov to fly anyway)"
             )
-        for k in range(1, args.episodes + 1):
-            on_decision = None if args.quiet else decision_printer(k)
+        timeout_s = args.link_timeout_s
+        save = _saver(learner, args)
+        for k in range(first, args.episodes + 1):
+            printer = None if args.quiet else decision_printer(k)
+
+            def on_decision(
+                d: Decision, nxt: Observation, printer: DecisionCallback | None = printer
+            ) -> None:
+                save(d, nxt)
+                if printer is not None:
+                    printer(d, nxt)
+
             recorder = None if log is None else log.episode(k)
-            result = await run_episode(platform, learner, episode_config, on_decision, recorder)
+            try:
+                result = await guard_link(
+                    platform,
+                    run_episode(platform, learner, episode_config, on_decision, recorder),
+                    timeout_s,
+                )
+            except CameraError as exc:
+                await _land_after_camera_loss(platform, k, exc, timeout_s)
             results.append(result)
             print(outcome_line(k, result))
             if args.save is not None:
@@ -335,7 +465,65 @@ async def _fly_episodes(
             if result.outcome is Outcome.CRASH:
                 print("crashed: the run stops here")
                 break
-            await platform.return_to_start(args.return_alt)
+            await guard_link(platform, platform.return_to_start(args.return_alt), timeout_s)
+
+
+async def _land_after_camera_loss(
+    platform: MavsdkPlatform, episode: int, error: CameraError, link_timeout_s: float
+) -> NoReturn:
+    """The camera stalled or died in episode ``episode``: no more steps, land where the
+    vehicle is (docs/mission.md, "Faults"), then raise ``CameraLost``."""
+    print(f"episode {episode}: camera lost ({error}); no more steps, landing")
+    async with asyncio.timeout(LAND_WALL_TIMEOUT_S):
+        status = await guard_link(platform, platform.land(), link_timeout_s)
+    raise CameraLost(
+        f"camera lost in episode {episode} ({error}): steps stopped, vehicle landed"
+        f" at {tuple(round(v, 2) for v in status.pos_ned_m)} m NED"
+    ) from error
+
+
+async def _watch_link(platform: Platform, timeout_s: float) -> None:
+    """Raise ``VehicleLinkLost`` once the vehicle's clock (its telemetry stamps, as
+    ``status().time_s`` gives them) has not moved for ``timeout_s`` wall seconds."""
+    last_s = (await platform.status()).time_s
+    since = time.monotonic()
+    while True:
+        await asyncio.sleep(LINK_POLL_S)
+        now_s = (await platform.status()).time_s
+        wall = time.monotonic()
+        if now_s != last_s:
+            last_s, since = now_s, wall
+        elif wall - since >= timeout_s:
+            raise VehicleLinkLost(wall - since)
+
+
+async def guard_link(platform: Platform, work: Awaitable[T], timeout_s: float) -> T:
+    """``await work`` while watching the vehicle link (``_watch_link``): a link lost
+    cancels ``work`` and raises ``VehicleLinkLost``. A ``PlatformTimeout`` of ``work``
+    (a wait that began before the link went) waits up to ``timeout_s`` for the watch's
+    verdict: ``VehicleLinkLost`` if the telemetry stopped, else the timeout itself."""
+    task = asyncio.ensure_future(work)
+    watch = asyncio.ensure_future(_watch_link(platform, timeout_s))
+    try:
+        await asyncio.wait((task, watch), return_when=asyncio.FIRST_COMPLETED)
+        if not task.done():
+            lost = watch.exception()
+            task.cancel(str(lost))
+            with contextlib.suppress(asyncio.CancelledError, MissionError):
+                await task
+            raise lost if lost is not None else VehicleLinkLost(timeout_s)
+        error = task.exception()
+        if isinstance(error, PlatformTimeout) and not isinstance(error, CameraError):
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(asyncio.shield(watch), timeout_s + 1.0)
+            lost = watch.exception() if watch.done() else None
+            if isinstance(lost, VehicleLinkLost):
+                raise lost from error
+        return task.result()
+    finally:
+        for t in (task, watch):
+            t.cancel()
+        await asyncio.gather(task, watch, return_exceptions=True)
 
 
 def _usage() -> str:
