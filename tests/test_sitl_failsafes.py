@@ -62,6 +62,7 @@ async def test_gcs_link_loss_returns_and_regain_is_announced() -> None:
             await fly_up(vehicle, monitor, 3.0)
         finally:
             beater.cancel()
+            monitor.silence()  # the monitor's own 1 Hz heartbeats too
         lost_s = time.monotonic()
         await monitor.wait_mode(Px4Mode.RTL, 5)
         assert (
@@ -70,6 +71,59 @@ async def test_gcs_link_loss_returns_and_regain_is_announced() -> None:
         monitor.send(gcs_heartbeat)
         await monitor.wait_for(lambda m: m.get_type() == "STATUSTEXT" and "regained" in m.text, 5)
         assert any("data link lost" in t for t in monitor.statustexts)
+
+
+def _gcs_heartbeat() -> mavlink.MAVLink_heartbeat_message:
+    return mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+    )
+
+
+async def test_gcs_silent_before_arming_is_refused_as_px4() -> None:
+    """Three heartbeats, then silence: PX4 refuses to arm ("No connection to the ground
+    control station") while NAV_DLL_ACT > 0; a heartbeat again, and arming is accepted."""
+    async with gcs_vehicle(60, param_overrides={"COM_DL_LOSS_T": 1}) as (vehicle, monitor):
+        monitor.silence()
+        for _ in range(3):
+            monitor.send(_gcs_heartbeat())
+            await asyncio.sleep(0.1)
+        await asyncio.sleep(1.5)  # > COM_DL_LOSS_T on both clocks
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == DENIED
+        texts = "".join(monitor.statustexts)  # STATUSTEXT carries 50 characters a chunk
+        assert "Preflight Fail: No connection to the ground control station" in texts
+        assert not monitor.heartbeats[-1].armed
+        monitor.send(_gcs_heartbeat())
+        await asyncio.sleep(0.2)
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == ACCEPTED
+
+
+async def test_gcs_silent_since_arming_returns_once_flying() -> None:
+    """The link is lost after arming, on the ground: a warning; the vehicle then takes off
+    with the link still lost, and NAV_DLL_ACT (2: RTL) is carried out."""
+    overrides = {"COM_DL_LOSS_T": 1, "COM_DISARM_PRFLT": -1.0}
+    async with gcs_vehicle(61, param_overrides=overrides) as (vehicle, monitor):
+        monitor.silence()
+        monitor.send(_gcs_heartbeat())
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == ACCEPTED
+        await monitor.wait_for(
+            lambda m: m.get_type() == "STATUSTEXT" and "Data link lost" in m.text, 5
+        )
+        assert monitor.heartbeats[-1].mode != Px4Mode.RTL
+        takeoff_amsl_m = vehicle.config.home.alt_amsl_m + 3.0
+        assert (
+            await monitor.command(22, (NAN,) * 6 + (takeoff_amsl_m,), target_system=vehicle.sys_id)
+            == ACCEPTED
+        )
+        await monitor.wait_mode(Px4Mode.RTL, 10)
+        assert any("Failsafe: data link lost" in t for t in monitor.statustexts)
+        await monitor.wait_armed(False, 40)
+
+
+async def test_nav_dll_act_0_arms_without_gcs() -> None:
+    """NAV_DLL_ACT 0 (PX4's default): no ground station needed to arm, only a warning."""
+    async with gcs_vehicle(62, param_overrides={"NAV_DLL_ACT": 0}) as (vehicle, monitor):
+        monitor.silence()
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == ACCEPTED
 
 
 async def test_collision_crashes_disarms_and_refuses_arming() -> None:

@@ -121,11 +121,26 @@ class _MonitorProtocol(asyncio.DatagramProtocol):
         self._monitor._on_datagram(data, addr)
 
 
+GCS_HEARTBEAT = mavlink.MAVLink_heartbeat_message(
+    mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, mavlink.MAV_STATE_ACTIVE
+)
+
+
 class GcsMonitor:
     """A pymavlink ground station bound to ``port`` (the vehicle transmits to it first)."""
 
-    def __init__(self, port: int, system_id: int = 255, component_id: int = 190) -> None:
+    def __init__(
+        self,
+        port: int,
+        system_id: int = 255,
+        component_id: int = 190,
+        heartbeat_period_s: float | None = 1.0,
+    ) -> None:
         self.port = port
+        # A ground station's own HEARTBEAT (MAV_TYPE_GCS), as QGroundControl and MAVProxy
+        # send at 1 Hz: PX4 refuses to arm without one while NAV_DLL_ACT > 0. None: silent.
+        self.heartbeat_period_s = heartbeat_period_s
+        self._beater: asyncio.Task[None] | None = None
         self._mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self._decoder = DatagramDecoder()
         self._transport: asyncio.DatagramTransport | None = None
@@ -147,9 +162,24 @@ class GcsMonitor:
         self._transport, _ = await loop.create_datagram_endpoint(
             lambda: _MonitorProtocol(self), local_addr=("127.0.0.1", self.port)
         )
+        if self.heartbeat_period_s is not None:
+            self._beater = loop.create_task(self._beat(self.heartbeat_period_s))
         return self
 
+    async def _beat(self, period_s: float) -> None:
+        while True:
+            if self.vehicle_address is not None:
+                self.send(GCS_HEARTBEAT)
+            await asyncio.sleep(period_s)
+
+    def silence(self) -> None:
+        """Stop sending the ground station's heartbeats (a lost data link)."""
+        if self._beater is not None:
+            self._beater.cancel()
+            self._beater = None
+
     def close(self) -> None:
+        self.silence()
         if self._transport is not None:
             self._transport.close()
             self._transport = None
@@ -168,7 +198,10 @@ class GcsMonitor:
             self.first_seen_s.setdefault(kind, now_s)
             self.messages[kind] = msg
             if kind == "HEARTBEAT" and msg.get_srcComponent() == AUTOPILOT_COMPONENT_ID:
+                first = self.vehicle_address is None
                 self.vehicle_address = addr
+                if first and self._beater is not None:
+                    self.send(GCS_HEARTBEAT)  # at once: before any command of a waiter
                 self.heartbeats.append(
                     HeartbeatSeen(
                         now_s,

@@ -17,6 +17,7 @@ public ``trigger_failsafe`` and ``announce``.
 
 import logging
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import Enum
@@ -27,12 +28,14 @@ from aircraft.frames import Ned
 from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityNed
 from aircraft.sitl.failsafes import (
     NEVER,
+    NO_GCS_ARMING_TEXT,
     CollisionChecker,
     FailsafeAction,
     Failsafes,
     InputAge,
     Moment,
     detect_crash,
+    link_arming_denied,
 )
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.params import ParamValues
@@ -303,15 +306,18 @@ class Commander:
 
     # ----- requests from MAVLink (each idempotent) ------------------------------------
 
-    def request_arm(self, force: bool = False) -> MavResult:
+    def request_arm(self, force: bool = False, wall_s: float | None = None) -> MavResult:
+        """Arm unless a preflight check refuses (``wall_s``: now, None for time.monotonic())."""
         if self.armed:
             return MavResult.ACCEPTED
         if self._crashed:
             self.announce(Severity.CRITICAL, "Arming denied: vehicle crashed")
             return MavResult.DENIED
         if not force:
-            denied = self._arming_denied()
+            denied = self._arming_denied(time.monotonic() if wall_s is None else wall_s)
             if denied is not None:
+                if denied == NO_GCS_ARMING_TEXT:
+                    self.announce(Severity.WARNING, f"Preflight Fail: {denied}")  # PX4's text
                 self.announce(Severity.CRITICAL, f"Arming denied: {denied}")
                 return MavResult.DENIED
         try:
@@ -331,7 +337,7 @@ class Commander:
         self._emit(VehicleChanged())
         return MavResult.ACCEPTED
 
-    def _arming_denied(self) -> str | None:
+    def _arming_denied(self, wall_s: float) -> str | None:
         """Why the preflight checks refuse to arm, or None."""
         if not self._on_ground():
             return "not landed"
@@ -342,7 +348,7 @@ class Commander:
         battery = None if self._state is None else self._state.battery.remaining_frac
         if battery is not None and battery <= self._params.get_float("BAT_CRIT_THR"):
             return "battery critical"
-        return None
+        return link_arming_denied(self, self._moment(wall_s))
 
     def request_disarm(self, force: bool = False, reason: str = "external command") -> MavResult:
         if not self.armed:

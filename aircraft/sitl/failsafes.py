@@ -88,6 +88,24 @@ class CommanderView(Protocol):
     def announce(self, severity: Severity, text: str) -> None: ...
 
 
+# PX4's preflight check (commander rcAndDataLinkCheck.cpp): with NAV_DLL_ACT > 0 arming
+# needs a ground station heard within COM_DL_LOSS_T; PX4 starts with the link lost.
+NO_GCS_ARMING_TEXT = "No connection to the ground control station"
+
+
+def gcs_link_lost(cmd: CommanderView, now: Moment) -> bool:
+    """No ground-station heartbeat yet, or none for COM_DL_LOSS_T (both clocks)."""
+    age = cmd.gcs_heartbeat_age(now)
+    return age is None or age.exceeds(cmd.params.get_float("COM_DL_LOSS_T"))
+
+
+def link_arming_denied(cmd: CommanderView, now: Moment) -> str | None:
+    """Why PX4's data-link preflight check refuses to arm, or None."""
+    if int(cmd.params.get("NAV_DLL_ACT")) > 0 and gcs_link_lost(cmd, now):
+        return NO_GCS_ARMING_TEXT
+    return None
+
+
 CollisionChecker = Callable[[Ned, float], str | None]
 """(position NED m, yaw rad) -> what the vehicle touches there, or None."""
 
@@ -122,7 +140,8 @@ class Latches:
 
     battery_low: bool = False
     battery_critical: bool = False
-    gcs_lost: bool = False
+    gcs_lost: bool = False  # the loss was announced (kept over arming: a state of the link)
+    gcs_loss_acted: bool = False  # NAV_DLL_ACT was carried out for this loss
     offboard_lost_at: Moment | None = None  # when the offboard-loss HOLD began
 
 
@@ -133,8 +152,8 @@ class Failsafes:
         self.latches = Latches()
 
     def reset(self) -> None:
-        """On arming: every failsafe may act again."""
-        self.latches = Latches()
+        """On arming: every failsafe may act again (a link lost before is still lost)."""
+        self.latches = Latches(gcs_lost=self.latches.gcs_lost)
 
     def on_mode_change(self, mode: Px4Mode) -> None:
         """Any mode but HOLD ends an offboard-loss HOLD (no LAND follows it then)."""
@@ -167,21 +186,26 @@ class Failsafes:
                 cmd.trigger_failsafe(FailsafeAction.LAND, "Failsafe: no offboard control")
 
     def _check_link(self, cmd: CommanderView, flying: bool, now: Moment) -> None:
-        """Ground-station link loss -> NAV_DLL_ACT (once per loss)."""
-        age = cmd.gcs_heartbeat_age(now)
-        if age is None:
-            return
-        lost = age.exceeds(float(cmd.params.get("COM_DL_LOSS_T")))
-        if lost and not self.latches.gcs_lost:
-            self.latches = replace(self.latches, gcs_lost=True)
-            action = LINK_LOSS_ACTIONS.get(int(cmd.params.get("NAV_DLL_ACT")))
-            if not flying or action is None or cmd.mode in (Px4Mode.LAND, Px4Mode.RTL):
-                cmd.announce(Severity.WARNING, "Data link lost")
-            else:
-                cmd.trigger_failsafe(action, "Failsafe: data link lost")
-        elif not lost and self.latches.gcs_lost:
-            self.latches = replace(self.latches, gcs_lost=False)
+        """Ground-station link loss -> NAV_DLL_ACT, as PX4's failsafe: the loss is a state
+        watched all the time while armed, not an event seen once. Lost on the ground (or
+        while already in LAND/RTL), the action waits and is carried out as soon as the
+        vehicle flies in another mode with the link still lost; once per loss."""
+        lost = gcs_link_lost(cmd, now)
+        latches = self.latches
+        if lost and not latches.gcs_lost:
+            self.latches = latches = replace(latches, gcs_lost=True, gcs_loss_acted=False)
+            cmd.announce(Severity.WARNING, "Data link lost")
+        elif not lost and latches.gcs_lost:
+            self.latches = replace(latches, gcs_lost=False, gcs_loss_acted=False)
             cmd.announce(Severity.INFO, "Data link regained")
+            return
+        if not lost or latches.gcs_loss_acted or not flying:
+            return
+        action = LINK_LOSS_ACTIONS.get(int(cmd.params.get("NAV_DLL_ACT")))
+        if action is None or cmd.mode in (Px4Mode.LAND, Px4Mode.RTL):
+            return
+        self.latches = replace(latches, gcs_loss_acted=True)
+        cmd.trigger_failsafe(action, "Failsafe: data link lost")
 
     def _check_battery(self, cmd: CommanderView, flying: bool, remaining: float) -> None:
         """COM_LOW_BAT_ACT 0: warn at BAT_LOW_THR; otherwise RTL at low, LAND at critical."""
