@@ -36,8 +36,9 @@ from aircraft.sitl.errors import SitlConfigError
 from aircraft.sitl.failsafes import CollisionChecker
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
 from aircraft.sitl.links import Address, LinkConfig, UdpLink
+from aircraft.sitl.mission_protocol import MissionProtocol
 from aircraft.sitl.offboard_messages import OffboardMessages
-from aircraft.sitl.outbox import Outbox, addressed_to
+from aircraft.sitl.outbox import Outbox
 from aircraft.sitl.param_protocol import ParamProtocol
 from aircraft.sitl.params import ParamSpec, ParamStore, ParamType, commander_param_specs
 from aircraft.sitl.physics_host import PhysicsConfig, PhysicsHost
@@ -138,6 +139,7 @@ class SitlVehicle:
             physics, self.params, self._deliver_events, collision_checker, self._stream
         )
         self._param_protocol = ParamProtocol(self.sys_id, self.params, self._outbox)
+        self.mission = MissionProtocol(self.sys_id, self._outbox)
         self._offboard = OffboardMessages(
             self.sys_id, self.local, self.params, self._physics, self._outbox
         )
@@ -157,7 +159,7 @@ class SitlVehicle:
             "PARAM_REQUEST_READ": self._param_protocol.handle_request_read,
             "PARAM_REQUEST_LIST": self._param_protocol.handle_request_list,
             "PARAM_SET": self._param_protocol.handle_set,
-            "MISSION_REQUEST_LIST": self._handle_mission_request_list,
+            **self.mission.handlers,
         }
         self.handler_errors = 0
 
@@ -280,6 +282,7 @@ class SitlVehicle:
         if self.scene_camera is not None:
             await self.scene_camera.stop()
         self._param_protocol.cancel()
+        self.mission.cancel()
         for link in self._outbox.links:
             link.close()
         await self._physics.shutdown()
@@ -476,13 +479,4 @@ class SitlVehicle:
     ) -> None:
         if msg.tc1 == 0:
             reply = mavlink.MAVLink_timesync_message(time.monotonic_ns(), msg.ts1)
-            self._outbox.send(link, reply, addr)
-
-    def _handle_mission_request_list(
-        self, link: UdpLink, msg: mavlink.MAVLink_mission_request_list_message, addr: Address
-    ) -> None:
-        if addressed_to(msg, self.sys_id):
-            reply = mavlink.MAVLink_mission_count_message(
-                msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type
-            )
             self._outbox.send(link, reply, addr)

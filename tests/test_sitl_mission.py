@@ -1,0 +1,258 @@
+"""The mission protocol (aircraft.sitl.mission_protocol) over unmodified MAVSDK 4 on
+loopback (its mission and mission_raw plugins), and hostile uploads from a pymavlink GCS
+on the other port: each refused with its MAV_MISSION_RESULT, the stored plan kept."""
+
+import asyncio
+import math
+
+import pytest
+from mavsdk.asyncio.plugins.mission import MissionAsync
+from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+from mavsdk.plugins.mission import MissionError, MissionItem, MissionPlan, MissionResult
+from mavsdk.plugins.mission_raw import MissionItem as RawItem
+from mavsdk.plugins.mission_raw import MissionRawError
+from mavsdk.plugins.mission_raw import MissionRawResult as RawResult
+from pymavlink.dialects.v20 import common as mavlink
+
+from aircraft.sitl.clients import GcsMonitor
+from aircraft.sitl.mission_plan import MissionResult as Mmr
+from aircraft.sitl.mission_plan import MissionType
+from aircraft.sitl.mission_protocol import RETRY_S, TIMEOUT_S
+from aircraft.sitl.vehicle import SitlVehicle
+from tests.sitl_support import sitl
+
+NAN = math.nan
+
+
+def waypoint(
+    north_m: float,
+    east_m: float,
+    alt_m: float,
+    vehicle: SitlVehicle,
+    *,
+    speed_mps: float = NAN,
+    fly_through: bool = True,
+    acceptance_m: float = NAN,
+) -> MissionItem:
+    home = vehicle.config.home
+    lat_deg = home.lat_deg + math.degrees(north_m / 6_378_137.0)
+    lon_deg = home.lon_deg + math.degrees(
+        east_m / (6_378_137.0 * math.cos(math.radians(home.lat_deg)))
+    )
+    return MissionItem(
+        lat_deg, lon_deg, alt_m, speed_mps, fly_through, NAN, NAN,
+        MissionItem.CameraAction.NONE, NAN, NAN, acceptance_m, NAN, NAN,
+        MissionItem.VehicleAction.NONE,
+    )  # fmt: skip
+
+
+def three_waypoints(vehicle: SitlVehicle) -> list[MissionItem]:
+    return [
+        waypoint(10.0, 0.0, 5.0, vehicle, speed_mps=3.0),
+        waypoint(10.0, 10.0, 6.0, vehicle, fly_through=False, acceptance_m=1.5),
+        waypoint(0.0, 10.0, 5.0, vehicle, speed_mps=2.0),
+    ]
+
+
+def raw_item(
+    seq: int, command: int, x: int, y: int, z: float, *, frame: int = 6, mission_type: int = 0,
+    p1: float = 0.0, p2: float = 0.0,
+) -> RawItem:  # fmt: skip
+    return RawItem(seq, frame, command, int(seq == 0), 1, p1, p2, 0.0, NAN, x, y, z, mission_type)
+
+
+def mission_item_int(
+    sys_id: int, seq: int, *, command: int = 16, z: float = 5.0, x: int = 473977418,
+    y: int = 85455939, mission_type: int = 0, frame: int = 6,
+) -> mavlink.MAVLink_mission_item_int_message:  # fmt: skip
+    return mavlink.MAVLink_mission_item_int_message(
+        sys_id, 1, seq, frame, command, int(seq == 0), 1, 0.0, 3.0, 0.0, NAN, x, y, z, mission_type
+    )
+
+
+async def next_ack(monitor: GcsMonitor, timeout_s: float = 3.0) -> int:
+    ack = await monitor.wait_for(lambda m: m.get_type() == "MISSION_ACK", timeout_s)
+    return int(ack.type)
+
+
+async def next_request(monitor: GcsMonitor, timeout_s: float = 3.0) -> int:
+    req = await monitor.wait_for(lambda m: m.get_type() == "MISSION_REQUEST_INT", timeout_s)
+    return int(req.seq)
+
+
+async def test_mavsdk_uploads_downloads_and_clears_a_mission() -> None:
+    async with sitl(21) as (vehicle, system, _, _):
+        mission = MissionAsync(system)
+        items = three_waypoints(vehicle)
+        await mission.set_return_to_launch_after_mission(True)
+        await mission.upload_mission(MissionPlan(items))
+        stored = vehicle.mission.plan(MissionType.MISSION)
+        # 3 waypoints, 2 of them with a speed, and the RTL MAVSDK appends.
+        assert [i.command for i in stored] == [16, 178, 16, 16, 178, 20]
+        assert [i.seq for i in stored] == list(range(6))
+        assert [i.current for i in stored] == [1, 0, 0, 0, 0, 0]
+
+        back = await mission.download_mission()
+        assert len(back.mission_items) == 3
+        for sent, got in zip(items, back.mission_items, strict=True):
+            assert got.latitude_deg == pytest.approx(sent.latitude_deg, abs=1e-7)
+            assert got.longitude_deg == pytest.approx(sent.longitude_deg, abs=1e-7)
+            assert got.relative_altitude_m == pytest.approx(sent.relative_altitude_m)
+            assert got.is_fly_through == sent.is_fly_through
+        assert back.mission_items[0].speed_m_s == pytest.approx(3.0)
+        assert back.mission_items[1].acceptance_radius_m == pytest.approx(1.5)
+        assert await mission.get_return_to_launch_after_mission()
+
+        await mission.clear_mission()
+        assert vehicle.mission.plan(MissionType.MISSION) == ()
+        assert (await mission.download_mission()).mission_items == []
+
+
+async def test_mavsdk_stores_fence_and_rally_points_beside_the_mission() -> None:
+    async with sitl(22) as (vehicle, system, _, _):
+        raw = MissionRawAsync(system)
+        lat, lon = (
+            round(vehicle.config.home.lat_deg * 1e7),
+            round(vehicle.config.home.lon_deg * 1e7),
+        )
+        mission = [raw_item(0, 22, lat, lon, 5.0), raw_item(1, 16, lat + 900, lon, 5.0)]
+        fence = [
+            raw_item(i, 5001, lat + dx, lon + dy, 0.0, frame=5, mission_type=1, p1=4.0)
+            for i, (dx, dy) in enumerate(((-1000, -1000), (1000, -1000), (1000, 1000), (-1000, 1000)))
+        ] + [raw_item(4, 5003, lat, lon, 0.0, frame=5, mission_type=1, p1=50.0)]  # fmt: skip
+        rally = [raw_item(0, 5100, lat + 500, lon, 0.0, frame=3, mission_type=2)]
+        await raw.upload_mission(mission)
+        await raw.upload_geofence(fence)
+        await raw.upload_rally_points(rally)
+        assert len(vehicle.mission.plan(MissionType.MISSION)) == 2
+        assert len(vehicle.mission.plan(MissionType.FENCE)) == 5
+        assert len(vehicle.mission.plan(MissionType.RALLY)) == 1
+        got_fence = await raw.download_geofence()
+        assert [(i.command, i.x, i.y, i.param1) for i in got_fence] == [
+            (i.command, i.x, i.y, i.param1) for i in fence
+        ]
+        got_rally = await raw.download_rallypoints()
+        assert [(i.command, i.x, i.frame) for i in got_rally] == [(5100, lat + 500, 3)]
+        assert [i.command for i in await raw.download_mission()] == [22, 16]
+
+        # A polygon of two vertices (PX4: ERROR), a fence item in the mission type.
+        with pytest.raises(MissionRawError) as refused:
+            await raw.upload_geofence(
+                [raw_item(i, 5001, lat + i, lon, 0.0, frame=5, mission_type=1, p1=2.0)
+                 for i in range(2)]
+            )  # fmt: skip
+        assert refused.value.result == RawResult.PROTOCOL_ERROR
+        assert len(vehicle.mission.plan(MissionType.FENCE)) == 5
+        with pytest.raises(MissionRawError) as refused:
+            await raw.upload_mission([raw_item(0, 5001, lat, lon, 0.0, frame=5, p1=4.0)])
+        assert refused.value.result == RawResult.UNSUPPORTED
+        assert len(vehicle.mission.plan(MissionType.MISSION)) == 2
+
+
+async def test_items_it_cannot_fly_are_refused_and_the_old_mission_kept() -> None:
+    async with sitl(23) as (vehicle, system, _, _):
+        mission = MissionAsync(system)
+        await mission.upload_mission(MissionPlan(three_waypoints(vehicle)))
+        before = vehicle.mission.plan(MissionType.MISSION)
+        photo = waypoint(5.0, 5.0, 5.0, vehicle)
+        photo.camera_action = MissionItem.CameraAction.TAKE_PHOTO  # IMAGE_START_CAPTURE 2000
+        with pytest.raises(MissionError) as refused:
+            await mission.upload_mission(MissionPlan([photo]))
+        assert refused.value.result == MissionResult.UNSUPPORTED
+        assert vehicle.mission.plan(MissionType.MISSION) == before
+
+
+async def test_hostile_uploads_get_their_result_and_the_plan_stays() -> None:
+    async with sitl(24) as (vehicle, system, monitor, _):
+        sid = vehicle.sys_id
+        await MissionAsync(system).upload_mission(MissionPlan(three_waypoints(vehicle)))
+        before = vehicle.mission.plan(MissionType.MISSION)
+        assert len(before) == 5
+
+        # 10,000 items: NO_SPACE at once.
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 10_000, 0))
+        assert await next_ack(monitor) == Mmr.NO_SPACE
+        # Unknown command, NaN altitude, latitude out of range, an unknown frame.
+        for bad, result in (
+            ({"command": 31_000}, Mmr.UNSUPPORTED),
+            ({"z": NAN}, Mmr.INVALID_PARAM7),
+            ({"x": 95 * 10**7}, Mmr.INVALID_PARAM5_X),
+            ({"frame": 1}, Mmr.UNSUPPORTED_FRAME),
+            ({"mission_type": 2}, Mmr.ERROR),
+        ):
+            monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 2, 0))
+            assert await next_request(monitor) == 0
+            monitor.send(mission_item_int(sid, 0, **bad))
+            assert await next_ack(monitor) == result, bad
+        assert vehicle.mission.plan(MissionType.MISSION) == before
+
+        # Items out of order or repeated are not taken: the vehicle asks again for the one
+        # it wants, every RETRY_S, and the upload completes in order.
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 2, 0))
+        assert await next_request(monitor) == 0
+        monitor.send(mission_item_int(sid, 1))
+        assert await next_request(monitor, 2 * RETRY_S + 0.5) == 0
+        monitor.send(mission_item_int(sid, 0))
+        assert await next_request(monitor) == 1
+        monitor.send(mission_item_int(sid, 0))
+        assert await next_request(monitor, 2 * RETRY_S + 0.5) == 1
+        monitor.send(mission_item_int(sid, 1, z=7.0))
+        assert await next_ack(monitor) == Mmr.ACCEPTED
+        assert [i.z for i in vehicle.mission.plan(MissionType.MISSION)] == [5.0, 7.0]
+        # One item (with current=1) is a mission; zero items clear.
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 1, 0))
+        assert await next_request(monitor) == 0
+        monitor.send(mission_item_int(sid, 0))
+        assert await next_ack(monitor) == Mmr.ACCEPTED
+        assert len(vehicle.mission.plan(MissionType.MISSION)) == 1
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 0, 0))
+        assert await next_ack(monitor) == Mmr.ACCEPTED
+        assert vehicle.mission.plan(MissionType.MISSION) == ()
+
+
+async def test_an_interrupted_upload_times_out_and_a_second_client_is_refused() -> None:
+    async with sitl(25) as (vehicle, system, monitor, _):
+        sid = vehicle.sys_id
+        mission = MissionAsync(system)
+        await mission.upload_mission(MissionPlan(three_waypoints(vehicle)))
+        before = vehicle.mission.plan(MissionType.MISSION)
+
+        # The GCS starts an upload and falls silent after its first item.
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 3, 0))
+        assert await next_request(monitor) == 0
+        monitor.send(mission_item_int(sid, 0))
+        assert await next_request(monitor) == 1
+        requests_before = monitor.counts["MISSION_REQUEST_INT"]
+        # MAVSDK uploads meanwhile: refused (ERROR -> PROTOCOL_ERROR), the GCS's goes on.
+        with pytest.raises(MissionError) as refused:
+            await mission.upload_mission(MissionPlan(three_waypoints(vehicle)[:1]))
+        assert refused.value.result == MissionResult.PROTOCOL_ERROR
+        assert vehicle.mission.busy
+        # The vehicle re-requests item 1 until TIMEOUT_S of silence, then gives up.
+        await monitor.wait_for(
+            lambda m: m.get_type() == "STATUSTEXT" and "timeout" in str(m.text), TIMEOUT_S + 3
+        )
+        retries = monitor.counts["MISSION_REQUEST_INT"] - requests_before
+        assert retries >= (TIMEOUT_S - 2.0) / RETRY_S
+        assert not vehicle.mission.busy
+        assert vehicle.mission.timeouts == 1
+        assert vehicle.mission.plan(MissionType.MISSION) == before
+        # A late item is ignored; a new upload starts cleanly.
+        monitor.send(mission_item_int(sid, 1))
+        await asyncio.sleep(0.3)
+        await mission.upload_mission(MissionPlan(three_waypoints(vehicle)[:1]))
+        assert [i.command for i in vehicle.mission.plan(MissionType.MISSION)] == [16, 178]
+
+
+async def test_a_cancelled_upload_ends_at_once() -> None:
+    async with sitl(26) as (vehicle, _, monitor, _):
+        sid = vehicle.sys_id
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 3, 0))
+        assert await next_request(monitor) == 0
+        monitor.send(mavlink.MAVLink_mission_ack_message(sid, 1, int(Mmr.OPERATION_CANCELLED), 0))
+        await asyncio.sleep(0.3)
+        assert not vehicle.mission.busy
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 1, 0))
+        assert await next_request(monitor) == 0
+        monitor.send(mission_item_int(sid, 0))
+        assert await next_ack(monitor) == Mmr.ACCEPTED
