@@ -150,6 +150,10 @@ async def test_mavsdk_set_attitude_level_holds_pitch_moves_forward_stop_holds() 
     async with sitl(40) as (vehicle, system, monitor, _):
         telemetry, offboard = TelemetryAsync(system), OffboardAsync(system)
         await take_off(system, 4.0)
+        # take_off returns at the first sample at the height, still climbing; the level
+        # check below is open loop (hover thrust, no altitude control), so let HOLD stop
+        # the climb first or the climb carries on into it
+        await vehicle.sleep_sim(4.0)
         hover = await ParamAsync(system).get_param_float("MPC_THR_HOVER")
         assert 0.15 < hover < 0.3
 
