@@ -1,0 +1,192 @@
+"""Faults in flight (issue 14): the vehicle dies, the camera dies, the run is resumed.
+
+Over real MAVSDK and the SITL (aircraft.sitl.launch, in this process, at speed factor
+5), through the fly command (``mission.fly.fly_task``). The faults are injected from
+the test: the SITL vehicle stopped abruptly (its streams, links and camera gone at once),
+or only its camera's stream stopped. Every wait has a timeout; every test stops what it
+starts (the launch's context stops the vehicle, a second stop is a no-op).
+"""
+
+import asyncio
+import json
+import time
+from collections.abc import Awaitable, Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from aircraft.sitl.launch import LaunchedVehicle, launch_scene_vehicle
+from mission.flight_log import read_log
+from mission.fly import EXIT_CAMERA_LOST, EXIT_LINK_LOST, LINK_TIMEOUT_S, fly_task
+from pfcbg.persistence import learner_to_document, load_learner
+from pfcbg.registry import make_learner
+from pfcbg.states import Task
+
+REPO = Path(__file__).resolve().parents[1]
+SCENE = REPO / "sim_camera" / "scenes" / "window.toml"
+SPEED = 5.0
+POLL_S = 0.05
+
+
+async def _until(predicate: Callable[[], bool], timeout_s: float, what: str) -> None:
+    """Poll ``predicate`` (files another task writes) every POLL_S, ``timeout_s`` at most."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        await asyncio.sleep(POLL_S)
+    pytest.fail(f"no {what} within {timeout_s} s")
+
+
+def _records(log_dir: Path) -> list[dict[str, Any]]:
+    """The records of the (one) run folder under ``log_dir``; [] before it exists."""
+    folders = sorted(p for p in log_dir.glob("*") if (p / "decisions.jsonl").is_file())
+    if not folders:
+        return []
+    out: list[dict[str, Any]] = []
+    for line in (folders[-1] / "decisions.jsonl").read_text(encoding="utf-8").splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            continue  # a line being written
+    return out
+
+
+def _no_gcs_arming_check(launched: LaunchedVehicle) -> LaunchedVehicle:
+    """Arming without PX4's ground-station check (NAV_DLL_ACT 0): since 15e9517 the SITL
+    refuses an arm before the first GCS heartbeat, and MAVSDK's first one comes up to 1 s
+    after the platform connects (the fly command arms at once). Not what these tests are
+    about; the vehicle's other failsafes stay as they are."""
+    launched.vehicle.params.set("NAV_DLL_ACT", 0)
+    return launched
+
+
+def _args(launched: LaunchedVehicle, tmp_path: Path, episodes: int) -> list[str]:
+    return [
+        "--connect",
+        launched.connect_url,
+        "--save",
+        str(tmp_path / "learner.json"),
+        "--log-dir",
+        str(tmp_path / "logs"),
+        "--episodes",
+        str(episodes),
+        "--quiet",
+    ]
+
+
+async def _fly_and_inject(
+    tmp_path: Path,
+    instance: int,
+    episodes: int,
+    ready: Callable[[], bool],
+    fault: Callable[[LaunchedVehicle], Awaitable[None]],
+) -> tuple[int, float]:
+    """Fly the window task; once ``ready()`` inject ``fault``: the exit status and the
+    wall seconds from the fault to the command's end."""
+    async with (
+        asyncio.timeout(240),
+        launch_scene_vehicle(SCENE, seed=2, speed_factor=SPEED, instance=instance) as launched,
+    ):
+        _no_gcs_arming_check(launched)
+        fly = asyncio.create_task(fly_task(Task.WINDOW, _args(launched, tmp_path, episodes)))
+        try:
+            await _until(lambda: ready() or fly.done(), 180, "moment to inject the fault")
+            assert not fly.done(), f"the run ended before the fault: {fly.result()}"
+            t_fault = time.monotonic()
+            await fault(launched)
+            async with asyncio.timeout(90):
+                status = await fly
+            return status, time.monotonic() - t_fault
+        finally:
+            fly.cancel()
+            await asyncio.gather(fly, return_exceptions=True)
+
+
+def _decisions_in(tmp_path: Path, episode: int) -> int:
+    recs = _records(tmp_path / "logs")
+    return sum(r["kind"] == "decision" and r["episode"] == episode for r in recs)
+
+
+async def _stop_vehicle(launched: LaunchedVehicle) -> None:
+    await launched.vehicle.stop()  # abrupt: no landing, the links closed at once
+
+
+async def _stop_camera(launched: LaunchedVehicle) -> None:
+    camera = launched.vehicle.scene_camera
+    assert camera is not None
+    await camera.stop()
+
+
+async def test_a_sitl_killed_mid_episode_is_a_lost_link_and_the_learner_is_saved(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status, after_s = await _fly_and_inject(
+        tmp_path, 71, 1, lambda: _decisions_in(tmp_path, 1) >= 2, _stop_vehicle
+    )
+    err = capsys.readouterr().err
+    print(f"link lost: exit {status} {after_s:.1f} s after the vehicle stopped")
+    assert status == EXIT_LINK_LOST
+    assert "vehicle link lost: no telemetry for" in err and len(err.strip().splitlines()) == 1
+    assert after_s < LINK_TIMEOUT_S + 5.0  # the watch's timeout, and the tear-down
+    # the learner file holds what was learned: it loads, and is not the fresh learner
+    saved = load_learner(tmp_path / "learner.json", name="pfcbg", task=Task.WINDOW)
+    fresh = make_learner("pfcbg", task=Task.WINDOW, seed=0)
+    assert learner_to_document(saved) != learner_to_document(fresh)
+    recs = _records(tmp_path / "logs")
+    assert sum(r["kind"] == "decision" for r in recs) >= 2
+    assert not any(r["kind"] == "episode" for r in recs)  # episode 1 did not complete
+    (error,) = [r for r in recs if r["kind"] == "episode_error"]
+    assert "vehicle link lost" in error["error"]
+
+
+async def test_a_camera_stopped_mid_flight_stops_the_steps_and_lands(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    box: dict[str, int] = {}
+
+    async def stop_camera(launched: LaunchedVehicle) -> None:
+        box["decisions"] = _decisions_in(tmp_path, 1)
+        await _stop_camera(launched)
+
+    status, after_s = await _fly_and_inject(
+        tmp_path, 72, 1, lambda: _decisions_in(tmp_path, 1) >= 1, stop_camera
+    )
+    out, err = capsys.readouterr()
+    print(f"camera lost: exit {status} {after_s:.1f} s after the camera stopped")
+    assert status == EXIT_CAMERA_LOST
+    assert "camera lost in episode 1" in err and "vehicle landed" in err
+    assert len(err.strip().splitlines()) == 1
+    assert "no more steps, landing" in out
+    # noticed at the next frame (within its timeout), then the landing (2 m at x5)
+    assert after_s < 30.0
+    # no step after the one under way when the camera went
+    assert _decisions_in(tmp_path, 1) <= box["decisions"] + 1
+
+
+async def test_a_rerun_resumes_the_interrupted_episode_and_logs_each_once(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def in_third() -> bool:
+        return _decisions_in(tmp_path, 3) >= 1
+
+    status, _ = await _fly_and_inject(tmp_path, 73, 3, in_third, _stop_vehicle)
+    assert status == EXIT_LINK_LOST
+    before = _records(tmp_path / "logs")
+    assert sorted(r["episode"] for r in before if r["kind"] == "episode") == [1, 2]
+    capsys.readouterr()
+    async with (
+        asyncio.timeout(240),
+        launch_scene_vehicle(SCENE, seed=2, speed_factor=SPEED, instance=74) as launched,
+    ):
+        _no_gcs_arming_check(launched)
+        status = await fly_task(Task.WINDOW, _args(launched, tmp_path, 3))
+    out = capsys.readouterr().out
+    assert status == 0, out
+    assert "resuming from the learner saved in" in out and "resumed at episode 3" in out
+    assert len(list((tmp_path / "logs").iterdir())) == 1  # the same run folder
+    recs = read_log(next((tmp_path / "logs").iterdir()))
+    assert sorted(r["episode"] for r in recs if r["kind"] == "episode") == [1, 2, 3]
+    starts = [(r["episode"], r["attempt"]) for r in recs if r["kind"] == "episode_start"]
+    assert starts == [(1, 1), (2, 1), (3, 1), (3, 2)]  # the interrupted one: a retry
