@@ -12,7 +12,9 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.battery import BatteryConfig
 from aircraft.frames import Ned
+from aircraft.simulator import SimConfig
 from aircraft.sitl.camera_component import CameraConfig
 from aircraft.sitl.clients import GcsMonitor
 from aircraft.sitl.modes import Px4Mode
@@ -35,11 +37,13 @@ def _param_set(sys_id: int, name: str, value: float, ptype: ParamType = ParamTyp
 
 
 async def test_low_battery_returns_then_critical_lands() -> None:
-    async with gcs_vehicle(20) as (vehicle, monitor):
+    # A pack 45 % charged, so the thresholds PX4 allows (at most 0.5) are crossed at once.
+    sim_config = SimConfig(battery=BatteryConfig(initial_charge_frac=0.45))
+    async with gcs_vehicle(20, sim_config=sim_config) as (vehicle, monitor):
         await fly_up(vehicle, monitor, 3.0)
-        monitor.send(_param_set(vehicle.sys_id, "BAT_LOW_THR", 1.0))
+        monitor.send(_param_set(vehicle.sys_id, "BAT_LOW_THR", 0.5))
         await monitor.wait_mode(Px4Mode.RTL, 5)
-        monitor.send(_param_set(vehicle.sys_id, "BAT_CRIT_THR", 1.0))
+        monitor.send(_param_set(vehicle.sys_id, "BAT_CRIT_THR", 0.5))
         await monitor.wait_mode(Px4Mode.LAND, 5)
         await monitor.wait_armed(False, 30)
         texts = " | ".join(monitor.statustexts)

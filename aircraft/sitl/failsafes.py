@@ -122,7 +122,9 @@ def detect_crash(
         return "impact"
     roll_deg = abs(math.degrees(state.euler_rad.roll))
     pitch_deg = abs(math.degrees(state.euler_rad.pitch))
-    if roll_deg > params.get_float("FD_FAIL_R") or pitch_deg > params.get_float("FD_FAIL_P"):
+    max_roll_deg, max_pitch_deg = params.get_float("FD_FAIL_R"), params.get_float("FD_FAIL_P")
+    # As PX4's failure detector: 0 turns that axis's check off.
+    if (0 < max_roll_deg < roll_deg) or (0 < max_pitch_deg < pitch_deg):
         return f"attitude failure (roll {roll_deg:.0f}, pitch {pitch_deg:.0f} deg)"
     if collision_checker is None or not armed or state.on_ground:
         return None

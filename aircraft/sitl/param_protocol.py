@@ -1,8 +1,10 @@
 """The MAVLink parameter protocol over a ParamStore: PARAM_REQUEST_READ (by name or
 index), PARAM_REQUEST_LIST (paced, as PX4) and PARAM_SET with its PARAM_VALUE echo.
 
-An unknown name gets no PARAM_VALUE (as PX4); a refused set gets a STATUSTEXT and an
-echo of the unchanged value; an accepted one is echoed on every link. Event loop only.
+An unknown name gets no PARAM_VALUE (as PX4); a refused set (a value outside PX4's
+published range, or a PARAM_SET whose declared type is not the parameter's) gets a
+STATUSTEXT and an echo of the unchanged value; an accepted one is echoed on every link.
+Event loop only.
 """
 
 import asyncio
@@ -13,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from aircraft.sitl.errors import ParamError
 from aircraft.sitl.links import Address, UdpLink
 from aircraft.sitl.outbox import Outbox, addressed_to
-from aircraft.sitl.params import ParamStore, param_id_to_str
+from aircraft.sitl.params import ParamStore, ParamTypeMismatch, param_id_to_str
 from aircraft.sitl.protocol import Severity
 
 log = logging.getLogger(__name__)
@@ -79,6 +81,12 @@ class ParamProtocol:
             return
         try:
             change = self.params.set_encoded(name, msg.param_value, msg.param_type)
+        except ParamTypeMismatch:
+            # PX4's own text (mavlink_parameters.cpp); PX4 then sends nothing, the SITL
+            # echoes the unchanged value so a client knows at once (MAVLink's protocol).
+            self.outbox.statustext(Severity.INFO, f"[pm] param types mismatch param: {name}")
+            self.outbox.send(link, self.param_value(name), addr)
+            return
         except ParamError as exc:
             self.outbox.statustext(Severity.WARNING, f"Param rejected: {exc}")
             self.outbox.send(link, self.param_value(name), addr)  # the unchanged value

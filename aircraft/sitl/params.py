@@ -19,6 +19,10 @@ from aircraft.sitl.errors import ParamError
 PARAM_ID_LEN = 16
 
 
+class ParamTypeMismatch(ParamError):
+    """A PARAM_SET declared another type than the parameter's (PX4 refuses it)."""
+
+
 class ParamType(IntEnum):
     """MAV_PARAM_TYPE values."""
 
@@ -110,7 +114,7 @@ class ParamSpec:
         if not (self.min_value <= self.default <= self.max_value):
             raise ParamError(f"{self.name}: default {self.default} outside its range")
 
-    def coerce(self, value: float | int) -> float | int:
+    def coerce(self, value: float | int, *, check_range: bool = True) -> float | int:
         """``value`` as this parameter's type, or ParamError if it is not finite or in range."""
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ParamError(f"{self.name}: value must be a number, got {value!r}")
@@ -126,7 +130,7 @@ class ParamSpec:
         lo, hi = self.min_value, self.max_value
         if self.param_type == ParamType.REAL32:
             lo, hi = _f32(float(lo)), _f32(float(hi))
-        if not (lo <= value <= hi):
+        if check_range and not (lo <= value <= hi):
             raise ParamError(f"{self.name}: {value} outside [{self.min_value}, {self.max_value}]")
         return value
 
@@ -227,11 +231,17 @@ class ParamStore:
         self._listeners.append(listener)
 
     def set(self, name: str, value: float | int, *, force: bool = False) -> ParamChange:
-        """Set a parameter (ParamError if unknown, read-only, not finite or out of range)."""
+        """Set a parameter (ParamError if unknown, read-only, not finite or out of range).
+
+        ``force``: the operator's start-up configuration (SitlConfig.param_overrides, as
+        PX4's ``param set`` in its start-up scripts, which checks no metadata range): a
+        read-only parameter and a value outside PX4's range are taken; the type and
+        finiteness still hold. Everything that comes over MAVLink is checked.
+        """
         spec = self.spec(name)
         if spec.read_only and not force:
             raise ParamError(f"{name} is read-only")
-        new_value = spec.coerce(value)
+        new_value = spec.coerce(value, check_range=not force)
         change = ParamChange(name, self._values[name], new_value)
         self._values[name] = new_value
         try:
@@ -243,7 +253,14 @@ class ParamStore:
         return change
 
     def set_encoded(self, name: str, field: float, param_type: int) -> ParamChange:
-        """Set from a PARAM_SET (value decoded by the sender's declared type)."""
+        """Set from a PARAM_SET: ParamTypeMismatch unless the sender declares the
+        parameter's own type (PX4 mavlink_parameters.cpp takes INT32 as INT32 and FLOAT
+        as REAL32 only: a REAL32 read as INT32 would be its raw bytes)."""
+        spec = self.spec(name)
+        if param_type != spec.param_type:
+            raise ParamTypeMismatch(
+                f"{name} is {spec.param_type.name}, PARAM_SET declared type {param_type}"
+            )
         return self.set(name, decode_param_value(field, param_type))
 
     def encoded(self, name: str) -> tuple[float, ParamType]:
@@ -261,18 +278,33 @@ def _i(name: str, default: int, lo: int, hi: int, doc: str, **kw: bool) -> Param
 
 
 def commander_param_specs(sys_id: int) -> list[ParamSpec]:
-    """The mode/failsafe parameters, PX4 names and units (PX4's defaults unless noted)."""
+    """The mode/failsafe parameters, PX4 names and units (PX4's defaults unless noted).
+
+    Ranges are PX4's published @min/@max (PX4-Autopilot parameter definitions, the
+    "Parameter Reference"); the file is named per line. "SITL" marks a bound PX4 does
+    not publish (the SITL's own, so a value stays finite and meaningful) or a narrower
+    one the SITL needs (said why). PX4's firmware does not itself check these ranges
+    on PARAM_SET (its ground station does against the metadata); the SITL does.
+    """
     return [
+        # PX4 MAV_SYS_ID 1..250; read-only here (the instance sets it).
         _i("MAV_SYS_ID", sys_id, 1, 254, "system id (set by -i; read-only here)", read_only=True),
         _i("SYS_AUTOSTART", 4001, 0, 9999999, "airframe (4001: generic quadrotor)", read_only=True),
-        _f("MIS_TAKEOFF_ALT", 2.5, 0.5, 100.0, "takeoff altitude above home, m"),
-        _f("RTL_RETURN_ALT", 10.0, 1.0, 150.0, "RTL return altitude above home, m (PX4: 60)"),
-        _f("RTL_MIN_DIST", 1.0, 0.0, 100.0, "within this horizontal distance RTL lands at once, m"),
+        # navigator/mission_params.c: @min 0 @max 80
+        _f("MIS_TAKEOFF_ALT", 2.5, 0.0, 80.0, "takeoff altitude above home, m"),
+        # navigator/rtl_params.c: @min 0 @max 150
+        _f("RTL_RETURN_ALT", 10.0, 0.0, 150.0, "RTL return altitude above home, m (PX4: 60)"),
+        # navigator/rtl_params.c: @min 0.5 @max 100
+        _f("RTL_MIN_DIST", 1.0, 0.5, 100.0, "within this horizontal distance RTL lands at once, m"),
+        # commander_params.c publishes no range (< 0 off): SITL -1..20
         _f("COM_DISARM_LAND", 2.0, -1.0, 20.0, "auto-disarm after landing, s (<0 off)"),
+        # commander_params.c publishes no range (< 0 off): SITL -1..20
         _f(
             "COM_DISARM_PRFLT", 10.0, -1.0, 20.0, "disarm if not taken off after arming, s (<0 off)"
         ),
+        # commander_params.c: @min 0 @max 60
         _f("COM_OF_LOSS_T", 1.0, 0.0, 60.0, "offboard setpoint loss timeout (wall clock), s"),
+        # SITL only (no PX4 parameter)
         _f(
             "SIM_OBL_LAND_T",
             5.0,
@@ -280,42 +312,58 @@ def commander_param_specs(sys_id: int) -> list[ParamSpec]:
             600.0,
             "SITL: after an offboard-loss HOLD, LAND if no one takes over, s (wall)",
         ),
-        _i("COM_DL_LOSS_T", 10, 1, 300, "GCS heartbeat loss timeout (wall clock), s (PX4 min 5)"),
+        # commander_params.c: @min 5 @max 300
+        _i("COM_DL_LOSS_T", 10, 5, 300, "GCS heartbeat loss timeout (wall clock), s"),
+        # commander_params.c: values 0..3, 5 terminate, 6 disarm: the SITL has 0..3
         _i("NAV_DLL_ACT", 2, 0, 3, "GCS link loss action: 0 none, 1 hold, 2 RTL, 3 land"),
+        # commander_params.c: values 0, 2, 3 (1 was Return in older PX4): SITL 0..3
         _i("COM_LOW_BAT_ACT", 3, 0, 3, "0 warn only; 3 RTL at low, LAND at critical"),
-        _f("BAT_LOW_THR", 0.15, 0.0, 1.0, "low battery: remaining fraction"),
-        _f("BAT_CRIT_THR", 0.07, 0.0, 1.0, "critical battery: remaining fraction"),
-        _f("FD_FAIL_R", 60.0, 10.0, 180.0, "crash if |roll| exceeds, deg"),
-        _f("FD_FAIL_P", 60.0, 10.0, 180.0, "crash if |pitch| exceeds, deg"),
-        _f("NAV_ACC_RAD", 1.0, 0.05, 50.0, "acceptance radius for RTL / reposition, m"),
+        # lib/battery (battery_params): BAT_LOW_THR @min 0.12 @max 0.5
+        _f("BAT_LOW_THR", 0.15, 0.12, 0.5, "low battery: remaining fraction"),
+        # lib/battery (battery_params): BAT_CRIT_THR @min 0.05 @max 0.5
+        _f("BAT_CRIT_THR", 0.07, 0.05, 0.5, "critical battery: remaining fraction"),
+        # commander/failure_detector/failure_detector_params.c: INT32 @min 0 @max 180 (0: off)
+        _i("FD_FAIL_R", 60, 0, 180, "crash if |roll| exceeds, deg (0: check off, as PX4)"),
+        _i("FD_FAIL_P", 60, 0, 180, "crash if |pitch| exceeds, deg (0: check off, as PX4)"),
+        # navigator/navigator_params.c: @min 0.05 @max 200
+        _f("NAV_ACC_RAD", 1.0, 0.05, 200.0, "acceptance radius for RTL / reposition, m"),
     ]
 
 
-# PX4 parameter -> aircraft.controller.ControllerConfig field, (min, max). The units are
-# PX4's (m/s, deg, deg/s, 1/s); MC_ROLL_P and MC_ROLLRATE_* act on roll and pitch.
+# PX4 parameter -> aircraft.controller.ControllerConfig field, (min, max): PX4's published
+# @min/@max, from mc_pos_control/multicopter_position_control_limits_params.yaml (VEL_MAX,
+# TILTMAX_AIR, THR_MIN), ..._gain_params.yaml (*_P, *_ACC), multicopter_takeoff_land_params
+# .yaml (TKO_SPEED, LAND_SPEED), mc_pos_control_params (THR_HOVER 0.1..0.8),
+# mc_att_control_params.c (MC_ROLL_P 0..12, MC_YAW_P 0..5, MC_YAWRATE_MAX 0..1800) and
+# mc_rate_control_params.c (MC_ROLLRATE_P 0.01..0.5, _I >= 0, _D 0..0.01, MC_YAWRATE_P
+# 0..0.6, _I >= 0). "SITL" below: PX4 publishes no bound there, or the SITL needs a
+# narrower one (said why). The units are PX4's (m/s, deg, deg/s, 1/s); MC_ROLL_P and
+# MC_ROLLRATE_* act on roll and pitch.
 CONTROLLER_PARAMS: dict[str, tuple[str, float, float]] = {
-    "MPC_XY_VEL_MAX": ("xy_vel_max_mps", 0.1, 30.0),
-    "MPC_Z_VEL_MAX_UP": ("z_vel_max_up_mps", 0.1, 10.0),
-    "MPC_Z_VEL_MAX_DN": ("z_vel_max_dn_mps", 0.1, 10.0),
-    "MPC_TILTMAX_AIR": ("tilt_max_deg", 1.0, 80.0),
-    "MC_YAWRATE_MAX": ("yaw_rate_max_degps", 1.0, 1000.0),
-    "MPC_TKO_SPEED": ("takeoff_speed_mps", 0.1, 10.0),
-    "MPC_LAND_SPEED": ("land_speed_mps", 0.1, 10.0),
-    "MPC_XY_P": ("pos_xy_p_per_s", 0.0, 10.0),
-    "MPC_Z_P": ("pos_z_p_per_s", 0.0, 10.0),
-    "MPC_XY_VEL_P_ACC": ("vel_xy_p_per_s", 0.0, 20.0),
-    "MPC_XY_VEL_I_ACC": ("vel_xy_i_per_s2", 0.0, 20.0),
-    "MPC_Z_VEL_P_ACC": ("vel_z_p_per_s", 0.0, 20.0),
-    "MPC_Z_VEL_I_ACC": ("vel_z_i_per_s2", 0.0, 20.0),
-    "MPC_THR_HOVER": ("hover_thrust_norm", 0.05, 0.85),
-    "MPC_THR_MIN": ("idle_thrust_norm", 0.0, 0.5),
-    "MC_ROLL_P": ("att_rp_p_per_s", 0.1, 30.0),
-    "MC_YAW_P": ("yaw_p_per_s", 0.0, 30.0),
-    "MC_ROLLRATE_P": ("rate_rp_p", 0.0001, 2.0),
-    "MC_ROLLRATE_I": ("rate_rp_i", 0.0, 5.0),
-    "MC_ROLLRATE_D": ("rate_rp_d", 0.0, 0.5),
-    "MC_YAWRATE_P": ("rate_yaw_p", 0.0001, 5.0),
-    "MC_YAWRATE_I": ("rate_yaw_i", 0.0, 5.0),
+    "MPC_XY_VEL_MAX": ("xy_vel_max_mps", 0.0, 20.0),
+    "MPC_Z_VEL_MAX_UP": ("z_vel_max_up_mps", 0.5, 8.0),
+    "MPC_Z_VEL_MAX_DN": ("z_vel_max_dn_mps", 0.5, 4.0),
+    # PX4 20..89; the SITL controller's envelope ends at 80 (aircraft.controller)
+    "MPC_TILTMAX_AIR": ("tilt_max_deg", 20.0, 80.0),
+    "MC_YAWRATE_MAX": ("yaw_rate_max_degps", 0.0, 1800.0),
+    "MPC_TKO_SPEED": ("takeoff_speed_mps", 1.0, 5.0),
+    "MPC_LAND_SPEED": ("land_speed_mps", 0.6, 10.0),  # PX4 min 0.6, no max: SITL 10
+    "MPC_XY_P": ("pos_xy_p_per_s", 0.0, 2.0),
+    "MPC_Z_P": ("pos_z_p_per_s", 0.1, 1.5),
+    "MPC_XY_VEL_P_ACC": ("vel_xy_p_per_s", 1.2, 5.0),
+    "MPC_XY_VEL_I_ACC": ("vel_xy_i_per_s2", 0.0, 60.0),
+    "MPC_Z_VEL_P_ACC": ("vel_z_p_per_s", 2.0, 15.0),
+    "MPC_Z_VEL_I_ACC": ("vel_z_i_per_s2", 0.2, 3.0),
+    "MPC_THR_HOVER": ("hover_thrust_norm", 0.1, 0.8),
+    # PX4 0.05..0.5; the SITL's idle thrust on the ground is 0.02 (its motor model): SITL 0.02
+    "MPC_THR_MIN": ("idle_thrust_norm", 0.02, 0.5),
+    "MC_ROLL_P": ("att_rp_p_per_s", 0.0, 12.0),
+    "MC_YAW_P": ("yaw_p_per_s", 0.0, 5.0),
+    "MC_ROLLRATE_P": ("rate_rp_p", 0.01, 0.5),
+    "MC_ROLLRATE_I": ("rate_rp_i", 0.0, 5.0),  # PX4 min 0, no max: SITL 5
+    "MC_ROLLRATE_D": ("rate_rp_d", 0.0, 0.01),
+    "MC_YAWRATE_P": ("rate_yaw_p", 0.0, 0.6),
+    "MC_YAWRATE_I": ("rate_yaw_i", 0.0, 5.0),  # PX4 min 0, no max: SITL 5
 }
 
 
