@@ -6,15 +6,18 @@ import asyncio
 import math
 
 import pytest
+from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.mission import MissionAsync
 from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+from mavsdk.asyncio.plugins.telemetry import FlightMode as MavsdkMode
+from mavsdk.asyncio.plugins.telemetry import LandedState, TelemetryAsync
 from mavsdk.plugins.mission import MissionError, MissionItem, MissionPlan, MissionResult
 from mavsdk.plugins.mission_raw import MissionItem as RawItem
 from mavsdk.plugins.mission_raw import MissionRawError
 from mavsdk.plugins.mission_raw import MissionRawResult as RawResult
 from pymavlink.dialects.v20 import common as mavlink
 
-from aircraft.sitl.clients import GcsMonitor
+from aircraft.sitl.clients import GcsMonitor, first_match
 from aircraft.sitl.mission_plan import MissionResult as Mmr
 from aircraft.sitl.mission_plan import MissionType
 from aircraft.sitl.mission_protocol import RETRY_S, TIMEOUT_S
@@ -256,3 +259,64 @@ async def test_a_cancelled_upload_ends_at_once() -> None:
         assert await next_request(monitor) == 0
         monitor.send(mission_item_int(sid, 0))
         assert await next_ack(monitor) == Mmr.ACCEPTED
+
+
+async def test_mavsdk_flies_the_waypoints_in_order_within_their_radius() -> None:
+    async with sitl(27) as (vehicle, system, monitor, _):
+        mission, action, telemetry = (
+            MissionAsync(system),
+            ActionAsync(system),
+            TelemetryAsync(system),
+        )
+        items = three_waypoints(vehicle)
+        await mission.set_return_to_launch_after_mission(True)
+        await mission.upload_mission(MissionPlan(items))
+        stored = vehicle.mission.plan(MissionType.MISSION)
+        targets = {i.seq: vehicle.local.to_ned(i.lat_deg, i.lon_deg, vehicle.config.home.alt_amsl_m + i.z)
+                   for i in stored if i.command == 16}  # fmt: skip
+        radii = {i.seq: i.param2 for i in stored if i.command == 16}
+        arrivals: dict[int, tuple[float, float]] = {}  # seq -> (horizontal, vertical) error, m
+
+        def on_reached(m: mavlink.MAVLink_message) -> bool:
+            if (
+                m.get_type() == "MISSION_ITEM_REACHED"
+                and m.seq in targets
+                and m.seq not in arrivals
+            ):
+                pos, target = vehicle.snapshot.state.pos_ned_m, targets[m.seq]
+                arrivals[m.seq] = (
+                    math.hypot(pos.north - target.north, pos.east - target.east),
+                    abs(pos.down - target.down),
+                )
+            return False
+
+        watcher = asyncio.ensure_future(monitor.wait_for(on_reached, 120))
+        progress: list[tuple[int, int]] = []
+
+        async def follow() -> None:
+            async for p in mission.subscribe_mission_progress():
+                progress.append((p.current, p.total))
+                if p.current == p.total:
+                    return
+
+        follower = asyncio.ensure_future(follow())
+        await action.arm()
+        await mission.start_mission()
+        await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.MISSION, 5)
+        async with asyncio.timeout(90):
+            await follower
+        assert await mission.is_mission_finished()
+        await first_match(
+            telemetry.subscribe_landed_state(), lambda s: s == LandedState.ON_GROUND, 60
+        )
+        watcher.cancel()
+        assert monitor.counts["MISSION_ITEM_REACHED"] >= len(stored)  # every item, in order
+        assert list(arrivals) == sorted(targets)
+        for seq, (horizontal_m, vertical_m) in arrivals.items():
+            print(
+                f"waypoint {seq}: {horizontal_m:.2f} m off horizontally, {vertical_m:.2f} m vertically"
+            )
+            assert horizontal_m <= radii[seq] + 0.3
+            assert vertical_m <= 0.8 + 0.2
+        assert [c for c, _ in progress] == sorted({c for c, _ in progress})  # never backwards
+        assert progress[-1] == (3, 3)

@@ -26,6 +26,14 @@ from typing import Protocol
 from aircraft.errors import AircraftError
 from aircraft.frames import Ned
 from aircraft.setpoints import Idle, Land, PositionNed, Setpoint, Takeoff, VelocityNed
+from aircraft.sitl.auto_mission import (
+    Action,
+    AutoMission,
+    FlightPlan,
+    ItemReached,
+    MissionCurrent,
+    MissionStatus,
+)
 from aircraft.sitl.failsafes import (
     NEVER,
     NO_GCS_ARMING_TEXT,
@@ -74,7 +82,7 @@ class VehicleChanged:
     """Mode or arming changed: send a HEARTBEAT at once."""
 
 
-Event = StatusEvent | VehicleChanged
+Event = StatusEvent | VehicleChanged | MissionCurrent | ItemReached
 
 
 class SimControl(Protocol):
@@ -168,6 +176,8 @@ class Commander:
         self._state: VehicleState | None = None  # the latest, from tick()
         self._landed_state = LandedState.ON_GROUND  # as of the latest tick()
         self._applied_sp: Setpoint | None = None  # what the simulator flies now
+        self._auto = AutoMission()  # AUTO.MISSION (aircraft.sitl.auto_mission)
+        self._mission_status: MissionStatus | None = None  # as last reported
 
     # ----- what others read ------------------------------------------------------------
 
@@ -368,8 +378,10 @@ class Commander:
         self._applied_sp = None
         self.announce(Severity.INFO, f"Disarmed by {reason}")
         # Like PX4 after landing, leave the auto modes so the next arm() is accepted.
-        if self._mode in (Px4Mode.TAKEOFF, Px4Mode.LAND, Px4Mode.RTL):
+        if self._mode in (Px4Mode.TAKEOFF, Px4Mode.LAND, Px4Mode.RTL, Px4Mode.MISSION):
             self._set_mode(Px4Mode.HOLD)
+        if self._auto.complete:
+            self._auto.restart()
         self._emit(VehicleChanged())
         return MavResult.ACCEPTED
 
@@ -455,8 +467,61 @@ class Commander:
             return self.request_land()
         if mode == Px4Mode.RTL:
             return self.request_rtl()
+        if mode == Px4Mode.MISSION:
+            return self._enter_mission()
         self.announce(Severity.CRITICAL, f"Mode {mode.name} not available")
         return MavResult.DENIED
+
+    # ----- AUTO.MISSION (aircraft.sitl.auto_mission flies it) ---------------------------
+
+    def use_mission(self, plan: FlightPlan) -> None:
+        """A newly stored mission: flown from its first item (at once if in MISSION)."""
+        self._auto = AutoMission(plan)
+        if self._mode == Px4Mode.MISSION and plan.legs:
+            self._start_mission()
+        elif self._mode == Px4Mode.MISSION:
+            self._enter_hold("Mission cleared")
+
+    def request_mission_current(self, seq: int) -> bool:
+        """MISSION_SET_CURRENT: fly from item ``seq``; False if there is none."""
+        if not self._auto.set_current(seq):
+            return False
+        if self._mode == Px4Mode.MISSION:
+            self._start_mission()
+        return True
+
+    def _enter_mission(self) -> MavResult:
+        if not self._auto.total:
+            self.announce(Severity.CRITICAL, "Mission denied: no mission")
+            return MavResult.DENIED
+        if not self.armed:
+            self.announce(Severity.CRITICAL, "Mission denied: disarmed")
+            return MavResult.DENIED
+        self._set_mode(Px4Mode.MISSION)
+        self._start_mission()
+        return MavResult.ACCEPTED
+
+    def _start_mission(self) -> None:
+        if self._state is None:
+            return
+        sp = self._auto.start(self._state, self._params)
+        if sp is not None:
+            self._apply(sp)
+
+    def _fly_mission(self, state: VehicleState) -> None:
+        step = self._auto.step(state, self._params)
+        for seq in step.reached:
+            self._emit(ItemReached(seq))
+        if step.action == Action.RTL:
+            self._enter_rtl()
+        elif step.setpoint is not None:
+            self._apply(step.setpoint)
+
+    def _report_mission(self) -> None:
+        status = self._auto.status(self._mode == Px4Mode.MISSION)
+        if status != self._mission_status:
+            self._mission_status = status
+            self._emit(MissionCurrent(status))
 
     def request_reposition(self, pos_ned_m: Ned, yaw_rad: float | None) -> MavResult:
         """DO_REPOSITION: fly to a point and hold there (PX4 switches to HOLD)."""
@@ -494,6 +559,7 @@ class Commander:
             self._progress_mode(state)
             self._failsafes.check(self, state, wall_s)
         self._landed_state = self._landed_state_of(state)
+        self._report_mission()
 
     def _detect_crash(self, state: VehicleState) -> None:
         if self._crashed:
@@ -547,6 +613,8 @@ class Commander:
             if hold is not None:
                 self._set_mode(Px4Mode.HOLD)
                 self._apply(hold)
+        elif self._mode == Px4Mode.MISSION:
+            self._fly_mission(state)
         elif self._mode == Px4Mode.RTL:
             alt_m = progress.rtl_alt_m
             if progress.rtl_phase == RtlPhase.CLIMB:

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, TypeVar
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.sitl.auto_mission import ItemReached, MissionCurrent, flight_plan
 from aircraft.sitl.camera_component import CameraComponent, CameraConfig
 from aircraft.sitl.commander import Event, Snapshot, StatusEvent, VehicleChanged
 from aircraft.sitl.commands import CommandHandler, PendingAck
@@ -36,6 +37,7 @@ from aircraft.sitl.errors import SitlConfigError
 from aircraft.sitl.failsafes import CollisionChecker
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
 from aircraft.sitl.links import Address, LinkConfig, UdpLink
+from aircraft.sitl.mission_plan import MissionItem, MissionType
 from aircraft.sitl.mission_protocol import MissionProtocol
 from aircraft.sitl.offboard_messages import OffboardMessages
 from aircraft.sitl.outbox import Outbox
@@ -139,7 +141,8 @@ class SitlVehicle:
             physics, self.params, self._deliver_events, collision_checker, self._stream
         )
         self._param_protocol = ParamProtocol(self.sys_id, self.params, self._outbox)
-        self.mission = MissionProtocol(self.sys_id, self._outbox)
+        self.mission = MissionProtocol(self.sys_id, self._outbox, self._mission_stored)
+        self._mission_current: mavlink.MAVLink_message | None = None  # sent with heartbeats
         self._offboard = OffboardMessages(
             self.sys_id, self.local, self.params, self._physics, self._outbox
         )
@@ -160,6 +163,7 @@ class SitlVehicle:
             "PARAM_REQUEST_LIST": self._param_protocol.handle_request_list,
             "PARAM_SET": self._param_protocol.handle_set,
             **self.mission.handlers,
+            "MISSION_SET_CURRENT": self._handle_mission_set_current,
         }
         self.handler_errors = 0
 
@@ -386,6 +390,8 @@ class SitlVehicle:
             return
         try:
             self._outbox.send(link, heartbeat(snap))
+            if self._mission_current is not None:  # PX4 repeats it too (MAVSDK's set_current)
+                self._outbox.send(link, self._mission_current)
             if self.camera is not None:
                 self._outbox.send(link, self.camera.heartbeat(), encoder=self._outbox.camera)
         except Exception:  # never let one bad heartbeat stop them all
@@ -451,6 +457,14 @@ class SitlVehicle:
                 self._outbox.statustext(event.severity, event.text)
             elif isinstance(event, VehicleChanged) and self._heartbeat_now is not None:
                 self._heartbeat_now.set()
+            elif isinstance(event, MissionCurrent):
+                st = event.status
+                self._mission_current = mavlink.MAVLink_mission_current_message(
+                    st.seq, st.total, int(st.state)
+                )
+                self._outbox.broadcast(self._mission_current)
+            elif isinstance(event, ItemReached):
+                self._outbox.broadcast(mavlink.MAVLink_mission_item_reached_message(event.seq))
 
     # ----- loop: receiving -----------------------------------------------------------------
 
@@ -480,3 +494,15 @@ class SitlVehicle:
         if msg.tc1 == 0:
             reply = mavlink.MAVLink_timesync_message(time.monotonic_ns(), msg.ts1)
             self._outbox.send(link, reply, addr)
+
+    def _mission_stored(self, mission_type: MissionType, items: tuple[MissionItem, ...]) -> None:
+        if mission_type == MissionType.MISSION and self._physics.started:
+            plan = flight_plan(items, self.local, self.config.home)
+            self._physics.call(lambda c: c.use_mission(plan))
+
+    def _handle_mission_set_current(
+        self, link: UdpLink, msg: mavlink.MAVLink_mission_set_current_message, addr: Address
+    ) -> None:
+        if msg.target_system in (0, self.sys_id) and self._physics.started:
+            seq = int(msg.seq)
+            self._physics.call(lambda c: c.request_mission_current(seq))
