@@ -190,3 +190,25 @@ async def test_a_rerun_resumes_the_interrupted_episode_and_logs_each_once(
     assert sorted(r["episode"] for r in recs if r["kind"] == "episode") == [1, 2, 3]
     starts = [(r["episode"], r["attempt"]) for r in recs if r["kind"] == "episode_start"]
     assert starts == [(1, 1), (2, 1), (3, 1), (3, 2)]  # the interrupted one: a retry
+
+
+async def test_a_camera_that_stalls_mid_flight_is_noticed_within_the_frame_timeout(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    async def stall_camera(launched: LaunchedVehicle) -> None:
+        camera = launched.vehicle.scene_camera
+        assert camera is not None
+        # the stream's server stays up, but no new frame is rendered: a frozen camera
+        camera.offer = lambda snap: None  # type: ignore[method-assign]
+
+    status, after_s = await _fly_and_inject(
+        tmp_path, 76, 1, lambda: _decisions_in(tmp_path, 1) >= 1, stall_camera
+    )
+    out, err = capsys.readouterr()
+    print(f"camera stalled: exit {status} {after_s:.1f} s after the camera froze")
+    assert status == EXIT_CAMERA_LOST
+    assert "camera lost in episode 1" in err and "vehicle landed" in err
+    assert "no more steps, landing" in out
+    # the frame timeout: GUARD_FACTOR * 2 s of vehicle time at a pace of at most 1, plus
+    # GUARD_MARGIN_S (9 s wall), the request's own margin, then the landing
+    assert after_s < 9.0 + 7.0 + 10.0
