@@ -137,6 +137,18 @@ async def test_a_sitl_killed_mid_episode_is_a_lost_link_and_the_learner_is_saved
     recs = _records(tmp_path / "logs")
     assert sum(r["kind"] == "decision" for r in recs) >= 2
     assert not any(r["kind"] == "episode" for r in recs)  # episode 1 did not complete
+    # every table entry the logged decisions wrote holds, in the file, its last value
+    doc = learner_to_document(saved)
+    tables: dict[str, Any] = {**doc["state_tables"], **doc["action_tables"]}  # type: ignore[dict-item]
+    last: dict[tuple[str, str, str | None], float] = {}
+    for r in recs:
+        if r["kind"] == "decision" and r["update"] is not None:
+            for c in r["update"]["changes"]:
+                last[(c["table"], c["state"], c["action"])] = c["after"]
+    assert last
+    for (table, state, action), value in last.items():
+        entry = tables[table][f"WindowState.{state}"]
+        assert (entry if action is None else entry[action]) == value
     (error,) = [r for r in recs if r["kind"] == "episode_error"]
     assert "vehicle link lost" in error["error"]
 
