@@ -50,6 +50,9 @@ MAX_REQUEST_BYTES = 8192
 REQUEST_TIMEOUT_S = 5.0
 DEFAULT_WAIT_S = 5.0
 MAX_WAIT_S = 60.0
+# Client connections served at once (MJPEG viewers and /frame.jpg waits together); one
+# more is answered 503 at once and closed.
+DEFAULT_MAX_CONNECTIONS = 32
 
 # what a feed yields: (sim_time_s, image_bgr), or None to stop
 FeedItem = tuple[float, NDArray[np.uint8]] | None
@@ -84,6 +87,7 @@ class CameraStream:
         port: int = 0,
         jpeg_quality: int = JPEG_QUALITY,
         history_frames: int = 256,
+        max_connections: int = DEFAULT_MAX_CONNECTIONS,
     ) -> None:
         if host not in ("127.0.0.1", "localhost", "::1"):
             raise StreamError(f"host: the camera stream serves loopback only, got {host!r}")
@@ -93,6 +97,12 @@ class CameraStream:
             raise StreamError(f"jpeg_quality: must be 1..100, got {jpeg_quality!r}")
         if not isinstance(history_frames, int) or history_frames < 1:
             raise StreamError(f"history_frames: must be a positive integer, got {history_frames!r}")
+        if isinstance(max_connections, bool) or not isinstance(max_connections, int):
+            raise StreamError(f"max_connections: must be an integer, got {max_connections!r}")
+        if max_connections < 1:
+            raise StreamError(f"max_connections: must be >= 1, got {max_connections!r}")
+        self._max_connections = max_connections
+        self.refused_connections = 0  # answered 503 for the cap
         self._host = host
         self._port = port
         self._quality = jpeg_quality
@@ -157,6 +167,11 @@ class CameraStream:
     @property
     def frame_url(self) -> str:
         return f"http://127.0.0.1:{self.port}{FRAME_PATH}"
+
+    @property
+    def connections(self) -> int:
+        """Client connections being served now."""
+        return len(self._clients)
 
     @property
     def latest(self) -> EncodedFrame | None:
@@ -246,6 +261,12 @@ class CameraStream:
 
     async def _handle(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         task = asyncio.current_task()
+        if len(self._clients) >= self._max_connections:
+            self.refused_connections += 1
+            with contextlib.suppress(ConnectionError, asyncio.CancelledError):
+                await self._respond(writer, 503, "text/plain", b"too many connections\n")
+            writer.close()
+            return
         if task is not None:
             self._clients.add(task)
         try:
@@ -269,7 +290,7 @@ class CameraStream:
             if url.path == MJPEG_PATH:
                 await self._serve_mjpeg(writer)
             elif url.path == FRAME_PATH:
-                await self._serve_frame(writer, url.query)
+                await self._serve_frame(reader, writer, url.query)
             elif url.path == INFO_PATH:
                 latest = self.latest
                 info = {
@@ -307,6 +328,7 @@ class CameraStream:
             405: "Method Not Allowed",
             410: "Gone",
             431: "Request Header Fields Too Large",
+            503: "Service Unavailable",
             504: "Gateway Timeout",
         }[status]
         lines = [
@@ -321,7 +343,9 @@ class CameraStream:
         writer.write(("\r\n".join(lines) + "\r\n\r\n").encode("latin-1") + body)
         await writer.drain()
 
-    async def _serve_frame(self, writer: asyncio.StreamWriter, query: str) -> None:
+    async def _serve_frame(
+        self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter, query: str
+    ) -> None:
         q = parse_qs(query)
         try:
             wait_s = float(q.get(TIMEOUT_QUERY, [DEFAULT_WAIT_S])[0])
@@ -334,24 +358,23 @@ class CameraStream:
         except ValueError:
             await self._respond(writer, 400, "text/plain", b"bad at_or_after_s or timeout_s\n")
             return
-        frame = None
-        cond = self._condition()
+        # The wait ends with the client: its end of the connection closing (EOF after
+        # the request) stops the wait at once, so a gone client holds no socket.
+        waiting = asyncio.ensure_future(self._wait_frame(t))
+        hung_up = asyncio.ensure_future(_client_gone(reader))
         try:
-            async with asyncio.timeout(wait_s):
-                async with cond:
-                    while True:
-                        if t is None:
-                            frame = self.latest
-                        else:
-                            if t <= self._evicted_up_to_s:
-                                break
-                            frame = self._first_at_or_after(t)
-                        if frame is not None:
-                            break
-                        await cond.wait()
-        except TimeoutError:
+            done, _ = await asyncio.wait(
+                (waiting, hung_up), timeout=wait_s, return_when=asyncio.FIRST_COMPLETED
+            )
+        finally:
+            for fut in (waiting, hung_up):
+                fut.cancel()
+        if waiting not in done:
+            if hung_up in done:
+                return  # the client hung up: nothing to answer
             await self._respond(writer, 504, "text/plain", b"no such frame yet\n")
             return
+        frame = waiting.result()
         if frame is None:  # evicted
             msg = f"the first frame at or after {t} s has left the history\n".encode()
             await self._respond(writer, 410, "text/plain", msg)
@@ -363,6 +386,21 @@ class CameraStream:
             frame.jpeg,
             {SIM_TIME_HEADER: repr(frame.sim_time_s), FRAME_INDEX_HEADER: str(frame.index)},
         )
+
+    async def _wait_frame(self, t: float | None) -> EncodedFrame | None:
+        """The newest frame (t None) or the first at or after ``t``; None if evicted."""
+        cond = self._condition()
+        async with cond:
+            while True:
+                if t is None:
+                    frame = self.latest
+                else:
+                    if t <= self._evicted_up_to_s:
+                        return None
+                    frame = self._first_at_or_after(t)
+                if frame is not None:
+                    return frame
+                await cond.wait()
 
     async def _serve_mjpeg(self, writer: asyncio.StreamWriter) -> None:
 
@@ -391,3 +429,11 @@ class CameraStream:
             ).encode("latin-1")
             writer.write(part + frame.jpeg + b"\r\n")
             await writer.drain()
+
+
+async def _client_gone(reader: asyncio.StreamReader) -> None:
+    """Returns once the client's side of the connection has closed (bytes it sends after
+    its request are read and dropped)."""
+    with contextlib.suppress(ConnectionError):
+        while await reader.read(1024):
+            pass

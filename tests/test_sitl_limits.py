@@ -1,11 +1,15 @@
 """Bounded growth: the .tlog's size cap with rotation, the camera server's connection
 cap and its /frame.jpg wait ending with the client, the CLI's battery options."""
 
+import asyncio
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.tlog import TlogWriter, read_tlog, rotated_path
+from sim_camera.stream import CameraStream
 
 
 def _packet(i: int) -> bytes:
@@ -41,3 +45,48 @@ def test_tlog_without_cap_is_one_file(tmp_path: Path) -> None:
         writer.write(_packet(i))
     writer.close()
     assert list(tmp_path.iterdir()) == [path] and len(read_tlog(path)) == 300
+
+
+async def _open_wait(port: int) -> tuple[asyncio.StreamReader, asyncio.StreamWriter]:
+    """A client waiting on /frame.jpg for a frame that does not come (60 s at most)."""
+    reader, writer = await asyncio.open_connection("127.0.0.1", port)
+    writer.write(b"GET /frame.jpg?at_or_after_s=1000&timeout_s=60 HTTP/1.1\r\nHost: x\r\n\r\n")
+    await writer.drain()
+    return reader, writer
+
+
+async def _until(predicate: Callable[[], bool], timeout_s: float) -> float:
+    start_s = time.monotonic()
+    async with asyncio.timeout(timeout_s):
+        while not predicate():  # noqa: ASYNC110 (polls a count, no event to wait on)
+            await asyncio.sleep(0.01)
+    return time.monotonic() - start_s
+
+
+async def test_camera_connection_cap_answers_503() -> None:
+    async with CameraStream(max_connections=2) as stream:
+        clients = [await _open_wait(stream.port) for _ in range(2)]
+        await _until(lambda: stream.connections == 2, 2.0)
+        reader, writer = await asyncio.open_connection("127.0.0.1", stream.port)
+        writer.write(b"GET /info HTTP/1.1\r\nHost: x\r\n\r\n")
+        status = await asyncio.wait_for(reader.readline(), 2.0)
+        assert status.startswith(b"HTTP/1.1 503")
+        assert stream.refused_connections == 1 and stream.connections == 2
+        writer.close()
+        for _, w in clients:
+            w.close()
+        await _until(lambda: stream.connections == 0, 2.0)
+        # Below the cap again: served.
+        reader, writer = await asyncio.open_connection("127.0.0.1", stream.port)
+        writer.write(b"GET /info HTTP/1.1\r\nHost: x\r\n\r\n")
+        assert (await asyncio.wait_for(reader.readline(), 2.0)).startswith(b"HTTP/1.1 200")
+        writer.close()
+
+
+async def test_frame_wait_ends_when_the_client_hangs_up() -> None:
+    async with CameraStream() as stream:
+        _, writer = await _open_wait(stream.port)
+        await _until(lambda: stream.connections == 1, 2.0)
+        writer.close()
+        released_s = await _until(lambda: stream.connections == 0, 5.0)
+        assert released_s < 1.0  # not the 60 s the request asked to wait
