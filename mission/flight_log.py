@@ -558,9 +558,19 @@ def split_episodes(records: Iterable[Mapping[str, Any]]) -> list[list[Mapping[st
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:
-    """The records of a ``decisions.jsonl`` (or of the run folder holding one), in order."""
+    """The records of a ``decisions.jsonl`` (or of the run folder holding one), in order.
+    A line that is not JSON (one cut short when a process was killed writing it, in the
+    log of a resumed run) is left out."""
     path = Path(path)
     if path.is_dir():
         path = path / DECISIONS_FILE
+    records: list[dict[str, Any]] = []
     with path.open(encoding="utf-8") as f:
-        return [json.loads(line) for line in f if line.strip()]
+        for line in f:
+            if not line.strip():
+                continue
+            try:
+                records.append(json.loads(line))
+            except ValueError:
+                continue
+    return records

@@ -224,3 +224,36 @@ async def test_a_camera_that_stalls_mid_flight_is_noticed_within_the_frame_timeo
     # the frame timeout: GUARD_FACTOR * 2 s of vehicle time at a pace of at most 1, plus
     # GUARD_MARGIN_S (9 s wall), the request's own margin, then the landing
     assert after_s < 9.0 + 7.0 + 10.0
+
+
+def _actions_by_episode(folder: Path) -> dict[int, list[str]]:
+    out: dict[int, list[str]] = {}
+    for r in read_log(folder):
+        if r["kind"] == "decision":
+            out.setdefault(r["episode"], []).append(r["action"])
+    return out
+
+
+async def test_an_in_process_run_resumed_is_the_uninterrupted_run(tmp_path: Path) -> None:
+    """2 episodes, then a rerun asking for 4 with the same --save and --log-dir: episodes
+    3 and 4 go into the same log, flown as the uninterrupted 4-episode run flies them
+    (the learner's random state is saved with it); a cut last line is skipped."""
+    common = ["--in-process", "--quiet", "--save", str(tmp_path / "l.json")]
+    logs = ["--log-dir", str(tmp_path / "logs")]
+    assert await fly_task(Task.WINDOW, [*common, *logs, "--episodes", "2"]) == 0
+    (folder,) = list((tmp_path / "logs").iterdir())
+    with (folder / "decisions.jsonl").open("a", encoding="utf-8") as f:
+        f.write('{"kind":"decision","episo')  # a process killed while writing
+    assert await fly_task(Task.WINDOW, [*common, *logs, "--episodes", "4"]) == 0
+    assert list((tmp_path / "logs").iterdir()) == [folder]
+    recs = read_log(folder)
+    assert sorted(r["episode"] for r in recs if r["kind"] == "episode") == [1, 2, 3, 4]
+    run = json.loads((folder / "run.json").read_text(encoding="utf-8"))
+    assert run["completed_episodes"] == 4 and len(run["resumed_utc"]) == 1
+    whole = ["--in-process", "--quiet", "--log-dir", str(tmp_path / "whole")]
+    assert await fly_task(Task.WINDOW, [*whole, "--episodes", "4"]) == 0
+    (other,) = list((tmp_path / "whole").iterdir())
+    assert _actions_by_episode(folder) == _actions_by_episode(other)
+    # all 4 done: a rerun starts a run of its own
+    assert await fly_task(Task.WINDOW, [*common, *logs, "--episodes", "4"]) == 0
+    assert len(list((tmp_path / "logs").iterdir())) == 2
