@@ -6,10 +6,15 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.errors import AircraftError
+from aircraft.sitl.cli import UNLIMITED_CAPACITY_MAH, build_parser, config_from_args
+from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.tlog import TlogWriter, read_tlog, rotated_path
 from sim_camera.stream import CameraStream
+from tests.sitl_support import fly_up, gcs_vehicle
 
 
 def _packet(i: int) -> bytes:
@@ -90,3 +95,39 @@ async def test_frame_wait_ends_when_the_client_hangs_up() -> None:
         writer.close()
         released_s = await _until(lambda: stream.connections == 0, 5.0)
         assert released_s < 1.0  # not the 60 s the request asked to wait
+
+
+def test_cli_battery_options() -> None:
+    parser = build_parser()
+    assert config_from_args(parser.parse_args([])).sim_config is None
+    small = config_from_args(parser.parse_args(["--battery-capacity-mah", "120"]))
+    assert small.sim_config is not None and small.sim_config.battery.capacity_mah == 120.0
+    unlimited = config_from_args(parser.parse_args(["--battery-unlimited"]))
+    assert unlimited.sim_config is not None
+    assert unlimited.sim_config.battery.capacity_mah == UNLIMITED_CAPACITY_MAH
+    with pytest.raises(SystemExit):  # one or the other
+        parser.parse_args(["--battery-unlimited", "--battery-capacity-mah", "120"])
+    with pytest.raises(AircraftError):
+        config_from_args(parser.parse_args(["--battery-capacity-mah", "-5"]))
+
+
+@pytest.mark.parametrize(("unlimited", "returns"), [(False, True), (True, False)])
+async def test_battery_unlimited_flies_on_where_a_small_pack_returns(
+    unlimited: bool, returns: bool
+) -> None:
+    """At x20, 60 simulated s of hover: a 150 mAh pack (some 25 s of hover to 15 %)
+    returns on low battery; the unlimited one keeps its charge and mode."""
+    args = ["--battery-unlimited"] if unlimited else ["--battery-capacity-mah", "150"]
+    sim_config = config_from_args(build_parser().parse_args(args)).sim_config
+    async with gcs_vehicle(65 + int(unlimited), speed=20.0, sim_config=sim_config) as (
+        vehicle,
+        monitor,
+    ):
+        await fly_up(vehicle, monitor, 3.0)
+        await vehicle.sleep_sim(60.0)
+        texts = " | ".join(monitor.statustexts)
+        assert ("battery low" in texts) == returns, texts
+        status = monitor.messages["SYS_STATUS"]
+        if unlimited:
+            assert status.battery_remaining >= 99
+            assert monitor.heartbeats[-1].mode == Px4Mode.HOLD

@@ -8,7 +8,9 @@ import signal
 import sys
 from pathlib import Path
 
+from aircraft.battery import BatteryConfig
 from aircraft.errors import AircraftError
+from aircraft.simulator import SimConfig
 from aircraft.sitl.camera_component import CameraConfig
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint
 from aircraft.sitl.scene_camera import SceneCameraConfig
@@ -61,6 +63,18 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="video stream URI the camera component advertises (enables it)",
     )
+    battery = p.add_mutually_exclusive_group()
+    battery.add_argument(
+        "--battery-capacity-mah",
+        type=float,
+        default=None,
+        help=f"battery capacity, mAh (default {BatteryConfig().capacity_mah:g}, the TB47D)",
+    )
+    battery.add_argument(
+        "--battery-unlimited",
+        action="store_true",
+        help="a battery that does not run down (long runs, e.g. at --speed-factor 100)",
+    )
     p.add_argument("--log-dir", type=Path, default=None, help="write a .tlog here")
     p.add_argument("--bind", default="127.0.0.1", help="local address to bind (default loopback)")
     p.add_argument("--remote", default="127.0.0.1", help="address to transmit to first")
@@ -93,6 +107,7 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
             args.scene, seed=args.seed, stereo=True, baseline_m=args.stereo_baseline_m
         )
     return SitlConfig(
+        sim_config=_sim_config(args),
         instance=args.instance,
         ports=SitlPorts.for_instance(args.instance),
         bind_host=args.bind,
@@ -106,6 +121,22 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         camera=camera,
         param_overrides=overrides,
     )
+
+
+# --battery-unlimited: a pack this large loses under 1e-4 of its charge in a 1000 h run at
+# the M100's hover current (about 20 A), so no battery failsafe ever comes.
+UNLIMITED_CAPACITY_MAH = 1e12
+
+
+def _sim_config(args: argparse.Namespace) -> SimConfig | None:
+    """The simulator's config for the battery options (None: the defaults)."""
+    if args.battery_unlimited:
+        capacity_mah = UNLIMITED_CAPACITY_MAH
+    elif args.battery_capacity_mah is not None:
+        capacity_mah = args.battery_capacity_mah
+    else:
+        return None
+    return SimConfig(battery=BatteryConfig(capacity_mah=capacity_mah))
 
 
 async def run(config: SitlConfig) -> None:
