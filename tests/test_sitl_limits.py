@@ -131,3 +131,33 @@ async def test_battery_unlimited_flies_on_where_a_small_pack_returns(
         if unlimited:
             assert status.battery_remaining >= 99
             assert monitor.heartbeats[-1].mode == Px4Mode.HOLD
+
+
+def test_cli_tlog_options() -> None:
+    parser = build_parser()
+    default = config_from_args(parser.parse_args([]))
+    assert default.tlog_max_mb == 100 and default.tlog_keep_files == 4
+    capped = config_from_args(parser.parse_args(["--tlog-max-mb", "5", "--tlog-keep", "2"]))
+    assert capped.tlog_max_mb == 5 and capped.tlog_keep_files == 2
+    assert config_from_args(parser.parse_args(["--tlog-max-mb", "0"])).tlog_max_mb is None
+
+
+async def test_vehicle_tlog_rotates_at_its_cap(tmp_path: Path) -> None:
+    """A vehicle whose tlog is capped at 20 kB, 3 files kept, after a few seconds of
+    telemetry: three files, none past the cap."""
+    async with gcs_vehicle(
+        67, speed=5.0, log_dir=tmp_path, tlog_max_mb=0.02, tlog_keep_files=3
+    ) as (
+        vehicle,
+        _monitor,
+    ):
+        await vehicle.sleep_sim(15.0)
+    _check_tlogs(tmp_path, 3, 0.02 * 2**20)
+
+
+def _check_tlogs(log_dir: Path, count: int, max_bytes: float) -> None:
+    files = sorted(log_dir.glob("*.tlog"))
+    assert len(files) == count, files
+    for f in files:
+        assert f.stat().st_size <= max_bytes
+        assert read_tlog(f)

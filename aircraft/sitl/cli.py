@@ -14,6 +14,7 @@ from aircraft.simulator import SimConfig
 from aircraft.sitl.camera_component import CameraConfig
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint
 from aircraft.sitl.scene_camera import SceneCameraConfig
+from aircraft.sitl.tlog import DEFAULT_TLOG_KEEP_FILES, DEFAULT_TLOG_MAX_BYTES
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 
 log = logging.getLogger("m100-sitl")
@@ -76,6 +77,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="a battery that does not run down (long runs, e.g. at --speed-factor 100)",
     )
     p.add_argument("--log-dir", type=Path, default=None, help="write a .tlog here")
+    p.add_argument(
+        "--tlog-max-mb",
+        type=float,
+        default=DEFAULT_TLOG_MAX_BYTES / 2**20,
+        help="a .tlog file's size cap, MB (default %(default)g; 0: no cap); at the cap a new"
+        " file starts and the full one becomes NAME.1.tlog (about 38 MB an hour)",
+    )
+    p.add_argument(
+        "--tlog-keep",
+        type=int,
+        default=DEFAULT_TLOG_KEEP_FILES,
+        help="the .tlog files kept in all, the oldest deleted (default %(default)s)",
+    )
     p.add_argument("--bind", default="127.0.0.1", help="local address to bind (default loopback)")
     p.add_argument("--remote", default="127.0.0.1", help="address to transmit to first")
     p.add_argument(
@@ -116,6 +130,8 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         seed=args.seed,
         speed_factor=args.speed_factor,
         log_dir=args.log_dir,
+        tlog_max_mb=args.tlog_max_mb if args.tlog_max_mb > 0 else None,
+        tlog_keep_files=args.tlog_keep,
         scene_path=args.scene,
         scene_camera=scene_camera,
         camera=camera,

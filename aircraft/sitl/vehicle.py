@@ -49,7 +49,7 @@ from aircraft.sitl.runner import PhysicsRunner, check_speed_factor
 from aircraft.sitl.scene_camera import SceneCamera, SceneCameraConfig
 from aircraft.sitl.streams import STREAM_WALL_CAP_HZ, MessageFactory, StreamSchedule
 from aircraft.sitl.telemetry import heartbeat
-from aircraft.sitl.tlog import TlogWriter
+from aircraft.sitl.tlog import DEFAULT_TLOG_KEEP_FILES, DEFAULT_TLOG_MAX_BYTES, TlogWriter
 from sim_camera.protocol import STEREO_BASELINE_PARAM
 
 if TYPE_CHECKING:  # aircraft.simulator (and jsbsim) load in PhysicsHost: see import_simulator
@@ -91,6 +91,8 @@ class SitlConfig:
     seed: int = 0
     speed_factor: float = 1.0  # simulated seconds per wall second
     log_dir: Path | None = None  # a .tlog of every packet in and out goes here
+    tlog_max_mb: float | None = DEFAULT_TLOG_MAX_BYTES / 2**20  # a file's cap (None: none)
+    tlog_keep_files: int = DEFAULT_TLOG_KEEP_FILES  # files kept in all (aircraft.sitl.tlog)
     scene_path: Path | None = None  # a sim_camera scene: rendered camera stream + collisions
     scene_camera: SceneCameraConfig | None = None  # how to render it (None: defaults)
     camera: CameraConfig | None = None  # camera component; None: only with a scene
@@ -106,6 +108,10 @@ class SitlConfig:
         check_speed_factor(self.speed_factor)
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise SitlConfigError(f"seed must be a non-negative int, got {self.seed!r}")
+        if self.tlog_max_mb is not None and not self.tlog_max_mb >= 0.01:
+            raise SitlConfigError(f"tlog_max_mb must be >= 0.01 or None, got {self.tlog_max_mb}")
+        if self.tlog_keep_files < 1:
+            raise SitlConfigError(f"tlog_keep_files must be >= 1, got {self.tlog_keep_files}")
 
     @property
     def sys_id(self) -> int:
@@ -186,7 +192,10 @@ class SitlVehicle:
         if cfg.log_dir is not None:
             stamp = time.strftime("%Y%m%d-%H%M%S")
             path = Path(cfg.log_dir) / f"sitl-{self.sys_id}-{stamp}.tlog"
-            self._outbox.tlog = TlogWriter(path)
+            max_bytes = None if cfg.tlog_max_mb is None else int(cfg.tlog_max_mb * 2**20)
+            self._outbox.tlog = TlogWriter(
+                path, max_bytes=max_bytes, keep_files=cfg.tlog_keep_files
+            )
         links = self._outbox.links
         try:
             if cfg.scene_path is not None or cfg.scene_camera is not None:
