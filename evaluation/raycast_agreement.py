@@ -14,6 +14,7 @@ truth is LEFT or RIGHT): a pole the vehicle would fly into. Target zero.
 """
 
 from collections.abc import Mapping
+from typing import ClassVar
 
 import numpy as np
 
@@ -97,6 +98,8 @@ class DepthRecordingHarness(Harness):
 class RaycastHarness(DepthRecordingHarness):
     """``Harness`` whose images come from the ray caster (ground truth unchanged)."""
 
+    spreads: ClassVar[Mapping[Task, PoseSpread]] = RAYCAST_SPREADS
+
     def __init__(
         self,
         task: Task,
@@ -118,18 +121,6 @@ class RaycastHarness(DepthRecordingHarness):
             left, right = r.render_stereo(self.rig, pose.pos_ned_m, pose.euler_rad)
             return left.image_bgr, right.image_bgr
         return (r.render(pose.pos_ned_m, pose.euler_rad).image_bgr,)
-
-    def evaluate(
-        self,
-        n_poses: int,
-        seed: int,
-        effects: SensorEffects | None = None,
-        spread: PoseSpread | None = None,
-        margin_px: float = 2.0,
-    ) -> AgreementReport:
-        """As ``Harness.evaluate``, with this module's spreads by default."""
-        spread = RAYCAST_SPREADS[self.task] if spread is None else spread
-        return super().evaluate(n_poses, seed, effects, spread, margin_px)
 
 
 def dangerous_clears(report: AgreementReport) -> int:

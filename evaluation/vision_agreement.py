@@ -18,6 +18,7 @@ import math
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -180,6 +181,9 @@ def _bbox_error(a: BoundingBox, b: BoundingBox) -> float:
 class Harness:
     """Renders a task's default scenes and runs the pipeline and the ground truth on them."""
 
+    # where ``evaluate`` draws its poses when given no spread: a subclass names its own
+    spreads: ClassVar[Mapping[Task, PoseSpread]] = DEFAULT_SPREADS
+
     def __init__(
         self,
         task: Task,
@@ -232,7 +236,7 @@ class Harness:
         margin_px: float = 2.0,
     ) -> AgreementReport:
         """Score ``n_poses`` poses drawn with ``seed`` from ``spread`` (the task's default)."""
-        spread = DEFAULT_SPREADS[self.task] if spread is None else spread
+        spread = self.spreads[self.task] if spread is None else spread
         poses = sample_poses(self.scenes, n_poses, seed, spread)
         return self.evaluate_poses(poses, effects, margin_px)
 
