@@ -53,15 +53,6 @@ def _records(log_dir: Path) -> list[dict[str, Any]]:
     return out
 
 
-def _no_gcs_arming_check(launched: LaunchedVehicle) -> LaunchedVehicle:
-    """Arming without PX4's ground-station check (NAV_DLL_ACT 0): since 15e9517 the SITL
-    refuses an arm before the first GCS heartbeat, and MAVSDK's first one comes up to 1 s
-    after the platform connects (the fly command arms at once). Not what these tests are
-    about; the vehicle's other failsafes stay as they are."""
-    launched.vehicle.params.set("NAV_DLL_ACT", 0)
-    return launched
-
-
 def _args(launched: LaunchedVehicle, tmp_path: Path, episodes: int) -> list[str]:
     return [
         "--connect",
@@ -89,7 +80,6 @@ async def _fly_and_inject(
         asyncio.timeout(240),
         launch_scene_vehicle(SCENE, seed=2, speed_factor=SPEED, instance=instance) as launched,
     ):
-        _no_gcs_arming_check(launched)
         fly = asyncio.create_task(fly_task(Task.WINDOW, _args(launched, tmp_path, episodes)))
         try:
             await _until(lambda: ready() or fly.done(), 180, "moment to inject the fault")
@@ -192,7 +182,6 @@ async def test_a_rerun_resumes_the_interrupted_episode_and_logs_each_once(
         asyncio.timeout(240),
         launch_scene_vehicle(SCENE, seed=2, speed_factor=SPEED, instance=74) as launched,
     ):
-        _no_gcs_arming_check(launched)
         status = await fly_task(Task.WINDOW, _args(launched, tmp_path, 3))
     out = capsys.readouterr().out
     assert status == 0, out

@@ -104,6 +104,9 @@ class Snapshot:
     crashed: bool
     landed_state: LandedState
     wall_s: float  # time.monotonic() at publication
+    # PX4's data-link preflight check passes (MAVSDK's is_armable follows it through the
+    # SYS_STATUS pre-arm bit, so a client that waits for armable waits for its own heartbeat)
+    link_check_ok: bool = True
 
 
 class RtlPhase(Enum):
@@ -197,8 +200,9 @@ class Commander:
         """What to publish (None before the first tick)."""
         if self._state is None:
             return None
+        link_ok = self.armed or link_arming_denied(self, self._moment(wall_s)) is None
         return Snapshot(
-            self._state, self._mode, self.armed, self._crashed, self._landed_state, wall_s
+            self._state, self._mode, self.armed, self._crashed, self._landed_state, wall_s, link_ok
         )
 
     def offboard_setpoint_age(self, now: Moment) -> InputAge:

@@ -68,7 +68,8 @@ def heartbeat(snap: Snapshot) -> mavlink.MAVLink_heartbeat_message:
 
 def sys_status(snap: Snapshot) -> mavlink.MAVLink_sys_status_message:
     battery = snap.state.battery
-    health = SENSORS_PRESENT if not snap.crashed else SENSORS_PRESENT & ~PREARM_CHECK_BIT
+    prearm_ok = not snap.crashed and snap.link_check_ok
+    health = SENSORS_PRESENT if prearm_ok else SENSORS_PRESENT & ~PREARM_CHECK_BIT
     return mavlink.MAVLink_sys_status_message(
         SENSORS_PRESENT,
         SENSORS_PRESENT,
