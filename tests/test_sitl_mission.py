@@ -17,6 +17,7 @@ from mavsdk.plugins.mission_raw import MissionRawError
 from mavsdk.plugins.mission_raw import MissionRawResult as RawResult
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.frames import Ned
 from aircraft.sitl.clients import GcsMonitor, first_match
 from aircraft.sitl.mission_plan import MissionResult as Mmr
 from aircraft.sitl.mission_plan import MissionType
@@ -320,3 +321,95 @@ async def test_mavsdk_flies_the_waypoints_in_order_within_their_radius() -> None
             assert vertical_m <= 0.8 + 0.2
         assert [c for c, _ in progress] == sorted({c for c, _ in progress})  # never backwards
         assert progress[-1] == (3, 3)
+
+
+def reached_log(vehicle: SitlVehicle, log: dict[int, tuple[float, Ned]]):  # type: ignore[no-untyped-def]
+    """A GcsMonitor predicate noting (simulated s, position) at each first ITEM_REACHED."""
+
+    def note(m: mavlink.MAVLink_message) -> bool:
+        if m.get_type() == "MISSION_ITEM_REACHED" and m.seq not in log:
+            state = vehicle.snapshot.state
+            log[m.seq] = (state.time_s, state.pos_ned_m)
+        return False
+
+    return note
+
+
+async def test_raw_takeoff_loiter_and_land_items_fly_as_px4() -> None:
+    async with sitl(28) as (vehicle, system, monitor, _):
+        raw, action, telemetry = (
+            MissionRawAsync(system),
+            ActionAsync(system),
+            TelemetryAsync(system),
+        )
+        home = vehicle.config.home
+
+        def at(north_m: float, east_m: float) -> tuple[int, int]:
+            point = vehicle.local.to_geodetic(Ned(north_m, east_m, 0.0))
+            return round(point.lat_deg * 1e7), round(point.lon_deg * 1e7)
+
+        lat0, lon0 = round(home.lat_deg * 1e7), round(home.lon_deg * 1e7)
+        items = [
+            raw_item(0, 22, lat0, lon0, 4.0),  # NAV_TAKEOFF to 4 m
+            raw_item(1, 16, *at(8.0, 0.0), 4.0, p2=1.0),  # NAV_WAYPOINT, radius 1 m
+            raw_item(2, 19, *at(8.0, 8.0), 5.0, p1=3.0),  # NAV_LOITER_TIME 3 s
+            raw_item(3, 21, *at(0.0, 8.0), 0.0),  # NAV_LAND
+        ]
+        await raw.upload_mission(items)
+        log: dict[int, tuple[float, Ned]] = {}
+        watcher = asyncio.ensure_future(monitor.wait_for(reached_log(vehicle, log), 120))
+        await action.arm()
+        await raw.start_mission()
+        await first_match(telemetry.subscribe_in_air(), bool, 10)
+        await first_match(
+            telemetry.subscribe_landed_state(), lambda s: s == LandedState.ON_GROUND, 90
+        )
+        assert not await first_match(telemetry.subscribe_armed(), lambda a: not a, 15)
+        watcher.cancel()
+        assert sorted(log) == [0, 1, 2, 3]
+        assert -log[0][1].down == pytest.approx(4.0, abs=0.9)  # within NAV_MC_ALT_RAD, as PX4
+        assert log[2][0] - log[1][0] >= 3.0  # the loiter's 3 s at its point
+        landed = vehicle.snapshot.state.pos_ned_m
+        print(f"landed {math.hypot(landed.north, landed.east - 8.0):.2f} m from the NAV_LAND point")
+        assert math.hypot(landed.north - 0.0, landed.east - 8.0) <= 1.5
+
+
+async def test_pause_holds_and_resume_flies_on_to_the_same_waypoint() -> None:
+    async with sitl(29) as (vehicle, system, monitor, _):
+        mission, action, telemetry = (
+            MissionAsync(system),
+            ActionAsync(system),
+            TelemetryAsync(system),
+        )
+        items = [
+            waypoint(0.0, 0.0, 5.0, vehicle),
+            waypoint(30.0, 0.0, 5.0, vehicle, speed_mps=2.0),
+            waypoint(30.0, 10.0, 5.0, vehicle),
+        ]
+        await mission.upload_mission(MissionPlan(items))
+        await action.arm()
+        await mission.start_mission()
+        await first_match(
+            mission.subscribe_mission_progress(), lambda p: p.current == 1, 30
+        )  # flying to the 30 m waypoint
+        await vehicle.sleep_sim(3.0)
+        await mission.pause_mission()
+        await first_match(telemetry.subscribe_flight_mode(), lambda m: m == MavsdkMode.HOLD, 5)
+        paused = await monitor.wait_for(
+            lambda m: m.get_type() == "MISSION_CURRENT" and m.mission_state == 4, 3
+        )
+        assert (paused.seq, paused.total) == (1, 4)  # WAYPOINT, WAYPOINT, DO_CHANGE_SPEED, WAYPOINT
+        await vehicle.sleep_sim(3.0)
+        held = vehicle.snapshot.state
+        await vehicle.sleep_sim(3.0)
+        now = vehicle.snapshot.state
+        assert math.hypot(now.pos_ned_m.north - held.pos_ned_m.north,
+                          now.pos_ned_m.east - held.pos_ned_m.east) < 0.5  # fmt: skip
+        assert now.pos_ned_m.north < 27.0  # stopped short of the waypoint
+        await mission.start_mission()
+        await first_match(mission.subscribe_mission_progress(), lambda p: p.current == 3, 60)
+        assert await mission.is_mission_finished()
+        # At the end it holds in the air (no automatic return).
+        await vehicle.sleep_sim(2.0)
+        assert vehicle.snapshot.state.pos_ned_m.down < -4.0
+        assert vehicle.snapshot.armed

@@ -50,6 +50,7 @@ STOPPED_MPS = 0.3  # a hold starts once the vehicle is this slow
 # Closer than this (m), the vehicle flies a position setpoint (it slows into the point);
 # farther, a velocity along the line at the cruise speed.
 APPROACH_S = 1.2  # ... as seconds at the cruise speed
+LAND_XY_TOL_M = 0.5  # a LAND leg descends once this close to its point
 
 
 class LegKind(Enum):
@@ -156,6 +157,7 @@ class _Progress:
     speed_mps: float = CRUISE_MPS
     hold_since_s: float | None = None  # the hold at the current leg began (simulated s)
     climbing_first: bool = False  # the climb to MIS_TAKEOFF_ALT before the first leg
+    landing: bool = False  # a LAND leg has begun its descent
 
 
 def _horizontal_m(a: Ned, b: Ned) -> float:
@@ -202,7 +204,12 @@ class AutoMission:
         if not 0 <= seq < self.total:
             return False
         self._progress = replace(
-            self._progress, index=seq, complete=False, hold_since_s=None, climbing_first=False
+            self._progress,
+            index=seq,
+            complete=False,
+            hold_since_s=None,
+            climbing_first=False,
+            landing=False,
         )
         return True
 
@@ -248,10 +255,10 @@ class AutoMission:
             p = self._progress
             if p.index + 1 >= self.total:
                 self._progress = replace(p, complete=True, hold_since_s=None)
-                return MissionStep(
-                    PositionNed(pos, state.euler_rad.yaw), tuple(reached), Action.DONE
-                )
-            p = replace(p, index=p.index + 1, hold_since_s=None)
+                # Hold where it is; after a landing, stay landed (the Land setpoint stays).
+                hold = None if state.on_ground else PositionNed(pos, state.euler_rad.yaw)
+                return MissionStep(hold, tuple(reached), Action.DONE)
+            p = replace(p, index=p.index + 1, hold_since_s=None, landing=False)
             self._progress = p
         return MissionStep(None, tuple(reached))
 
@@ -279,8 +286,9 @@ class AutoMission:
             if state.on_ground:
                 return True, None, Action.FLY
             over = Ned(target.north, target.east, pos.down)
-            if _horizontal_m(pos, target) > params.get_float("NAV_ACC_RAD") / 4:
+            if not self._progress.landing and _horizontal_m(pos, target) > LAND_XY_TOL_M:
                 return False, self._toward(over, leg, state), Action.FLY
+            self._progress = replace(self._progress, landing=True)  # descend, whatever drift
             return False, Land(), Action.FLY
         radius_m = (
             leg.acceptance_m if leg.acceptance_m is not None else params.get_float("NAV_ACC_RAD")
