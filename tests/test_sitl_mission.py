@@ -413,3 +413,63 @@ async def test_pause_holds_and_resume_flies_on_to_the_same_waypoint() -> None:
         await vehicle.sleep_sim(2.0)
         assert vehicle.snapshot.state.pos_ned_m.down < -4.0
         assert vehicle.snapshot.armed
+
+
+QGC_PLAN = """{
+ "fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+ "geoFence": {"circles": [], "polygons": [], "version": 2},
+ "rallyPoints": {"points": [[47.3975777, 8.5452625, 0]], "version": 2},
+ "mission": {
+  "version": 2, "firmwareType": 12, "vehicleType": 2, "cruiseSpeed": 15, "hoverSpeed": 5,
+  "plannedHomePosition": [47.397742, 8.545594, 488],
+  "items": [
+   {"type": "SimpleItem", "autoContinue": true, "command": 22, "doJumpId": 1, "frame": 3,
+    "params": [0, 0, 0, null, 47.397742, 8.545594, 10]},
+   {"type": "SimpleItem", "autoContinue": true, "command": 16, "doJumpId": 2, "frame": 3,
+    "params": [0, 0, 0, null, 47.3978319, 8.545594, 10]},
+   {"type": "SimpleItem", "autoContinue": true, "command": 20, "doJumpId": 3, "frame": 2,
+    "params": [0, 0, 0, 0, 0, 0, 0]}
+  ]
+ }
+}"""
+
+
+async def test_a_qgroundcontrol_plan_flies_and_a_refused_upload_leaves_the_flight_alone() -> None:
+    async with sitl(31) as (vehicle, system, monitor, _):
+        raw, action, telemetry = (
+            MissionRawAsync(system),
+            ActionAsync(system),
+            TelemetryAsync(system),
+        )
+        mission = MissionAsync(system)
+        with pytest.raises(MissionError) as refused:  # MAVSDK itself refuses 0 items
+            await mission.upload_mission(MissionPlan([]))
+        assert refused.value.result == MissionResult.NO_MISSION_AVAILABLE
+        with pytest.raises(MissionError) as denied:  # nothing to fly: DO_SET_MODE denied
+            await mission.start_mission()
+        assert denied.value.result == MissionResult.DENIED
+        plan = await raw.import_qgroundcontrol_mission_from_string(QGC_PLAN)
+        await raw.upload_mission(plan.mission_items)
+        await raw.upload_rally_points(plan.rally_items)
+        assert [i.command for i in vehicle.mission.plan(MissionType.MISSION)] == [22, 16, 20]
+        assert len(vehicle.mission.plan(MissionType.RALLY)) == 1
+        log: dict[int, tuple[float, Ned]] = {}
+        watcher = asyncio.ensure_future(monitor.wait_for(reached_log(vehicle, log), 120))
+        await action.arm()
+        await raw.start_mission()
+        await first_match(raw.subscribe_mission_progress(), lambda p: p.current >= 1, 30)
+        # A GCS uploads a bad mission meanwhile: refused, the flight goes on.
+        sid = vehicle.sys_id
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 1, 0))
+        assert await next_request(monitor) == 0
+        monitor.send(mission_item_int(sid, 0, command=31_000))
+        assert await next_ack(monitor) == Mmr.UNSUPPORTED
+        await first_match(
+            telemetry.subscribe_landed_state(), lambda s: s == LandedState.ON_GROUND, 90
+        )
+        watcher.cancel()
+        assert sorted(log) == [0, 1, 2]
+        north_m = vehicle.local.to_ned(47.3978319, 8.545594, vehicle.config.home.alt_amsl_m).north
+        assert log[1][1].north == pytest.approx(north_m, abs=1.1)  # NAV_ACC_RAD 1 m
+        landed = vehicle.snapshot.state.pos_ned_m
+        assert math.hypot(landed.north, landed.east) <= 1.5  # back home
