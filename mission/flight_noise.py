@@ -14,6 +14,8 @@ one SITL chunk): ``probabilities[k]`` is the chance of k samples. Kinds:
 - ``decision``: from the frame to the sample on whose arrival the next step's command is
   sent, which times the step (the frame's transfer and decoding, the vision, the
   learner's choice);
+- ``stereo_decision``: the same after a stereo frame (two frames fetched and decoded, the
+  stereo matching: several times the mono one's work);
 - ``command``: from the sample on which the mission sends a setpoint (a step's start, its
   end) to the vehicle applying it. A step's start and end are sent alike, so a step lasts
   ``duration_s`` plus the end's delay minus the start's: on average the spec's step;
@@ -24,6 +26,7 @@ The sizes are measured (evaluation.path_agreement, docs/mission.md, "The two pat
 """
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,15 +47,27 @@ def _check_probabilities(name: str, probabilities: tuple[float, ...]) -> None:
         raise MissionConfigError(f"FlightNoise.{name} must add up to 1, got {sum(probabilities)}")
 
 
+def by_samples(probability: Mapping[int, float]) -> tuple[float, ...]:
+    """A delay distribution from {samples: probability} (the rest 0), as FlightNoise takes it."""
+    if not probability or min(probability) < 0:
+        raise MissionConfigError(
+            f"by_samples needs delays of 0 or more samples, got {probability!r}"
+        )
+    return tuple(float(probability.get(k, 0.0)) for k in range(max(probability) + 1))
+
+
 @dataclass(frozen=True, slots=True)
 class FlightNoise:
     """Delay distributions (probability of 0, 1, 2, ... samples) by kind of command."""
 
     decision: tuple[float, ...] = (1.0,)
+    stereo_decision: tuple[float, ...] = (1.0,)
     command: tuple[float, ...] = (1.0,)
     acknowledged: tuple[float, ...] = (1.0,)
     kinds: tuple[str, ...] = field(
-        default=("decision", "command", "acknowledged"), init=False, repr=False
+        default=("decision", "stereo_decision", "command", "acknowledged"),
+        init=False,
+        repr=False,
     )
 
     def __post_init__(self) -> None:
@@ -95,12 +110,17 @@ class NoiseDraws:
 NO_DELAYS = FlightNoise()
 
 # On by default for experiments (mission.inprocess.InProcessConfig): measured over MAVSDK
-# against the SITL in the same process at a speed factor of 4, the window oracle on scenes
-# 0..7 (docs/mission.md, "The two paths agree"): the step's command went out 2-4 samples
-# after the frame (3 in three of four), setpoints took effect on the sample they were sent
-# on in 95 of 100, and an acknowledged command took one to two samples.
+# against the SITL in the same process at a speed factor of 4 (docs/mission.md, "The two
+# paths agree"; 128 window and 38 obstacle steps of the oracle, scenes 0..19 and 0..9):
+# the step's command went out 3 samples after a mono frame in 72 % of the steps (1-7), 5-15
+# after a stereo pair (7 the most common); a setpoint took effect on the sample it was sent
+# on in 94 % of 360 commands, one sample later in 5 %; the take-off's two acknowledged
+# commands took about 3 samples between them.
 DEFAULT_FLIGHT_NOISE = FlightNoise(
-    decision=(0.0, 0.0, 0.16, 0.74, 0.10),
-    command=(0.95, 0.03, 0.01, 0.0, 0.01),
-    acknowledged=(0.0, 0.7, 0.3),
+    decision=by_samples({1: 0.01, 2: 0.07, 3: 0.72, 4: 0.16, 5: 0.02, 6: 0.01, 7: 0.01}),
+    stereo_decision=by_samples(
+        {5: 0.08, 6: 0.16, 7: 0.29, 8: 0.18, 9: 0.03, 10: 0.16, 11: 0.05, 15: 0.05}
+    ),
+    command=by_samples({0: 0.94, 1: 0.05, 2: 0.005, 4: 0.005}),
+    acknowledged=by_samples({1: 0.5, 2: 0.5}),
 )

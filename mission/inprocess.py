@@ -189,6 +189,7 @@ class InProcessPlatform:
         self._floor_counts = False  # from the end of the takeoff on
         self._out_of_bounds = False
         self._frame_after_s = self._state.time_s  # the moment the next frame is taken at or after
+        self._last_frame_stereo = False
 
     def close(self) -> None:
         self._sim.close()
@@ -233,7 +234,9 @@ class InProcessPlatform:
                 in_hold = True
         self._hold_until_settled()  # in PX4's HOLD at the altitude
         if not self._stopped():
-            self._set_after_delay(_HOLD, "acknowledged")  # offboard at zero velocity
+            # offboard at zero velocity: at rest in the hold it changes nothing, and the
+            # frame is the first at or after the settle however long the switch takes
+            sim.set_setpoint(_HOLD)
             self._floor_counts = True
         return self._status()
 
@@ -245,7 +248,8 @@ class InProcessPlatform:
         step, sim = self.config.step, self._sim
         vel_frd_mps = step_velocity_frd(action, step)
         self._require_flyable()
-        if not self._command_delay("decision"):  # the frame to the command, on the hold
+        decision = "stereo_decision" if self._last_frame_stereo else "decision"
+        if not self._command_delay(decision):  # the frame to the command, on the hold
             return ActionReport(action, False, sim.time_s)
         t0_s = sim.time_s  # the step is timed from here
         if not self._set_after_delay(VelocityBody(vel_frd_mps, 0.0), "command"):
@@ -270,6 +274,7 @@ class InProcessPlatform:
         while self._sim.time_s < due_s - _TIME_SLACK_S and not self._crash_reason:
             self._advance()
         s, effects = self._state, self.config.effects
+        self._last_frame_stereo = stereo
         if stereo:
             pair = renderer.render_stereo(
                 self._rig,

@@ -75,7 +75,7 @@ def test_the_noise_model_is_seeded_and_checked() -> None:
     assert np.mean(decisions) == pytest.approx(
         DEFAULT_FLIGHT_NOISE.mean_samples("decision"), abs=0.05
     )
-    assert set(decisions) <= {2, 3, 4}
+    assert set(decisions) <= set(range(1, 8))
     for bad in ((), (0.5,), (1.2, -0.2), (True,), (0.5, math.nan, 0.5)):
         with pytest.raises(MissionConfigError):
             FlightNoise(command=bad)  # type: ignore[arg-type]
