@@ -473,3 +473,27 @@ async def test_a_qgroundcontrol_plan_flies_and_a_refused_upload_leaves_the_fligh
         assert log[1][1].north == pytest.approx(north_m, abs=1.1)  # NAV_ACC_RAD 1 m
         landed = vehicle.snapshot.state.pos_ned_m
         assert math.hypot(landed.north, landed.east) <= 1.5  # back home
+
+
+async def test_set_current_item_skips_ahead() -> None:
+    async with sitl(32) as (vehicle, system, monitor, _):
+        mission, action = MissionAsync(system), ActionAsync(system)
+        items = [
+            waypoint(0.0, 0.0, 5.0, vehicle),
+            waypoint(20.0, 0.0, 5.0, vehicle),
+            waypoint(20.0, 20.0, 5.0, vehicle),
+            waypoint(0.0, 20.0, 5.0, vehicle),
+        ]
+        await mission.upload_mission(MissionPlan(items))
+        log: dict[int, tuple[float, Ned]] = {}
+        watcher = asyncio.ensure_future(monitor.wait_for(reached_log(vehicle, log), 120))
+        await action.arm()
+        await mission.start_mission()
+        await first_match(mission.subscribe_mission_progress(), lambda p: p.current == 1, 30)
+        await mission.set_current_mission_item(3)  # skip the 2nd and 3rd waypoints
+        await first_match(mission.subscribe_mission_progress(), lambda p: p.current == 4, 60)
+        watcher.cancel()
+        assert sorted(log) == [0, 3]
+        pos = log[3][1]
+        radius_m = vehicle.mission.plan(MissionType.MISSION)[3].param2  # 3 m: fly-through
+        assert math.hypot(pos.north, pos.east - 20.0) <= radius_m + 0.3
