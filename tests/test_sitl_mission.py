@@ -497,3 +497,33 @@ async def test_set_current_item_skips_ahead() -> None:
         pos = log[3][1]
         radius_m = vehicle.mission.plan(MissionType.MISSION)[3].param2  # 3 m: fly-through
         assert math.hypot(pos.north, pos.east - 20.0) <= radius_m + 0.3
+
+
+async def test_the_largest_mission_uploads_and_one_more_item_is_no_space() -> None:
+    async with sitl(33) as (vehicle, system, monitor, _):
+        raw = MissionRawAsync(system)
+        lat, lon = (
+            round(vehicle.config.home.lat_deg * 1e7),
+            round(vehicle.config.home.lon_deg * 1e7),
+        )
+        largest = [raw_item(i, 16, lat + i, lon, 5.0) for i in range(1000)]
+        await raw.upload_mission(largest)
+        assert len(vehicle.mission.plan(MissionType.MISSION)) == 1000
+        assert len(await raw.download_mission()) == 1000
+        with pytest.raises(MissionRawError) as refused:
+            await raw.upload_mission([raw_item(i, 16, lat + i, lon, 5.0) for i in range(10_000)])
+        assert refused.value.result == RawResult.TOO_MANY_MISSION_ITEMS
+        assert len(vehicle.mission.plan(MissionType.MISSION)) == 1000
+        # A float MISSION_ITEM with a NaN latitude; a mission type that does not exist.
+        sid = vehicle.sys_id
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 1, 0))
+        assert await next_request(monitor) == 0
+        monitor.send(
+            mavlink.MAVLink_mission_item_message(
+                sid, 1, 0, 6, 16, 1, 1, 0.0, 0.0, 0.0, NAN, NAN, 8.5, 5.0, 0
+            )
+        )
+        assert await next_ack(monitor) == Mmr.INVALID_PARAM5_X
+        monitor.send(mavlink.MAVLink_mission_count_message(sid, 1, 1, 7))
+        assert await next_ack(monitor) == Mmr.UNSUPPORTED
+        assert len(vehicle.mission.plan(MissionType.MISSION)) == 1000
