@@ -407,6 +407,12 @@ async def test_pause_holds_and_resume_flies_on_to_the_same_waypoint() -> None:
                           now.pos_ned_m.east - held.pos_ned_m.east) < 0.5  # fmt: skip
         assert now.pos_ned_m.north < 27.0  # stopped short of the waypoint
         await mission.start_mission()
+        # DO_CHANGE_SPEED 2 m/s after the 2nd waypoint: the leg to the 3rd at that speed.
+        await first_match(mission.subscribe_mission_progress(), lambda p: p.current == 2, 60)
+        await vehicle.sleep_sim(2.0)
+        vel = vehicle.snapshot.state.vel_ned_mps
+        print(f"leg after DO_CHANGE_SPEED 2 m/s: {math.hypot(vel.north, vel.east):.2f} m/s")
+        assert math.hypot(vel.north, vel.east) == pytest.approx(2.0, abs=0.3)
         await first_match(mission.subscribe_mission_progress(), lambda p: p.current == 3, 60)
         assert await mission.is_mission_finished()
         # At the end it holds in the air (no automatic return).
