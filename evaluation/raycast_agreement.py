@@ -14,6 +14,7 @@ truth is LEFT or RIGHT): a pole the vehicle would fly into. Target zero.
 """
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import ClassVar
 
 import numpy as np
@@ -39,14 +40,7 @@ SCENE_SEEDS = range(100, 112)  # the sim_camera harness uses range(12)
 RAYCAST_SPREADS: Mapping[Task, PoseSpread] = {
     Task.WINDOW: DEFAULT_SPREADS[Task.WINDOW],
     Task.DOOR: DEFAULT_SPREADS[Task.DOOR],
-    Task.OBSTACLE: PoseSpread(
-        wide_east_m=2.6,
-        wide_up_m=0.4,
-        near_east_m=1.6,
-        near_up_m=0.3,
-        near_fraction=0.6,
-        fixed_altitude=True,
-    ),
+    Task.OBSTACLE: replace(DEFAULT_SPREADS[Task.OBSTACLE], near_east_m=1.6, near_fraction=0.6),
 }
 
 
