@@ -53,7 +53,7 @@ from mission.errors import (
 from mission.flight_log import FlightLog, default_log_dir, find_resumable
 from mission.mavsdk_platform import MavsdkConfig, MavsdkPlatform
 from mission.platform import Platform
-from mission.rerun_log import add_rerun_arguments, combine_logs, open_rerun
+from mission.rerun_log import RerunLog, add_rerun_arguments, combine_logs, open_rerun
 from mission.runs import RunLog, run_inprocess, summarise
 from mission.vision.config import StereoCalibration
 from pfcbg.errors import PfcbgError
@@ -333,6 +333,18 @@ def _saver(learner: Learner[LearnerConfig], args: argparse.Namespace) -> Decisio
     return on_decision
 
 
+def _close(*logs: FlightLog | RerunLog | None) -> None:
+    for log in logs:
+        if log is not None:
+            log.close()
+
+
+def _report(results: list[EpisodeResult]) -> bool:
+    """Print the run's summary line; True if an episode crashed."""
+    print(summarise(results).line())
+    return any(r.outcome is Outcome.CRASH for r in results)
+
+
 def _first_episode(log: FlightLog | None) -> int:
     return 1 if log is None else log.next_episode
 
@@ -370,12 +382,8 @@ async def _fly_in_process(
             flight_log=None if logs is None else _OffsetLog(logs, first - 1),
         )
     finally:
-        if log is not None:
-            log.close()
-        if rerun is not None:
-            rerun.close()
-    print(summarise(results).line())
-    return any(r.outcome is Outcome.CRASH for r in results)
+        _close(log, rerun)
+    return _report(results)
 
 
 async def _fly_mavsdk(
@@ -407,12 +415,8 @@ async def _fly_mavsdk(
         first = _first_episode(log)
         await _fly_episodes(learner, args, config, episode_config, results, logs, first)
     finally:
-        if log is not None:
-            log.close()
-        if rerun is not None:
-            rerun.close()
-    print(summarise(results).line())
-    return any(r.outcome is Outcome.CRASH for r in results)
+        _close(log, rerun)
+    return _report(results)
 
 
 async def _fly_episodes(
