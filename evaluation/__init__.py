@@ -6,4 +6,6 @@
   against an in-process SITL, then in-process beside the baselines.
 - ``evaluation.vision_agreement``: the harness that renders hovering poses, runs the
   vision pipelines and compares their states with the ground truth's (docs/vision.md).
+- ``evaluation.path_agreement``: the same seeded scenes and learners flown in-process and
+  over MAVSDK against a SITL, compared (docs/mission.md, "The two paths agree").
 """

@@ -23,6 +23,7 @@ from evaluation.path_agreement import (
     FlightPath,
     compare,
     first_divergence,
+    path_stats,
     quiet_mavsdk,
 )
 from pfcbg.states import Task
@@ -63,9 +64,12 @@ def print_oracle(c: Comparison, wall_s: float) -> None:
         f" {mav.time_per_decision_s:.3f} s MAVSDK ({(c.time_per_decision_ratio - 1) * 100:+.1f} %);"
         f" take-off {inp.mean_takeoff_s:.2f} / {mav.mean_takeoff_s:.2f} s"
     )
+    exact = path_stats(c.deterministic)
     print(
         f"{'':17s}step length {inp.step_length_m * 100:.2f} +- {inp.step_length_sd_m * 100:.2f} cm"
-        f" in-process, {mav.step_length_m * 100:.2f} +- {mav.step_length_sd_m * 100:.2f} cm MAVSDK"
+        f" in-process ({exact.step_length_m * 100:.2f} +- {exact.step_length_sd_m * 100:.2f}"
+        f" without noise), {mav.step_length_m * 100:.2f} +- {mav.step_length_sd_m * 100:.2f} cm"
+        " MAVSDK"
     )
     print(
         f"{'':17s}success {inp.success_rate:.2f} / {mav.success_rate:.2f},"
