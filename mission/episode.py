@@ -95,6 +95,8 @@ class EpisodeConfig:
     window: WindowConfig = DEFAULT_WINDOW_CONFIG
     door: DoorConfig = DEFAULT_DOOR_CONFIG
     obstacle: ObstacleConfig = DEFAULT_OBSTACLE_CONFIG
+    # door only: the learner sees s8 split by the cut side (pfcbg.states.DoorSplitS8)
+    split_door_s8: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.task, Task):
@@ -110,6 +112,18 @@ class EpisodeConfig:
         n = self.max_decisions
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 100_000:
             raise MissionConfigError(f"EpisodeConfig.max_decisions must be in [1, 1e5], got {n!r}")
+        if not isinstance(self.split_door_s8, bool):
+            raise MissionConfigError(
+                f"EpisodeConfig.split_door_s8 must be a bool, got {self.split_door_s8!r}"
+            )
+        if self.split_door_s8 and self.task is not Task.DOOR:
+            raise MissionConfigError(
+                f"EpisodeConfig.split_door_s8 is for the door task only, not {self.task.value}"
+            )
+        if not isinstance(self.reward, RewardConfig):
+            raise MissionConfigError(
+                f"EpisodeConfig.reward must be a RewardConfig, got {self.reward!r}"
+            )
 
     @property
     def forward_distance_m(self) -> float:

@@ -25,6 +25,7 @@ from mission.episode import (
 from mission.inprocess import InProcessConfig, InProcessPlatform
 from mission.scenes import default_scene
 from pfcbg.learner import Learner
+from pfcbg.rewards import DEFAULT_REWARD_CONFIG, RewardConfig
 from pfcbg.states import Task
 from sim_camera.scene import Scene
 
@@ -50,12 +51,17 @@ async def run_inprocess(
     on_decision: DecisionCallback | None = None,
     wind: Wind | None = None,
     flight_log: RunLog | None = None,
+    reward: RewardConfig | None = None,
+    split_door_s8: bool = False,
 ) -> list[EpisodeResult]:
     """Fly one in-process episode per seed with ``learner``; the results in order.
 
     ``wind`` (steady wind and Dryden turbulence, seeded by the episode's seed) applies to
     every episode; camera noise and blur are ``platform_config.effects``. With a
     ``flight_log`` each episode (k + 1, its scene and seed) is written to it.
+    ``reward`` is every episode's reward config (None: the default);
+    ``split_door_s8`` (door only) gives the learner s8 split by the cut side
+    (``EpisodeConfig.split_door_s8``).
     """
     platform: InProcessPlatform | None = None
     results: list[EpisodeResult] = []
@@ -66,7 +72,13 @@ async def run_inprocess(
                 platform = InProcessPlatform(scene, platform_config, seed=seed, wind=wind)
             else:
                 platform.reset(scene, seed=seed, wind=wind)
-            config = EpisodeConfig(task, scene.decision_alt_m, max_decisions=max_decisions)
+            config = EpisodeConfig(
+                task,
+                scene.decision_alt_m,
+                max_decisions=max_decisions,
+                reward=DEFAULT_REWARD_CONFIG if reward is None else reward,
+                split_door_s8=split_door_s8,
+            )
             recorder = None if flight_log is None else flight_log.episode(k + 1, scene, seed)
             result = await run_episode(platform, learner, config, on_decision, recorder)
             results.append(result)

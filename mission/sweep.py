@@ -25,6 +25,7 @@ from mission.errors import MissionConfigError
 from mission.inprocess import InProcessConfig
 from mission.runs import run_inprocess
 from pfcbg.registry import available_learners, make_learner
+from pfcbg.rewards import RewardConfig
 from pfcbg.states import Task
 
 
@@ -37,6 +38,8 @@ class RunJob:
     max_decisions: int = 60
     platform_config: InProcessConfig | None = None  # None: the defaults
     wind: Wind | None = None
+    reward: RewardConfig | None = None  # None: the default
+    split_door_s8: bool = False  # door only: s8 split by the cut side
 
     def __post_init__(self) -> None:
         if not isinstance(self.task, Task):
@@ -47,6 +50,15 @@ class RunJob:
             isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in self.scene_seeds
         ):
             raise MissionConfigError("RunJob.scene_seeds must be non-negative ints, at least one")
+        if self.reward is not None and not isinstance(self.reward, RewardConfig):
+            raise MissionConfigError(f"RunJob.reward must be a RewardConfig, got {self.reward!r}")
+        if not isinstance(self.split_door_s8, bool) or (
+            self.split_door_s8 and self.task is not Task.DOOR
+        ):
+            raise MissionConfigError(
+                f"RunJob.split_door_s8 must be a bool, True only for the door,"
+                f" got {self.split_door_s8!r} for {self.task.value}"
+            )
 
 
 def run_job(job: RunJob) -> list[EpisodeResult]:
@@ -67,6 +79,8 @@ def run_job(job: RunJob) -> list[EpisodeResult]:
             job.platform_config,
             max_decisions=job.max_decisions,
             wind=job.wind,
+            reward=job.reward,
+            split_door_s8=job.split_door_s8,
         )
     )
 
