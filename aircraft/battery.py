@@ -15,6 +15,13 @@ Loads:
   (an explicit update of this stiff loop oscillates at high load);
 * a constant power P (`draw_power`): P = (V_oc - I R) I.
 
+PX4 SITL's battery simulator (SIM_BAT_DRAIN, SIM_BAT_MIN_PCT; PX4 v1.13-v1.15
+src/modules/simulation/battery_simulator/BatterySimulator.cpp) is available too, through
+`simulate`: with a drain interval T the charge falls linearly by dt / T while armed and
+is full again while disarmed (the current still comes from the loads, for the voltage
+sag); with a floor the charge never falls below it (raised above the charge, the charge
+jumps up to it, as PX4's max()). Both apply to either model.
+
 The figures are estimates: DJI publishes 4500 mAh, 22.2 V, 99.9 Wh for the
 TB47D and nothing about its resistance; 0.12 ohm for the pack (20 milliohm a
 cell) is typical of a 4.5 Ah 6S pack of that age, ESC efficiency 0.90 of
@@ -77,13 +84,35 @@ class BatteryConfig:
 class Battery:
     """The pack's state, advanced by `draw` at the controller's rate (not thread-safe)."""
 
-    __slots__ = ("_cfg", "_current_a", "_used_mah", "_voltage_v")
+    __slots__ = (
+        "_cfg",
+        "_current_a",
+        "_drain_interval_s",
+        "_floor_frac",
+        "_used_mah",
+        "_voltage_v",
+    )
 
     def __init__(self, cfg: BatteryConfig) -> None:
         self._cfg = cfg
         self._used_mah = (1.0 - cfg.initial_charge_frac) * cfg.capacity_mah
         self._current_a = 0.0
         self._voltage_v = self.open_circuit_v
+        self._drain_interval_s: float | None = None  # None: the charge follows the current
+        self._floor_frac = 0.0
+
+    def simulate(self, drain_interval_s: float | None, floor_frac: float) -> None:
+        """PX4's simulated battery: a linear full-to-empty drain over ``drain_interval_s``
+        of armed time (SIM_BAT_DRAIN; None: the charge the current draws, this model's
+        own) and a floor under the charge (SIM_BAT_MIN_PCT / 100), from the next draw."""
+        if drain_interval_s is not None and not (
+            math.isfinite(drain_interval_s) and drain_interval_s > 0.0
+        ):
+            raise AircraftConfigError(f"drain interval must be > 0 s, got {drain_interval_s!r}")
+        if not (math.isfinite(floor_frac) and 0.0 <= floor_frac <= 1.0):
+            raise AircraftConfigError(f"battery floor must be in [0, 1], got {floor_frac!r}")
+        self._drain_interval_s = drain_interval_s
+        self._floor_frac = floor_frac
 
     @property
     def remaining_frac(self) -> float:
@@ -103,8 +132,11 @@ class Battery:
         cutoff_v = self._cfg.cells_series * self._cfg.cutoff_cell_v
         return self.remaining_frac <= 0.0 or self._voltage_v < cutoff_v
 
-    def draw_escs(self, esc_conductance_s: float, esc_source_a: float, dt_s: float) -> None:
-        """Supply the ESCs (ideal current G V - I_src) and the avionics for dt_s."""
+    def draw_escs(
+        self, esc_conductance_s: float, esc_source_a: float, dt_s: float, *, armed: bool = True
+    ) -> None:
+        """Supply the ESCs (ideal current G V - I_src) and the avionics for dt_s
+        (``armed`` matters to the linear drain of `simulate` only)."""
         cfg = self._cfg
         v_oc = self.open_circuit_v
         r = cfg.internal_resistance_ohm
@@ -118,7 +150,7 @@ class Battery:
         c = r * cfg.avionics_power_w
         disc = b * b - 4.0 * a * c
         volts_v = (b + math.sqrt(disc)) / (2.0 * a) if disc > 0.0 else b / (2.0 * a)
-        self._finish(v_oc, (v_oc - volts_v) / r, dt_s)
+        self._finish(v_oc, (v_oc - volts_v) / r, dt_s, armed)
 
     def draw_power(self, power_w: float, dt_s: float) -> None:
         """Supply a constant power (W, on top of the avionics) for dt_s."""
@@ -130,11 +162,17 @@ class Battery:
         current_a = (v_oc - math.sqrt(disc)) / (2.0 * r) if disc > 0.0 else v_oc / (2.0 * r)
         self._finish(v_oc, current_a, dt_s)
 
-    def _finish(self, v_oc: float, current_a: float, dt_s: float) -> None:
+    def _finish(self, v_oc: float, current_a: float, dt_s: float, armed: bool = True) -> None:
+        cfg = self._cfg
         self._current_a = current_a
-        self._voltage_v = v_oc - current_a * self._cfg.internal_resistance_ohm
-        used = self._used_mah + current_a * dt_s / 3.6  # A s -> mAh
-        self._used_mah = min(max(used, 0.0), self._cfg.capacity_mah)
+        self._voltage_v = v_oc - current_a * cfg.internal_resistance_ohm
+        if self._drain_interval_s is None:
+            used = self._used_mah + current_a * dt_s / 3.6  # A s -> mAh
+        elif armed:
+            used = self._used_mah + cfg.capacity_mah * dt_s / self._drain_interval_s
+        else:
+            used = 0.0  # PX4's simulated battery is full while disarmed
+        self._used_mah = min(max(used, 0.0), (1.0 - self._floor_frac) * cfg.capacity_mah)
 
     def state(self) -> BatteryState:
         return BatteryState(

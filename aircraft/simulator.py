@@ -149,6 +149,7 @@ class Simulator:
         self._ctrl_cfg = replace(cfg.controller, hover_thrust_norm=hover_thrust_norm(mass_kg))
         self._fdm: jsbsim.FGFDMExec | None = None
         self._io: P.PropertyIO | None = None
+        self._battery_simulation: tuple[float | None, float] = (None, 0.0)
         self.reset(seed=0)
 
     # --- lifecycle --------------------------------------------------------------------
@@ -197,6 +198,7 @@ class Simulator:
         self._bind_hot_properties()
         self._loop = OuterLoop(self._ctrl_cfg, cfg.ctrl_hz)
         self._battery = Battery(cfg.battery)
+        self._battery.simulate(*self._battery_simulation)
         self._write_gains(self._ctrl_cfg)
         self._armed = False
         self._crashed = False
@@ -254,6 +256,12 @@ class Simulator:
         self._loop.set_armed(False)
         self._apply(InnerCommand(False, 0.0, 0.0, 0.0, 0.0, False), self._battery_ratio())
         self._state = None
+
+    def set_battery_simulation(self, drain_interval_s: float | None, floor_frac: float) -> None:
+        """PX4 SITL's simulated battery (Battery.simulate: SIM_BAT_DRAIN, SIM_BAT_MIN_PCT / 100)
+        from the next control tick on, kept across resets."""
+        self._battery.simulate(drain_interval_s, floor_frac)
+        self._battery_simulation = (drain_interval_s, floor_frac)
 
     def set_wind(self, wind: Wind) -> None:
         """Change the wind from now on (a gust front); the turbulence keeps its seed."""
@@ -408,7 +416,7 @@ class Simulator:
         if not (math.isfinite(g_s) and math.isfinite(src_a)):
             self._diverge()
             return False
-        self._battery.draw_escs(g_s, src_a, self._ctrl_dt_s)
+        self._battery.draw_escs(g_s, src_a, self._ctrl_dt_s, armed=self._armed)
         ratio = self._battery_ratio()
         m = self._measure(ratio)
         if not (

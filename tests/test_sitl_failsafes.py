@@ -319,7 +319,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 async def test_cli_runs_and_shuts_down_cleanly_on_sigterm(tmp_path: Path) -> None:
     instance = 150
-    gcs_port = 14550 + instance
+    gcs_port = 14550  # PX4: every instance's GCS link sends to 14550 first
     async with GcsMonitor(gcs_port) as monitor:
         proc = await asyncio.create_subprocess_exec(
             sys.executable,

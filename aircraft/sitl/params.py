@@ -327,6 +327,13 @@ def commander_param_specs(sys_id: int) -> list[ParamSpec]:
         _i("FD_FAIL_P", 60, 0, 180, "crash if |pitch| exceeds, deg (0: check off, as PX4)"),
         # navigator/navigator_params.c: @min 0.05 @max 200
         _f("NAV_ACC_RAD", 1.0, 0.05, 200.0, "acceptance radius for RTL / reposition, m"),
+        # simulation/battery_simulator (PX4 v1.13-v1.15): SIM_BAT_DRAIN @min 1 @max 86400,
+        # default 60; the SITL's 0 (its default) keeps the physical TB47D pack instead
+        _f(
+            "SIM_BAT_DRAIN", 0.0, 0.0, 86400.0, "simulated battery full-to-empty drain, s (0: pack)"
+        ),
+        # SIM_BAT_MIN_PCT @min 0 @max 100, PX4 default 50; SITL 0, so the pack can run down
+        _f("SIM_BAT_MIN_PCT", 0.0, 0.0, 100.0, "simulated battery floor, % (PX4 default 50)"),
     ]
 
 

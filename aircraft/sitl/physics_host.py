@@ -311,6 +311,7 @@ class PhysicsHost:
             raise SitlConfigError("simulator not started")
         if ctrl_cfg is not None:
             sim.set_controller_config(ctrl_cfg)
+        _use_battery_params(sim, values)
         commander = Commander(sim, values, self._queue_event, collision_checker)
         self._commander = commander
         commander.tick(state, time.monotonic())
@@ -319,6 +320,8 @@ class PhysicsHost:
     def _use_params(self, values: ParamValues, ctrl_cfg: "ControllerConfig | None") -> None:
         if ctrl_cfg is not None and self._sim is not None:
             self._sim.set_controller_config(ctrl_cfg)
+        if self._sim is not None:
+            _use_battery_params(self._sim, values)
         if self._commander is not None:
             self._commander.use_params(values)
 
@@ -367,3 +370,11 @@ class PhysicsHost:
                 heapq.heappop(wake_times_s)
             with contextlib.suppress(RuntimeError):  # loop closed during shutdown
                 loop.call_soon_threadsafe(self._wake_sim_waiters, sim_s)
+
+
+def _use_battery_params(sim: "Simulator", values: ParamValues) -> None:
+    """SIM_BAT_DRAIN (s, 0: the physical pack) and SIM_BAT_MIN_PCT (%) to the simulator."""
+    drain_s = values.get_float("SIM_BAT_DRAIN")
+    sim.set_battery_simulation(
+        drain_s if drain_s > 0.0 else None, values.get_float("SIM_BAT_MIN_PCT") / 100.0
+    )

@@ -69,7 +69,8 @@ Handler = Callable[[UdpLink, mavlink.MAVLink_message, Address], None]  # (link, 
 
 @dataclass(frozen=True, slots=True)
 class SitlPorts:
-    """UDP ports. PX4 SITL instance N: API 14580+N -> 14540+N, GCS 18570+N -> 14550+N."""
+    """UDP ports, PX4 SITL's for instance N (ROMFS init.d-posix/px4-rc.mavlink): API
+    14580+N -> 14540+N (14549 from N = 10 on), GCS 18570+N -> 14550 for every instance."""
 
     api_bind: int
     api_remote: int
@@ -78,7 +79,8 @@ class SitlPorts:
 
     @classmethod
     def for_instance(cls, instance: int) -> "SitlPorts":
-        return cls(14580 + instance, 14540 + instance, 18570 + instance, 14550 + instance)
+        api_remote = 14540 + instance if instance <= 9 else 14549  # as px4-rc.mavlink
+        return cls(14580 + instance, api_remote, 18570 + instance, 14550)
 
 
 @dataclass(frozen=True, slots=True)
