@@ -35,7 +35,14 @@ from mission.vision.window import DEFAULT_WINDOW_CONFIG, recognise_window
 from pfcbg.actions import Action
 from pfcbg.learner import Learner, Transition, UpdateReport
 from pfcbg.rewards import DEFAULT_REWARD_CONFIG, Reward, RewardConfig, task_reward
-from pfcbg.states import Task, TaskState, allowed_actions, is_goal
+from pfcbg.states import (
+    LearnerState,
+    Task,
+    TaskState,
+    allowed_actions,
+    is_goal,
+    split_door_s8,
+)
 
 # Straight move through (or past) the target, from the decision point: the wall's near
 # face is 3.5 m ahead and 0.2 m thick, the pole's 4 m ahead and 0.6 m deep; the vehicle's
@@ -55,7 +62,7 @@ class Decision:
     """One decision: the state seen, the action taken in it, and that observation's reward."""
 
     index: int  # 0, 1, ...
-    state: TaskState
+    state: LearnerState  # the learner's: the vision's state, or its door-split key
     action: Action
     reward: Reward  # of the observation the action was chosen in
     settled: bool  # whether the hold after the step settled before the frame
@@ -167,6 +174,14 @@ async def observe(platform: Platform, config: EpisodeConfig) -> Observation:
         vision = await asyncio.to_thread(recognise, config, frames, calibration)
     reward = task_reward(config.task, vision.measures, config.reward, state=vision.state)
     return Observation(vision, reward, frames.time_s, frames)
+
+
+def learner_state(config: EpisodeConfig, obs: Observation) -> LearnerState:
+    """The state the learner is given: the vision's, or with ``config.split_door_s8`` the
+    door's s8 split by the cut side (``pfcbg.states.split_door_s8``)."""
+    if not config.split_door_s8:
+        return obs.state
+    return split_door_s8(obs.state, obs.vision.image_measures)
 
 
 DecisionCallback = Callable[[Decision, Observation], None]
@@ -289,14 +304,15 @@ async def _fly(
         if len(trace) >= config.max_decisions:
             status = await platform.status()
             return result(Outcome.TIMEOUT, obs.state, status.time_s), status
-        allowed = allowed_actions(task, obs.state)
+        state = learner_state(config, obs)
+        allowed = allowed_actions(task, state)
         measures = obs.vision.measures
         greedy = frozenset[Action]()
         if recorder is not None:  # before the choice: what the learner preferred here
-            greedy = learner.best_actions(obs.state, allowed, measures=measures)
-        action = learner.choose(obs.state, allowed, measures=measures)
+            greedy = learner.best_actions(state, allowed, measures=measures)
+        action = learner.choose(state, allowed, measures=measures)
         report = await platform.act(action)
-        decision = Decision(len(trace), obs.state, action, obs.reward, report.settled, obs.time_s)
+        decision = Decision(len(trace), state, action, obs.reward, report.settled, obs.time_s)
         trace.append(decision)
         after = await platform.status()
         step = DecisionStep(
@@ -307,7 +323,8 @@ async def _fly(
                 recorder.decision(step)
             return over
         nxt = await observe(platform, config)
-        transition = Transition(obs.state, action, nxt.reward, nxt.state, done=is_goal(nxt.state))
+        next_state = learner_state(config, nxt)
+        transition = Transition(state, action, nxt.reward, next_state, done=is_goal(nxt.state))
         learner.learn(transition)
         if recorder is not None:
             recorder.decision(

@@ -19,7 +19,9 @@ one per episode) and ``episode_error`` (an episode that raised). Units are in th
 names (``time_s``: the vehicle's clock; ``pos_ned_m``: world NED from the take-off point;
 ``yaw_deg``: 0 north, clockwise); rewards and the learner's terms are dimensionless, as
 in the paper. Every number is finite: an unknown one is ``null``. States are their enum
-names (``S2``, ``LEFT``), actions their values (``left``).
+names (``S2``, ``LEFT``; a decision's ``state`` and ``next.state`` are the learner's, so the
+door-split keys ``S8_TOP``, ``S8_BOTTOM`` when the episode split s8), actions their values
+(``left``).
 """
 
 import dataclasses
@@ -465,11 +467,17 @@ class EpisodeLog:
 
     def decision(self, step: DecisionStep) -> None:
         d, obs, nxt = step.decision, step.observation, step.next_observation
+        # the states as the learner had them (the door-split keys, S8_TOP, S8_BOTTOM, when
+        # the episode split s8; else the vision's states)
+        seen = {**observation_record(obs), "state": state_name(d.state)}
+        after = None if nxt is None else observation_record(nxt)
+        if after is not None and step.transition is not None:
+            after["state"] = state_name(step.transition.next_state)
         self._write(
             "decision",
             index=d.index,
             **pose_record(step.status),
-            **observation_record(obs),
+            **seen,
             allowed=action_names(step.allowed),
             greedy=action_names(step.greedy),
             correct=self._correct(obs),  # the spec's table for this observation; [] if none
@@ -477,7 +485,7 @@ class EpisodeLog:
             settled=d.settled,
             action_end_time_s=number(step.action_end_time_s, 4),
             **pose_record(step.status_after, "after_"),
-            next=None if nxt is None else observation_record(nxt),
+            next=after,
             done=None if step.transition is None else step.transition.done,
             update=None if step.update is None else update_record(step.update),
         )

@@ -13,9 +13,9 @@ The file is JSON (UTF-8, indented), human-readable::
       "checksum": "sha256:<hex of the canonical JSON of everything above>"
     }
 
-States are written as ``<Enum>.<member>`` for the task enums of ``pfcbg.states``,
-``str:<text>`` or ``int:<n>``; actions by their value. Floats round-trip exactly
-(JSON writes ``repr``). The checksum catches a file damaged into valid JSON; a
+States are written as ``<Enum>.<member>`` for the task enums of ``pfcbg.states`` (and
+its ``DoorSplitS8``), ``str:<text>`` or ``int:<n>``; actions by their value. Floats
+round-trip exactly (JSON writes ``repr``). The checksum catches a file damaged into valid JSON; a
 hand-edited file must have it recomputed (``document_checksum``).
 
 Saving is atomic: the text goes to a temporary file in the same folder, which is
@@ -53,7 +53,7 @@ from pfcbg.errors import PersistenceError, PfcbgError
 from pfcbg.learner import Learner, RngState
 from pfcbg.registry import LearnerConfig, default_config, make_learner
 from pfcbg.rewards import Reward
-from pfcbg.states import DoorState, ObstacleState, Task, WindowState
+from pfcbg.states import DoorSplitS8, DoorState, ObstacleState, Task, WindowState
 
 SCHEMA = "pfcbg-learner"
 SCHEMA_VERSION = 1
@@ -77,6 +77,7 @@ _STATE_ENUMS: dict[str, type[Enum]] = {
     "WindowState": WindowState,
     "DoorState": DoorState,
     "ObstacleState": ObstacleState,
+    "DoorSplitS8": DoorSplitS8,  # the door-split variant's s8 keys
 }
 _KEYS = (
     "schema",

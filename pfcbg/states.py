@@ -63,6 +63,23 @@ class ObstacleState(Enum):
 
 TaskState = WindowState | DoorState | ObstacleState
 
+
+class DoorSplitS8(Enum):
+    """The door's s8 split by the cut side: what a learner sees in the "door-split" variant.
+
+    The spec's s8 is "cut at the top or the bottom" with UP correct when the top is cut and
+    DOWN otherwise (``correct_actions``): one state, two correct actions, which a learner
+    with one preference per state cannot tell apart. The split keys make the cut side part
+    of the state; ``DoorState`` itself stays the spec's.
+    """
+
+    S8_TOP = "s8-top"  # top cut (the bottom may be cut too): UP
+    S8_BOTTOM = "s8-bottom"  # bottom cut, top not: DOWN
+
+
+# what a learner may be given as its state: a task state, or a door-split key
+LearnerState = TaskState | DoorSplitS8
+
 L, U, R, D = Action.LEFT, Action.UP, Action.RIGHT, Action.DOWN
 
 # (left, top, right, bottom) cut pattern -> window state (after opposite sides cancel)
@@ -151,17 +168,30 @@ def classify_obstacle(m: ObstacleMeasures) -> ObstacleState:
     return ObstacleState.LEFT if m.image.e_x < 0 else ObstacleState.RIGHT
 
 
-def allowed_actions(task: Task, state: TaskState) -> tuple[Action, ...]:
-    """The actions a learner may choose in ``state`` (the door allows UP, DOWN only in s8)."""
+def split_door_s8(state: TaskState, m: ImageMeasures) -> LearnerState:
+    """The learner's state of the door-split variant: s8 as ``DoorSplitS8`` by the cut side
+    of ``m`` (the same rule as ``correct_actions``: top cut -> S8_TOP, else S8_BOTTOM);
+    every other state unchanged. ``m`` is the observation's image measures."""
+    if state is not DoorState.S8:
+        return state
+    return DoorSplitS8.S8_TOP if m.cut.top else DoorSplitS8.S8_BOTTOM
+
+
+def allowed_actions(task: Task, state: LearnerState) -> tuple[Action, ...]:
+    """The actions a learner may choose in ``state`` (the door allows UP, DOWN only in s8,
+    and in both of its split keys)."""
     if task is Task.WINDOW:
         return (L, U, R, D)
     if task is Task.DOOR:
-        return (L, R, U, D) if state is DoorState.S8 else (L, R)
+        return (L, R, U, D) if state is DoorState.S8 or isinstance(state, DoorSplitS8) else (L, R)
     return (L, R)
 
 
-def correct_actions(task: Task, state: TaskState, m: ImageMeasures) -> frozenset[Action]:
-    """The actions the spec scores as correct; empty in search and goal states."""
+def correct_actions(task: Task, state: LearnerState, m: ImageMeasures) -> frozenset[Action]:
+    """The actions the spec scores as correct; empty in search and goal states.
+
+    The door-split keys have one each (S8_TOP: UP, S8_BOTTOM: DOWN), whatever ``m``.
+    """
     if task is Task.WINDOW:
         return WINDOW_CORRECT.get(state, frozenset())  # type: ignore[arg-type]
     if task is Task.DOOR:
@@ -171,6 +201,10 @@ def correct_actions(task: Task, state: TaskState, m: ImageMeasures) -> frozenset
             return frozenset({R})
         if state is DoorState.S8:
             return frozenset({U}) if m.cut.top else frozenset({D})
+        if state is DoorSplitS8.S8_TOP:
+            return frozenset({U})
+        if state is DoorSplitS8.S8_BOTTOM:
+            return frozenset({D})
         return frozenset()
     if state is ObstacleState.LEFT:
         return frozenset({R})
@@ -179,5 +213,5 @@ def correct_actions(task: Task, state: TaskState, m: ImageMeasures) -> frozenset
     return frozenset()
 
 
-def is_goal(state: TaskState) -> bool:
+def is_goal(state: LearnerState) -> bool:
     return state in (WindowState.S0, DoorState.S0, ObstacleState.CLEAR)
