@@ -1,0 +1,388 @@
+"""The paper's claims beside the measured figures, with a plain verdict decided on the
+intervals by fixed rules; and the issue's critic question.
+
+Rules (``RULES`` is what the report prints):
+- a claim that a fraction reaches a threshold t (``at_least``): **holds** if the interval's
+  lower end is >= t; **holds with caveat** if only its upper end reaches t; **does not
+  hold** if the whole interval is below t.
+- a claim that a learner fails, i.e. a fraction stays at or under t (``at_most``): holds if
+  the upper end is <= t; caveat if only the lower end is; does not hold otherwise.
+- a claim that A does better than B (``better``, higher is better): holds if A's interval
+  lies wholly above B's; caveat if only A's estimate is above B's (the intervals overlap);
+  does not hold otherwise.
+- two learners *match* when their success intervals overlap and so do their intervals of
+  decisions in the last episode of the run.
+The paper's "in every state" is taken as at least ``EVERY`` of the (run, state) pairs, its
+"generally" as at least ``GENERALLY``, its "fail" as at most ``FAIL`` of them learned.
+"""
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+from evaluation.study.bootstrap import NO_DATA, Interval
+from evaluation.study.metrics import GroupKey, GroupMetrics
+
+EVERY = 0.9
+GENERALLY = 0.75
+FAIL = 0.5
+OBSTACLE_SUCCESS = 0.9
+
+PFCBG = "pfcbg"
+BASELINES = ("q-learning", "actor-critic")  # the paper's "traditional" learners
+RIVALS = ("elimination", "q-learning-relative", "actor-critic-relative", "pfcbg-no-wm")
+
+RULES = (
+    f"A fraction claimed to reach t: **holds** if the interval's lower end is >= t, **holds"
+    f' with caveat** if only its upper end is, **does not hold** otherwise. "In every state"'
+    f' is t = {EVERY:.2f} of the (run, state) pairs, "generally" t = {GENERALLY:.2f}, and'
+    f' "avoids the obstacle" a success rate of t = {OBSTACLE_SUCCESS:.2f}.',
+    f'A learner claimed to fail ("no correct action even with at least six trials"): the'
+    f" fraction of states learned within six trials at most t = {FAIL:.2f}: holds if the"
+    " interval's upper end is <= t, caveat if only its lower end is, does not hold otherwise.",
+    "A claimed to do better than B (success rate): holds if A's interval lies wholly above"
+    " B's, caveat if only A's estimate is higher, does not hold otherwise.",
+    "Two learners match when their success intervals overlap and so do their intervals of"
+    " decisions in the run's last episode.",
+    '"Learned" is the greedy choice correct at every later trial of the run'
+    " (evaluation/trials.py); a (run, state) pair visited too few times to tell is left out"
+    " of the fraction and counted as undecided.",
+)
+
+
+class Verdict(Enum):
+    HOLDS = "holds"
+    CAVEAT = "holds with caveat"
+    FAILS = "does not hold"
+    NO_DATA = "not measured"
+
+
+def at_least(iv: Interval, t: float) -> Verdict:
+    if iv.empty:
+        return Verdict.NO_DATA
+    if iv.lo >= t:
+        return Verdict.HOLDS
+    return Verdict.CAVEAT if iv.hi >= t else Verdict.FAILS
+
+
+def at_most(iv: Interval, t: float) -> Verdict:
+    if iv.empty:
+        return Verdict.NO_DATA
+    if iv.hi <= t:
+        return Verdict.HOLDS
+    return Verdict.CAVEAT if iv.lo <= t else Verdict.FAILS
+
+
+def better(a: Interval, b: Interval) -> Verdict:
+    if a.empty or b.empty:
+        return Verdict.NO_DATA
+    if a.lo > b.hi:
+        return Verdict.HOLDS
+    return Verdict.CAVEAT if a.estimate > b.estimate else Verdict.FAILS
+
+
+def overlap(a: Interval, b: Interval) -> bool:
+    return not (a.empty or b.empty) and a.lo <= b.hi and b.lo <= a.hi
+
+
+def last_decisions(m: GroupMetrics) -> Interval:
+    """The decisions of the last episode with data (the end of the learning curve)."""
+    return next((iv for iv in reversed(m.curve) if not iv.empty), NO_DATA)
+
+
+@dataclass(frozen=True, slots=True)
+class ClaimRow:
+    claim: str  # the paper's words
+    where: str  # where the paper says it
+    measured: str  # what was measured, on which runs
+    figure: Interval
+    percent: bool  # the figure is a fraction
+    verdict: Verdict
+    note: str  # the reading of the rule, and what else the figures say
+
+
+Lookup = Mapping[GroupKey, GroupMetrics]
+
+
+def main_group(metrics: Lookup, variant: str, learner: str) -> GroupMetrics | None:
+    return metrics.get(GroupKey("main", variant, learner, "nominal", "default"))
+
+
+def _trials_note(m: GroupMetrics, k: int) -> str:
+    f, ld = m.found, m.learned
+
+    def num(v: float) -> str:
+        return "never" if math.isinf(v) else f"{v:g}"
+
+    return (
+        f"found within {k}: {f.within[k].fmt(percent=True)}; learned: median"
+        f" {num(ld.median.estimate)}, max {num(ld.max)}; found: median {num(f.median.estimate)},"
+        f" max {num(f.max)}; {ld.pairs} (run, state) pairs of {m.runs} runs,"
+        f" {ld.undecided[k]} undecided"
+    )
+
+
+def _trials_claim(
+    metrics: Lookup, variant: str, k: int, t: float, claim: str, where: str
+) -> ClaimRow:
+    m = main_group(metrics, variant, PFCBG)
+    measured = f"PFC-BG, {variant}: (run, state) pairs learned within {k} trials"
+    if m is None:
+        return ClaimRow(claim, where, measured, NO_DATA, True, Verdict.NO_DATA, "no runs")
+    iv = m.learned.within[k]
+    verdict = at_least(iv, t)
+    note = _trials_note(m, k)
+    found_verdict = at_least(m.found.within[k], t)
+    if verdict is Verdict.HOLDS and not math.isinf(m.learned.max) and m.learned.max > k:
+        verdict = Verdict.CAVEAT
+        note = f"some states took longer (max {m.learned.max:g}); " + note
+    elif verdict is Verdict.FAILS and found_verdict is Verdict.HOLDS:
+        note = f"the first correct choice does come within {k} trials; " + note
+    return ClaimRow(claim, where, measured, iv, True, verdict, note)
+
+
+def _fail_claim(metrics: Lookup, learner: str) -> ClaimRow:
+    claim = f'{learner}: "could not choose the correct actions even with at least six trials"'
+    where = "Comparative Evaluation, Fig. 12"
+    measured = f"{learner}, window: (run, state) pairs learned within 6 trials"
+    m = main_group(metrics, "window", learner)
+    if m is None:
+        return ClaimRow(claim, where, measured, NO_DATA, True, Verdict.NO_DATA, "no runs")
+    iv = m.learned.within[6]
+    note = f"success rate {m.success.fmt(percent=True)}; " + _trials_note(m, 6)
+    return ClaimRow(claim, where, measured, iv, True, at_most(iv, FAIL), note)
+
+
+def _better_claim(metrics: Lookup, variant: str, rival: str) -> ClaimRow:
+    claim = f"PFC-BG does better than {rival} ({variant})"
+    where = "Conclusion"
+    measured = f"{variant}: success rate of PFC-BG (the figure) against {rival}'s"
+    a, b = main_group(metrics, variant, PFCBG), main_group(metrics, variant, rival)
+    if a is None or b is None:
+        return ClaimRow(claim, where, measured, NO_DATA, True, Verdict.NO_DATA, "no runs")
+    note = (
+        f"{rival}: {b.success.fmt(percent=True)}; decisions in the last episode"
+        f" {last_decisions(a).fmt(1)} (PFC-BG) against {last_decisions(b).fmt(1)}"
+    )
+    return ClaimRow(claim, where, measured, a.success, True, better(a.success, b.success), note)
+
+
+def claim_rows(metrics: Lookup) -> list[ClaimRow]:
+    """Every claim of the paper the study measures, in the paper's order."""
+    rows = [
+        _trials_claim(
+            metrics,
+            "window",
+            3,
+            EVERY,
+            '"In every state, the UAV can learn the correct policy within three trials"',
+            "The UAV Flying Through Window Task",
+        ),
+        _trials_claim(
+            metrics,
+            "door",
+            2,
+            GENERALLY,
+            '"Generally, the UAV can learn the correct action within two trials" (the spec\'s s8)',
+            "The UAV Flying Through Door Task",
+        ),
+        _trials_claim(
+            metrics,
+            "door-split",
+            2,
+            GENERALLY,
+            "the same, with s8 split by the cut side",
+            "The UAV Flying Through Door Task",
+        ),
+    ]
+    m = main_group(metrics, "obstacle", PFCBG)
+    claim = '"UAV learns this correct action and continues moving right to avoid the obstacle"'
+    measured = "PFC-BG, obstacle: success rate (past the pole, no crash)"
+    if m is None:
+        rows.append(
+            ClaimRow(claim, "Obstacle Avoidance", measured, NO_DATA, True, Verdict.NO_DATA, "")
+        )
+    else:
+        note = f"crash rate {m.crash_rate.fmt(percent=True)}; " + _trials_note(m, 3)
+        verdict = at_least(m.success, OBSTACLE_SUCCESS)
+        rows.append(ClaimRow(claim, "Obstacle Avoidance", measured, m.success, True, verdict, note))
+    rows += [_fail_claim(metrics, learner) for learner in BASELINES]
+    rows += [
+        _better_claim(metrics, variant, rival)
+        for variant in ("window", "door", "obstacle")
+        for rival in BASELINES
+    ]
+    return rows
+
+
+# ---- the critic question -----------------------------------------------------------
+
+
+class Match(Enum):
+    BETTER = "does better than PFC-BG"
+    MATCHES = "matches PFC-BG"
+    WORSE = "does worse than PFC-BG"
+    NO_DATA = "not measured"
+
+
+def compare(pfcbg: GroupMetrics | None, other: GroupMetrics | None) -> Match:
+    """``other`` against PFC-BG: success first, then the decisions of the last episode."""
+    if pfcbg is None or other is None or pfcbg.success.empty or other.success.empty:
+        return Match.NO_DATA
+    if other.success.lo > pfcbg.success.hi:
+        return Match.BETTER
+    if other.success.hi < pfcbg.success.lo:
+        return Match.WORSE
+    a, b = last_decisions(pfcbg), last_decisions(other)
+    if a.empty or b.empty or overlap(a, b):
+        return Match.MATCHES
+    return Match.BETTER if b.hi < a.lo else Match.WORSE
+
+
+@dataclass(frozen=True, slots=True)
+class RivalRow:
+    variant: str
+    rival: str  # a learner name, or "pfcbg a=..." for PFC-BG at a tiny alpha
+    pfcbg: GroupMetrics
+    other: GroupMetrics
+    match: Match
+
+
+@dataclass(frozen=True, slots=True)
+class CriticRow:
+    """PFC-BG at one sensitivity setting against the same setting at the smallest alpha."""
+
+    variant: str
+    condition: str
+    setting: str  # beta, gamma, scale of the pair
+    alpha_small: float
+    alpha: float
+    small: GroupMetrics
+    other: GroupMetrics
+    matters: bool  # the success intervals are disjoint
+    helps: bool  # ... and the larger alpha does better
+
+
+def tiny_alpha_group(metrics: Lookup, variant: str) -> GroupMetrics | None:
+    """PFC-BG at the smallest alpha of the sensitivity part, other parameters default
+    (failing that, at the smallest alpha of any setting), nominal conditions."""
+    cands = [
+        m
+        for k, m in metrics.items()
+        if k.part == "sensitivity"
+        and k.variant == variant
+        and k.learner == PFCBG
+        and k.condition == "nominal"
+        and m.setting.alpha is not None
+    ]
+    if not cands:
+        return None
+
+    def plain(m: GroupMetrics) -> bool:
+        s = m.setting
+        return s.beta is None and s.gamma is None and s.reward_scale == 1.0
+
+    return min(cands, key=lambda m: (not plain(m), m.setting.alpha or 0.0))
+
+
+def rival_rows(metrics: Lookup) -> list[RivalRow]:
+    """PFC-BG (main, nominal, default) against its closest rivals and against itself at a
+    tiny alpha, for every variant measured."""
+    rows: list[RivalRow] = []
+    variants = sorted({k.variant for k in metrics if k.part == "main"})
+    for variant in variants:
+        p = main_group(metrics, variant, PFCBG)
+        if p is None:
+            continue
+        for rival in (*RIVALS, *BASELINES):
+            o = main_group(metrics, variant, rival)
+            if o is not None:
+                rows.append(RivalRow(variant, rival, p, o, compare(p, o)))
+        tiny = tiny_alpha_group(metrics, variant)
+        if tiny is not None:
+            rows.append(RivalRow(variant, f"pfcbg {tiny.key.setting}", p, tiny, compare(p, tiny)))
+    return rows
+
+
+def _rest(m: GroupMetrics) -> str:
+    """The setting without its alpha: ``b=0.1,g=default,s=1``."""
+    s = m.setting
+
+    def v(x: float | None) -> str:
+        return "default" if x is None else f"{x:g}"
+
+    return f"b={v(s.beta)},g={v(s.gamma)},s={s.reward_scale:g}"
+
+
+def critic_rows(metrics: Lookup) -> list[CriticRow]:
+    """Every PFC-BG sensitivity setting against the same beta, gamma and reward scale at
+    the smallest alpha of the grid: where the critic's step changes the success rate."""
+    by_rest: dict[tuple[str, str, str], list[GroupMetrics]] = {}
+    for k, m in metrics.items():
+        if k.part != "sensitivity" or k.learner != PFCBG or m.setting.alpha is None:
+            continue
+        by_rest.setdefault((k.variant, k.condition, _rest(m)), []).append(m)
+    rows: list[CriticRow] = []
+    for (variant, condition, rest), group in sorted(by_rest.items()):
+        group.sort(key=lambda m: m.setting.alpha or 0.0)
+        small = group[0]
+        for other in group[1:]:
+            a, b = small.success, other.success
+            matters = not a.empty and not b.empty and not overlap(a, b)
+            rows.append(
+                CriticRow(
+                    variant,
+                    condition,
+                    rest,
+                    small.setting.alpha or 0.0,
+                    other.setting.alpha or 0.0,
+                    small,
+                    other,
+                    matters,
+                    matters and b.estimate > a.estimate,
+                )
+            )
+    return rows
+
+
+def critic_answer(rows: Sequence[CriticRow], rivals: Sequence[RivalRow]) -> str:
+    """The critic question answered in plain words, from the rows."""
+    lines: list[str] = []
+    matched = [r for r in rivals if r.match is Match.MATCHES]
+    if matched:
+        lines.append(
+            "Rivals that match PFC-BG (success and last-episode decisions within each"
+            " other's intervals): " + "; ".join(f"{r.rival} on {r.variant}" for r in matched) + "."
+        )
+    beat = [r for r in rivals if r.match is Match.BETTER]
+    if beat:
+        lines.append(
+            "Rivals that do better than PFC-BG: "
+            + "; ".join(f"{r.rival} on {r.variant}" for r in beat)
+            + "."
+        )
+    if not rows:
+        lines.append("The sensitivity part holds no PFC-BG alpha pairs: the map was not measured.")
+        return " ".join(lines)
+    matters = [r for r in rows if r.matters]
+    if not matters:
+        lines.append(
+            f"No setting makes the critic matter: in all {len(rows)} comparisons of PFC-BG at"
+            " a larger alpha with the same beta, gamma and reward scale at the smallest"
+            " alpha, the success intervals overlap."
+        )
+    else:
+        helps = [r for r in matters if r.helps]
+        lines.append(
+            f"The critic's step changes the success rate beyond the intervals in"
+            f" {len(matters)} of {len(rows)} comparisons; a larger alpha helps in {len(helps)}"
+            f" of them"
+            + (
+                " (" + "; ".join(f"{r.variant} {r.setting} a={r.alpha:g}" for r in helps[:6]) + ")"
+                if helps
+                else ""
+            )
+            + " and hurts in the others."
+        )
+    return " ".join(lines)

@@ -1,0 +1,265 @@
+"""The study's measures, per group of runs, each with its bootstrap 95 % interval.
+
+A *group* is every run of one (part, variant, learner, condition, setting): the seeds of
+one cell of the plan. Within a group, the unit of resampling is the run (``bootstrap``).
+
+- **success rate**: successes over the episodes that asked for a decision, pooled over the
+  runs. An episode that started in the goal (``started_in_goal``: the first frame after the
+  take-off was the goal, no decision asked) is a success nobody earned: it is left out
+  of every measure and counted apart (``goal_starts``).
+- **decisions at episode k** (k = 1, 5, 20): the mean over runs of the decisions flown in
+  episode k, runs whose episode k started in the goal left out (``goal_starts_at``).
+  ``curve`` is the same for every episode (the learning curves).
+- **trials until the correct action**, per state, from ``evaluation.trials.state_trials``
+  over all the decisions of a run in the order flown (a trial is one decision made in the
+  state). Two readings of it: *found* (the first correct choice, ``found_at``) and
+  *learned* (the greedy choice correct and staying so to the end of the run,
+  ``learned_after``). Pooled over the (run, state) pairs of the group:
+  the median and the max (a state never found / not learned counts as ``inf``: "never"),
+  and the fraction *within k trials* for k = 2, 3, 6. The fraction is over the pairs that
+  decided it: a pair whose state was visited too few times to tell (found: fewer than k
+  trials and none correct; learned: at most k trials and not learned) is left out and
+  counted in ``undecided``.
+- **episodes to 95 % success**: the first episode from which the success rate over runs,
+  pooled over a window of ``WINDOW_95`` episodes (fewer at the end of the run), stays at or
+  above 95 % to the last episode; ``inf`` if it never does (bootstrap.first_stable_interval).
+- **crashes**: the crash rate over the counted episodes, and the ``crash_reason`` counts.
+"""
+
+import math
+from collections import Counter
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from evaluation.study.bootstrap import (
+    B_DEFAULT,
+    NO_DATA,
+    Interval,
+    first_stable_interval,
+    mean_interval,
+    pooled_quantile_interval,
+    ratio_interval,
+)
+from evaluation.study.errors import StudyError
+from evaluation.study.records import Condition, RunRecord, Setting
+from evaluation.trials import TrialsSummary, state_trials
+
+CURVE_EPISODES = (1, 5, 20)  # the issue's "decisions per episode in episodes 1, 5 and 20"
+WITHIN = (2, 3, 6)  # the door's two trials, the window's three, the baselines' six
+THRESHOLD_95 = 0.95
+WINDOW_95 = 3  # episodes pooled per point of the "episodes to 95 %" success curve
+NO_REASON = "(no reason given)"
+
+
+class RecordSource(Protocol):
+    """What metrics need of a ``ResultStore``."""
+
+    def records(self, part: str | None = None) -> Iterable[RunRecord]: ...
+
+
+@dataclass(frozen=True, slots=True, order=True)
+class GroupKey:
+    part: str
+    variant: str
+    learner: str
+    condition: str  # Condition.name
+    setting: str  # Setting.label()
+
+    def label(self) -> str:
+        return f"{self.part}/{self.variant}/{self.learner}/{self.condition}/{self.setting}"
+
+
+def group_key(record: RunRecord) -> GroupKey:
+    s = record.spec
+    return GroupKey(s.part, s.variant, s.learner, s.condition.name, s.setting.label())
+
+
+@dataclass(frozen=True, slots=True)
+class TrialMeasure:
+    """One reading (found or learned) of the trials per state, pooled over a group."""
+
+    median: Interval
+    max: float  # inf: some state never found / not learned
+    within: Mapping[int, Interval]  # k -> fraction of the decided pairs within k trials
+    undecided: Mapping[int, int]  # k -> pairs left out of ``within[k]``
+    pairs: int  # (run, state) pairs scored
+    values: tuple[tuple[float, ...], ...]  # per run, per state (inf: never); histograms
+
+
+@dataclass(frozen=True, slots=True)
+class GroupMetrics:
+    key: GroupKey
+    setting: Setting
+    condition: Condition
+    runs: int
+    seeds: tuple[int, ...]
+    episodes_per_run: int
+    max_decisions: int
+    episodes: int  # all episodes flown
+    goal_starts: int  # of them, started in the goal (left out of every measure)
+    success: Interval
+    decisions_at: Mapping[int, Interval]  # CURVE_EPISODES -> mean decisions
+    goal_starts_at: Mapping[int, int]
+    curve: tuple[Interval, ...]  # mean decisions at episodes 1 .. episodes_per_run
+    success_curve: tuple[Interval, ...]  # success rate at episodes 1 .. episodes_per_run
+    found: TrialMeasure
+    learned: TrialMeasure
+    episodes_to_95: Interval
+    crash_rate: Interval
+    crash_reasons: Mapping[str, int]
+    outcomes: Mapping[str, int]  # of the counted episodes
+
+
+def decision_dicts(record: RunRecord) -> list[dict[str, Any]]:
+    """The run's decisions as ``evaluation.trials`` reads them, in the order flown."""
+    rows = sorted(record.decisions, key=lambda d: (d.episode, d.index))
+    return [
+        {
+            "kind": "decision",
+            "state": d.state,
+            "action": d.action,
+            "greedy": list(d.greedy),
+            "correct": list(d.correct),
+        }
+        for d in rows
+    ]
+
+
+def run_trials(record: RunRecord) -> TrialsSummary:
+    """The trials per state of one run (``evaluation.trials.state_trials``)."""
+    return state_trials(decision_dicts(record))
+
+
+def _inf(v: int | None) -> float:
+    return math.inf if v is None else float(v)
+
+
+def _trial_measure(
+    summaries: Sequence[TrialsSummary], learned: bool, label: str, b: int
+) -> TrialMeasure:
+    values: list[tuple[float, ...]] = []
+    nums: dict[int, list[float]] = {k: [] for k in WITHIN}
+    dens: dict[int, list[float]] = {k: [] for k in WITHIN}
+    undecided = dict.fromkeys(WITHIN, 0)
+    for summary in summaries:
+        run_values = []
+        yes, decided = Counter[int](), Counter[int]()
+        for st in summary.states:
+            v = st.learned_after if learned else st.found_at
+            run_values.append(_inf(v))
+            for k in WITHIN:
+                if v is not None and v <= k:
+                    yes[k] += 1
+                    decided[k] += 1
+                # found: k trials without a correct one; learned: a trial after the k-th
+                # whose greedy set (or a later one) was wrong
+                elif (st.trials > k) if learned else (st.trials >= k or v is not None):
+                    decided[k] += 1
+                else:
+                    undecided[k] += 1
+        values.append(tuple(run_values))
+        for k in WITHIN:
+            nums[k].append(float(yes[k]))
+            dens[k].append(float(decided[k]))
+    flat = [v for run in values for v in run]
+    return TrialMeasure(
+        median=pooled_quantile_interval(values, 0.5, f"{label}/median", b),
+        max=max(flat) if flat else math.nan,
+        within={k: ratio_interval(nums[k], dens[k], f"{label}/within{k}", b) for k in WITHIN},
+        undecided=undecided,
+        pairs=len(flat),
+        values=tuple(values),
+    )
+
+
+def compute_group(key: GroupKey, records: Sequence[RunRecord], b: int = B_DEFAULT) -> GroupMetrics:
+    """The measures of one group's runs (all of ``key``)."""
+    if not records:
+        raise StudyError(f"group {key.label()}: no runs")
+    if any(group_key(r) != key for r in records):
+        raise StudyError(f"group {key.label()}: a run of another group was passed")
+    records = sorted(records, key=lambda r: r.spec.seed)
+    label = key.label()
+    n_ep = max(max((e.episode for e in r.episodes), default=0) for r in records)
+    # (runs, episodes) matrices; valid 0: not flown, or started in the goal
+    success = np.zeros((len(records), n_ep))
+    valid = np.zeros((len(records), n_ep))
+    decisions = np.full((len(records), n_ep), math.nan)
+    goal_starts = 0
+    goal_at = np.zeros(n_ep, dtype=int)
+    outcomes: Counter[str] = Counter()
+    reasons: Counter[str] = Counter()
+    crashes: list[float] = []
+    counted: list[float] = []
+    wins: list[float] = []
+    for i, r in enumerate(records):
+        run_crashes = run_counted = run_wins = 0
+        for e in r.episodes:
+            if not 1 <= e.episode <= n_ep:
+                raise StudyError(f"{r.spec.label()}: episode {e.episode} out of 1..{n_ep}")
+            if e.started_in_goal:
+                goal_starts += 1
+                goal_at[e.episode - 1] += 1
+                continue
+            j = e.episode - 1
+            valid[i, j] = 1.0
+            success[i, j] = float(e.outcome == "success")
+            decisions[i, j] = float(e.decisions)
+            outcomes[e.outcome] += 1
+            run_counted += 1
+            run_wins += e.outcome == "success"
+            if e.outcome == "crash":
+                run_crashes += 1
+                reasons[e.crash_reason or NO_REASON] += 1
+        crashes.append(float(run_crashes))
+        counted.append(float(run_counted))
+        wins.append(float(run_wins))
+    curve = tuple(
+        mean_interval(list(decisions[:, j]), f"{label}/decisions@{j + 1}", b) for j in range(n_ep)
+    )
+    success_curve = tuple(
+        ratio_interval(list(success[:, j]), list(valid[:, j]), f"{label}/success@{j + 1}", b)
+        for j in range(n_ep)
+    )
+    summaries = [run_trials(r) for r in records]
+    first = records[0].spec
+    return GroupMetrics(
+        key=key,
+        setting=first.setting,
+        condition=first.condition,
+        runs=len(records),
+        seeds=tuple(r.spec.seed for r in records),
+        episodes_per_run=n_ep,
+        max_decisions=first.max_decisions,
+        episodes=sum(len(r.episodes) for r in records),
+        goal_starts=goal_starts,
+        success=ratio_interval(wins, counted, f"{label}/success", b),
+        decisions_at={k: curve[k - 1] if k <= n_ep else NO_DATA for k in CURVE_EPISODES},
+        goal_starts_at={k: int(goal_at[k - 1]) if k <= n_ep else 0 for k in CURVE_EPISODES},
+        curve=curve,
+        success_curve=success_curve,
+        found=_trial_measure(summaries, False, f"{label}/found", b),
+        learned=_trial_measure(summaries, True, f"{label}/learned", b),
+        episodes_to_95=first_stable_interval(
+            success, valid, THRESHOLD_95, WINDOW_95, f"{label}/to95", b
+        ),
+        crash_rate=ratio_interval(crashes, counted, f"{label}/crash", b),
+        crash_reasons=dict(reasons.most_common()),
+        outcomes=dict(sorted(outcomes.items())),
+    )
+
+
+def group_records(records: Iterable[RunRecord]) -> dict[GroupKey, list[RunRecord]]:
+    groups: dict[GroupKey, list[RunRecord]] = {}
+    for r in records:
+        groups.setdefault(group_key(r), []).append(r)
+    return groups
+
+
+def compute_all(source: RecordSource, b: int = B_DEFAULT) -> dict[GroupKey, GroupMetrics]:
+    """The measures of every group of the store's runs, in key order."""
+    groups = group_records(source.records())
+    return {key: compute_group(key, groups[key], b) for key in sorted(groups)}
