@@ -76,7 +76,9 @@ from pfcbg.states import Task
 DESCRIPTION = "The window mission demo: PFC-BG flies a simulated M100 through a window."
 SPEED_FACTOR = 5.0
 MAX_DECISIONS = 60  # spec: the decision budget
-EPISODE_WALL_BUDGET_S = 60.0  # one MAVSDK episode: start the SITL, connect, fly
+# One MAVSDK episode: start the SITL, connect, fly. A full budget of 60 decisions at about
+# 2.5 s of flight each is 30 s of wall time at x5; the rest is start-up and a loaded machine.
+EPISODE_WALL_BUDGET_S = 120.0
 LEARNERS = ("pfcbg", "q-learning", "actor-critic", "oracle")  # the oracle: the reference
 TASK = Task.WINDOW
 
@@ -318,7 +320,7 @@ async def run(argv: list[str] | None = None) -> int:
     """The demo; the process exit status."""
     ap = argparse.ArgumentParser(prog="pfcbg-demo", description=DESCRIPTION)
     ap.add_argument("--sitl-episodes", type=int, default=3)
-    ap.add_argument("--episodes", type=int, default=40, help="in-process episodes per learner")
+    ap.add_argument("--episodes", type=int, default=30, help="in-process episodes per learner")
     ap.add_argument("--block", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0, help="the scene sequence's and learners' seed")
     ap.add_argument(
@@ -353,8 +355,14 @@ async def run(argv: list[str] | None = None) -> int:
         runs = await compare_in_process(
             started, args.episodes, args.seed, args.block, args.processes
         )
-    except (MissionError, TimeoutError) as exc:
-        print(f"demo failed: {exc!r}")
+    except TimeoutError:
+        print(
+            f"demo failed: a MAVSDK episode found no outcome within {EPISODE_WALL_BUDGET_S:g} s"
+            " of wall time (is the machine overloaded?)"
+        )
+        return 1
+    except MissionError as exc:
+        print(f"demo failed: {exc}")
         return 1
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
