@@ -73,8 +73,8 @@ class DoorSplitS8(Enum):
     of the state; ``DoorState`` itself stays the spec's.
     """
 
-    S8_TOP = "s8-top"  # top cut (the bottom may be cut too): UP
-    S8_BOTTOM = "s8-bottom"  # bottom cut, top not: DOWN
+    S8_TOP = "s8-top"  # the top cut: UP
+    S8_BOTTOM = "s8-bottom"  # the bottom cut: DOWN (top and bottom both cut cancel: not s8)
 
 
 # what a learner may be given as its state: a task state, or a door-split key
