@@ -14,6 +14,7 @@ from aircraft.simulator import SimConfig
 from aircraft.sitl.camera_component import CameraConfig
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint
 from aircraft.sitl.scene_camera import SceneCameraConfig
+from aircraft.sitl.signing import SigningConfig
 from aircraft.sitl.tlog import DEFAULT_TLOG_KEEP_FILES, DEFAULT_TLOG_MAX_BYTES
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 
@@ -99,6 +100,21 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="set a parameter at start (repeatable)",
     )
+    p.add_argument(
+        "--signing-key",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="MAVLink 2 signing: the key file (32-byte key, or PX4's 40-byte key and"
+        " timestamp), read at start and rewritten by SETUP_SIGNING (docs/sitl.md, Signing)",
+    )
+    p.add_argument(
+        "--signed-links",
+        default="gcs",
+        metavar="LINKS",
+        help="with --signing-key: the links that sign, comma-separated among api, gcs"
+        " (default gcs; MAVSDK 4 on the api link cannot sign)",
+    )
     p.add_argument("-v", "--verbose", action="store_true")
     return p
 
@@ -136,7 +152,17 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         scene_camera=scene_camera,
         camera=camera,
         param_overrides=overrides,
+        signing=_signing_config(args),
     )
+
+
+def _signing_config(args: argparse.Namespace) -> SigningConfig | None:
+    if args.signing_key is None:
+        if args.signed_links != "gcs":
+            raise AircraftError("--signed-links needs --signing-key")
+        return None
+    links = frozenset(name.strip() for name in args.signed_links.split(",") if name.strip())
+    return SigningConfig(args.signing_key, links)
 
 
 # --battery-unlimited: a pack this large loses under 1e-4 of its charge in a 1000 h run at
@@ -190,6 +216,14 @@ async def run(config: SitlConfig) -> None:
             + (f", tlog {vehicle.tlog_path}" if vehicle.tlog_path else ""),
             flush=True,
         )
+        if vehicle.signing is not None and config.signing is not None:
+            state = "on" if vehicle.signing.active else "off (no key yet: SETUP_SIGNING sets one)"
+            links = ", ".join(sorted(config.signing.signed_links)) or "none"
+            print(
+                f"m100-sitl {config.sys_id}: signing {state}, signed links: {links},"
+                f" key file {config.signing.key_path}",
+                flush=True,
+            )
         await stop.wait()
     finally:
         await vehicle.stop()

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.errors import SitlConfigError
+from aircraft.sitl.signing import LinkSigning
 
 log = logging.getLogger(__name__)
 
@@ -87,9 +88,15 @@ class _Protocol(asyncio.DatagramProtocol):
 
 
 class UdpLink:
-    def __init__(self, config: LinkConfig, on_message: MessageHandler) -> None:
+    """``signing`` (aircraft.sitl.signing): signs what the link sends and admits what it
+    receives; a sender becomes a peer only once one of its messages is admitted."""
+
+    def __init__(
+        self, config: LinkConfig, on_message: MessageHandler, signing: LinkSigning | None = None
+    ) -> None:
         self.config = config
         self._on_message = on_message
+        self.signing = signing
         self._transport: asyncio.DatagramTransport | None = None
         self._decoder = DatagramDecoder()
         self._peers: dict[Address, float] = {}  # address -> wall time last heard (monotonic)
@@ -143,6 +150,8 @@ class UdpLink:
         """Send to ``addr``, or to every broadcast target."""
         if self._transport is None:
             return
+        if self.signing is not None:
+            packet = self.signing.sign(packet)
         for target in [addr] if addr is not None else self.peers():
             try:
                 self._transport.sendto(packet, target)
@@ -153,6 +162,9 @@ class UdpLink:
 
     def _on_datagram(self, data: bytes, addr: Address) -> None:
         messages = self._decoder.decode(data)
+        signing = self.signing
+        if signing is not None:
+            messages = [m for m in messages if signing.admit(m)]
         if not messages:
             return
         self._peers[addr] = time.monotonic()

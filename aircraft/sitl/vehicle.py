@@ -36,7 +36,9 @@ from aircraft.sitl.commands import CommandHandler, PendingAck
 from aircraft.sitl.errors import SitlConfigError
 from aircraft.sitl.failsafes import CollisionChecker
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
+from aircraft.sitl.geofence import fence_from_items
 from aircraft.sitl.links import Address, LinkConfig, UdpLink
+from aircraft.sitl.manual_control import PilotMessages
 from aircraft.sitl.mission_plan import MissionItem, MissionType
 from aircraft.sitl.mission_protocol import MissionProtocol
 from aircraft.sitl.offboard_messages import OffboardMessages
@@ -44,9 +46,10 @@ from aircraft.sitl.outbox import Outbox
 from aircraft.sitl.param_protocol import ParamProtocol
 from aircraft.sitl.params import ParamSpec, ParamStore, ParamType, commander_param_specs
 from aircraft.sitl.physics_host import PhysicsConfig, PhysicsHost
-from aircraft.sitl.protocol import HEARTBEAT, MavResult
+from aircraft.sitl.protocol import HEARTBEAT, MavResult, Severity
 from aircraft.sitl.runner import PhysicsRunner, check_speed_factor
 from aircraft.sitl.scene_camera import SceneCamera, SceneCameraConfig
+from aircraft.sitl.signing import SigningConfig, SigningControl
 from aircraft.sitl.streams import STREAM_WALL_CAP_HZ, MessageFactory, StreamSchedule
 from aircraft.sitl.telemetry import heartbeat
 from aircraft.sitl.tlog import DEFAULT_TLOG_KEEP_FILES, DEFAULT_TLOG_MAX_BYTES, TlogWriter
@@ -103,6 +106,7 @@ class SitlConfig:
     chunk_s: float = 0.02  # simulated time per physics chunk (a multiple of 1/physics_hz)
     rates_hz: dict[int, float] | None = None  # stream rates per message id (None: defaults)
     param_overrides: dict[str, float] = field(default_factory=dict)
+    signing: SigningConfig | None = None  # MAVLink 2 signing (aircraft.sitl.signing)
 
     def __post_init__(self) -> None:
         if not 0 <= self.instance <= 200:
@@ -154,6 +158,7 @@ class SitlVehicle:
         self._offboard = OffboardMessages(
             self.sys_id, self.local, self.params, self._physics, self._outbox
         )
+        self.pilot = PilotMessages(self.sys_id, self._physics)  # MANUAL_CONTROL, PLAY_TUNE
         self._schedules: dict[int, StreamSchedule] = {}  # id(link) -> its streams
         self._heartbeat_wall_s: dict[int, float] = {}  # id(link) -> its last heartbeat (wall)
         self._main_task: asyncio.Task[None] | None = None
@@ -171,9 +176,11 @@ class SitlVehicle:
             "PARAM_REQUEST_LIST": self._param_protocol.handle_request_list,
             "PARAM_SET": self._param_protocol.handle_set,
             **self.mission.handlers,
+            **self.pilot.handlers,
             "MISSION_SET_CURRENT": self._handle_mission_set_current,
         }
         self.handler_errors = 0
+        self.signing: SigningControl | None = None  # from config.signing, at start()
 
     # ----- lifecycle ---------------------------------------------------------------------
 
@@ -191,6 +198,13 @@ class SitlVehicle:
         self._heartbeat_now = asyncio.Event()
         self._stopped = asyncio.Event()
         cfg = self.config
+        if cfg.signing is not None:  # the key file is read first: a bad one starts nothing
+            self.signing = SigningControl(
+                cfg.signing,
+                self.sys_id,
+                is_armed=lambda: self.snapshot is not None and self.snapshot.armed,
+                notify=lambda text: self._outbox.statustext(Severity.INFO, text),
+            )
         if cfg.log_dir is not None:
             stamp = time.strftime("%Y%m%d-%H%M%S")
             path = Path(cfg.log_dir) / f"sitl-{self.sys_id}-{stamp}.tlog"
@@ -221,8 +235,9 @@ class SitlVehicle:
                 LinkConfig("api", cfg.bind_host, ports.api_bind, cfg.remote_host, ports.api_remote),
                 LinkConfig("gcs", cfg.bind_host, ports.gcs_bind, cfg.remote_host, ports.gcs_remote),
             ]
-            for lc in link_configs:
-                link = UdpLink(lc, self._on_message)
+            for link_id, lc in enumerate(link_configs):  # PX4: the mavlink instance id
+                signing = None if self.signing is None else self.signing.link(lc.name, link_id)
+                link = UdpLink(lc, self._on_message, signing)
                 await link.start()
                 links.append(link)
                 self._schedules[id(link)] = StreamSchedule(cfg.rates_hz)
@@ -300,6 +315,8 @@ class SitlVehicle:
         self.mission.cancel()
         for link in self._outbox.links:
             link.close()
+        if self.signing is not None:
+            self.signing.close()  # saves the timestamp, logs each link's totals
         await self._physics.shutdown()
         if self._outbox.tlog is not None:
             self._outbox.tlog.close()
@@ -417,7 +434,8 @@ class SitlVehicle:
             return
         if self.scene_camera is not None:  # its frames are due on simulated time too
             for snap in snapshots:
-                self.scene_camera.offer(snap)
+                if not snap.failures.camera_off:  # an injected camera failure: no frames
+                    self.scene_camera.offer(snap)
         min_spacing_s = self.runner.speed_factor / STREAM_WALL_CAP_HZ
         links = [(link, self._schedules[id(link)]) for link in self._outbox.links if link.peers()]
         for snap in snapshots:
@@ -510,6 +528,9 @@ class SitlVehicle:
         if mission_type == MissionType.MISSION and self._physics.started:
             plan = flight_plan(items, self.local, self.config.home)
             self._physics.call(lambda c: c.use_mission(plan))
+        elif mission_type == MissionType.FENCE and self._physics.started:
+            fence = fence_from_items(items, self.local)
+            self._physics.call(lambda c: c.use_fence(fence))
 
     def _handle_mission_set_current(
         self, link: UdpLink, msg: mavlink.MAVLink_mission_set_current_message, addr: Address
