@@ -1,0 +1,261 @@
+"""The study's plans: expansion, stable unique keys, the checks of a bad grid (no flights)."""
+
+import collections
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+from collections.abc import Callable
+
+import pytest
+
+from evaluation.study.checks import CONDITIONS, check_spec
+from evaluation.study.errors import StudyConfigError
+from evaluation.study.plan import (
+    MAIN_LEARNERS,
+    Plan,
+    default_plan,
+    full_plan,
+    grid,
+    plan_from_toml,
+    quick_plan,
+)
+from evaluation.study.records import (
+    NOMINAL,
+    VARIANTS,
+    Condition,
+    RunSpec,
+    Setting,
+    spec_from_json,
+    spec_to_json,
+)
+from evaluation.study.worker import learner_config, reward_config
+from pfcbg.baselines import QLearningConfig
+from pfcbg.pfc_bg import PfcbgConfig
+from pfcbg.registry import available_learners
+from pfcbg.rewards import RewardConfig
+
+SPEC = RunSpec("window", "pfcbg", 3, 20, NOMINAL, Setting(alpha=1e-3), "sensitivity")
+
+
+@pytest.mark.parametrize("make", [quick_plan, default_plan, full_plan])
+def test_every_plan_is_valid_with_unique_keys(make: Callable[[], Plan]) -> None:
+    plan = make()
+    keys = [s.key for s in plan.specs]
+    assert len(set(keys)) == len(keys) == len(plan.specs) > 0
+    assert {s.part for s in plan.specs} == {"main", "sensitivity", "robustness"}
+    assert plan.covers
+    for s in plan.specs:
+        check_spec(s)
+    # the main comparison is started first
+    parts = [s.part for s in plan.specs]
+    assert parts.index("sensitivity") > max(i for i, p in enumerate(parts) if p == "main")
+
+
+def test_full_plan_is_the_issues_grid() -> None:
+    main = full_plan().part("main")
+    runs = collections.defaultdict(set)
+    for s in main:
+        assert s.episodes >= 20 and s.max_decisions == 60
+        runs[s.variant, s.learner].add(s.seed)
+    assert set(runs) == {(v, lrn) for v in VARIANTS for lrn in available_learners()}
+    assert min(len(seeds) for seeds in runs.values()) >= 30
+
+
+def test_default_plan_gives_the_main_three_learners_the_most_seeds() -> None:
+    plan = default_plan()
+    seeds = collections.defaultdict(set)
+    for s in plan.part("main"):
+        assert s.episodes == 20 and s.max_decisions == 60
+        seeds[s.learner].add(s.seed)
+    assert set(seeds) == set(MAIN_LEARNERS)
+    three = ("pfcbg", "q-learning", "actor-critic")
+    fewest_of_three = min(len(seeds[lrn]) for lrn in three)
+    assert fewest_of_three > max(len(v) for k, v in seeds.items() if k not in three)
+    assert {s.variant for s in plan.part("main") if s.learner == "pfcbg"} == set(VARIANTS)
+    rob = plan.part("robustness")
+    assert {s.condition.name for s in rob} == set(CONDITIONS) - {"nominal"}
+    assert {s.learner for s in rob} == {"pfcbg", "q-learning", "actor-critic"}
+    sens = plan.part("sensitivity")
+    assert len({s.setting for s in sens if s.learner == "pfcbg"}) > 8
+    # q-learning has no beta: its settings leave it out rather than fail
+    assert all(s.setting.beta is None for s in sens if s.learner == "q-learning-relative")
+
+
+def test_a_stopped_sweep_has_the_same_seeds_of_every_learner() -> None:
+    """Within a part the runs go seed by seed."""
+    main = default_plan().part("main")
+    seeds = [s.seed for s in main]
+    assert seeds == sorted(seeds)
+
+
+def test_scene_seeds_follow_the_seed_and_episode() -> None:
+    assert SPEC.scene_seeds == tuple(3000 + k for k in range(1, 21))
+    other = dataclasses.replace(SPEC, learner="q-learning", setting=Setting())
+    assert other.scene_seeds == SPEC.scene_seeds  # the same scenes whatever the learner
+
+
+def test_keys_are_stable_across_processes_and_distinguish_specs() -> None:
+    code = (
+        "from evaluation.study.records import *\n"
+        "print(RunSpec('window', 'pfcbg', 3, 20, NOMINAL, Setting(alpha=1e-3),"
+        " 'sensitivity').key)"
+    )
+    env = {**os.environ, "PYTHONHASHSEED": "12345"}
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=60,
+        check=True,
+    )
+    assert out.stdout.strip() == SPEC.key
+    # an int where a float was meant is the same run
+    assert dataclasses.replace(SPEC, setting=Setting(alpha=1e-3, reward_scale=1)).key == SPEC.key
+    variants = [
+        dataclasses.replace(SPEC, seed=4),
+        dataclasses.replace(SPEC, episodes=21),
+        dataclasses.replace(SPEC, setting=Setting(alpha=1e-3, gamma=0.9)),
+        dataclasses.replace(SPEC, condition=CONDITIONS["wind-1"]),
+        dataclasses.replace(SPEC, part="main"),
+        dataclasses.replace(SPEC, max_decisions=59),
+    ]
+    assert len({SPEC.key, *(v.key for v in variants)}) == 1 + len(variants)
+
+
+def test_spec_json_reads_back() -> None:
+    for spec in (*quick_plan().specs, SPEC):
+        text = json.dumps(spec_to_json(spec))
+        assert spec_from_json(json.loads(text)) == spec
+    with pytest.raises(StudyConfigError):
+        spec_from_json({"variant": "window"})
+
+
+def test_setting_labels() -> None:
+    assert Setting().label() == "default"
+    assert Setting(alpha=1e-4, beta=0.1, gamma=0.9).label() == "a=0.0001,b=0.1,g=0.9,s=1"
+    assert Setting(reward_scale=10.0).label() == "s=10"
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"learner": "sarsa"}, "unknown learner 'sarsa'"),
+        ({"variant": "chimney"}, "unknown task variant 'chimney'"),
+        ({"seed": -1}, "seed"),
+        ({"seed": True}, "seed"),
+        ({"episodes": 0}, "episodes"),
+        ({"episodes": 1000}, "episodes"),
+        ({"episodes": 2.0}, "episodes"),
+        ({"max_decisions": 0}, "max_decisions"),
+        ({"part": "extra"}, "unknown part"),
+        ({"condition": Condition("fog")}, "unknown condition 'fog'"),
+        ({"condition": Condition("noise-1", noise_sigma=99.0)}, "condition 'noise-1' is"),
+        ({"learner": "q-learning", "setting": Setting(beta=0.1)}, "no parameter beta"),
+        ({"learner": "random", "setting": Setting(alpha=0.1)}, "no parameter alpha"),
+        ({"setting": Setting(alpha=0.0)}, "alpha must be in (0.0, 1.0]"),
+        ({"setting": Setting(gamma=1.5)}, "gamma must be in [0.0, 1.0]"),
+        ({"setting": Setting(reward_scale=0.0)}, "reward_scale"),
+        ({"setting": Setting(reward_scale=float("nan"))}, "reward_scale"),
+    ],
+)
+def test_a_bad_spec_is_refused(change: dict[str, object], message: str) -> None:
+    spec = dataclasses.replace(SPEC, **change)  # type: ignore[arg-type]
+    with pytest.raises(StudyConfigError) as err:
+        check_spec(spec)
+    assert message in str(err.value)
+    with pytest.raises(StudyConfigError):
+        Plan("bad", (spec,), "-")
+
+
+def test_bad_grids_are_refused() -> None:
+    with pytest.raises(StudyConfigError, match="seeds"):
+        grid("main", ("window",), ("pfcbg",), 0, 20)
+    with pytest.raises(StudyConfigError, match="seeds repeat"):
+        grid("main", ("window",), ("pfcbg",), [1, 1], 20)
+    with pytest.raises(StudyConfigError, match="empty grid"):
+        grid("main", (), ("pfcbg",), 3, 20)
+    with pytest.raises(StudyConfigError, match="unknown condition"):
+        grid("robustness", ("window",), ("pfcbg",), 3, 20, conditions=("hail",))
+    with pytest.raises(StudyConfigError, match="twice"):
+        Plan("twice", (SPEC, dataclasses.replace(SPEC)), "-")
+
+
+def test_a_grid_of_ones_own_from_toml() -> None:
+    plan = plan_from_toml(
+        """
+        [[part]]
+        part = "main"
+        variants = ["window", "door-split"]
+        learners = ["pfcbg", "elimination"]
+        seeds = 3
+        episodes = 5
+
+        [[part]]
+        part = "sensitivity"
+        variants = ["window"]
+        learners = ["q-learning"]
+        seeds = [7]
+        episodes = 4
+        settings = [{alpha = 0.5, gamma = 0.8}, {reward_scale = 10}]
+        max_decisions = 30
+        """,
+        name="mine",
+    )
+    assert plan.name == "mine"
+    assert len(plan.part("main")) == 2 * 2 * 3
+    sens = plan.part("sensitivity")
+    assert [s.setting for s in sens] == [
+        Setting(alpha=0.5, gamma=0.8),
+        Setting(reward_scale=10.0),
+    ]
+    assert {(s.seed, s.episodes, s.max_decisions) for s in sens} == {(7, 4, 30)}
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("part = 3", "one or more"),
+        ("[[part]]\npart='main'", "missing keys"),
+        (
+            "[[part]]\npart='main'\nvariants=['window']\nlearners=['pfcbg']\nseeds=2\n"
+            "episodes=3\ncolour='red'",
+            "unknown keys",
+        ),
+        (
+            "[[part]]\npart='main'\nvariants=['window']\nlearners=['nope']\nseeds=2\nepisodes=3",
+            "unknown learner 'nope'",
+        ),
+        (
+            "[[part]]\npart='main'\nvariants=['window']\nlearners=['pfcbg']\nseeds=2\n"
+            "episodes=3\nsettings=[{delta=1}]",
+            "a setting is a table",
+        ),
+        ("[[part]\n", "not TOML"),
+    ],
+)
+def test_a_bad_toml_grid_is_refused(text: str, message: str) -> None:
+    with pytest.raises(StudyConfigError, match=message.replace("(", r"\(")):
+        plan_from_toml(text)
+
+
+def test_the_setting_reaches_the_learners_config_and_the_rewards() -> None:
+    cfg = learner_config("pfcbg", Setting(alpha=1e-3, gamma=0.9))
+    assert cfg == dataclasses.replace(PfcbgConfig(), alpha=1e-3, gamma=0.9)
+    q = learner_config("q-learning-relative", Setting(alpha=0.5))
+    assert isinstance(q, QLearningConfig) and q.alpha == 0.5 and q.relative
+    assert reward_config(Setting()) is None
+    scaled = reward_config(Setting(reward_scale=10.0))
+    base = RewardConfig()
+    assert scaled is not None
+    assert (scaled.rb_c1, scaled.rb_c4, scaled.alpha, scaled.eva_goal) == (
+        10 * base.rb_c1,
+        10 * base.rb_c4,
+        10 * base.alpha,
+        10 * base.eva_goal,
+    )
+    assert scaled.tau == base.tau  # a tolerance, not a reward value
+    with pytest.raises(StudyConfigError):
+        learner_config("oracle", Setting(gamma=0.9))
