@@ -27,10 +27,12 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.clients import free_udp_port
+from aircraft.sitl.links import DatagramDecoder
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.signing import (
     KEY_FILE_LEN,
     SigningConfig,
+    SigningControl,
     SigningKeyError,
     Verdict,
     key_from_passphrase,
@@ -433,6 +435,31 @@ async def test_setup_signing_follows_px4(tmp_path: Path) -> None:
             await gcs.command(sys_id, ARM, 1)
             assert (await gcs.ack_for(ARM, 5.0)).result == mavlink.MAV_RESULT_ACCEPTED
             assert _stats(vehicle)[Verdict.SETUP_APPLIED] == 2
+
+
+def test_a_forged_packet_does_not_lock_its_stream_out(tmp_path: Path) -> None:
+    """Only a good signature touches a stream's timestamp: a forgery far in the future
+    (pymavlink 2.4 would record its timestamp first) leaves the genuine sender in."""
+    control = SigningControl(
+        SigningConfig(_key_file(tmp_path)), 1, is_armed=lambda: False, notify=lambda _: None
+    )
+    link = control.link("gcs", GCS_LINK_ID)
+    decoder = DatagramDecoder()
+
+    def packet(key: bytes, timestamp: int) -> Any:
+        mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+        mav.signing.secret_key, mav.signing.link_id = key, 3
+        mav.signing.sign_outgoing, mav.signing.timestamp = True, timestamp
+        arm = mavlink.MAVLink_command_long_message(1, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        (msg,) = decoder.decode(arm.pack(mav))
+        return msg
+
+    now = timestamp_now()
+    assert not link.admit(packet(OTHER_KEY, now + 10**9))
+    assert link.admit(packet(KEY, now))
+    assert not link.admit(packet(KEY, now))  # the same timestamp again: a replay
+    assert link.counts[Verdict.DROP_BAD_SIGNATURE] == 1
+    assert link.counts[Verdict.SIGNED] == 1 and link.counts[Verdict.DROP_REPLAYED] == 1
 
 
 def test_key_files_are_read_as_px4_writes_them(tmp_path: Path) -> None:
