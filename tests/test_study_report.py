@@ -103,7 +103,7 @@ def synthetic_runs() -> list[RunRecord]:
             ("q-learning", None),
             ("actor-critic", None),
         ):
-            runs += [synthetic_run(variant, learner, s, 6, learns) for s in range(4)]
+            runs += [synthetic_run(variant, learner, s, 6, learns) for s in range(5)]
     for alpha, learns in ((0.0001, 1), (0.1, None)):
         setting = Setting(alpha=alpha, beta=0.1, gamma=1.0)
         runs += [
@@ -159,7 +159,7 @@ def test_the_report_has_every_section_and_says_how_it_was_made(
     assert re.search(r"Written: \d{4}-\d\d-\d\d \d\d:\d\d UTC", text)
     # the plan's coverage: runs per part, as the store holds them
     counts = {p: sum(1 for _ in store.records(p)) for p in ("main", "sensitivity", "robustness")}
-    assert counts == {"main": 17, "sensitivity": 6, "robustness": 6}
+    assert counts == {"main": 21, "sensitivity": 6, "robustness": 6}
     for part, n in counts.items():
         assert re.search(rf"^\| {part} \| {n} \|", text, re.M), part
 
@@ -258,8 +258,10 @@ def test_the_interval_rules() -> None:
     assert better(_iv(0.5, 0.4, 0.6), _iv(0.65, 0.55, 0.75)) is Verdict.FAILS
 
 
-def _group(learner: str, learns: int | None, variant: str = "window") -> GroupMetrics:
-    runs = [synthetic_run(variant, learner, s, 8, learns) for s in range(6)]
+def _group(
+    learner: str, learns: int | None, variant: str = "window", seeds: int = 6
+) -> GroupMetrics:
+    runs = [synthetic_run(variant, learner, s, 8, learns) for s in range(seeds)]
     return compute_group(group_key(runs[0]), runs, b=500)
 
 
@@ -285,3 +287,6 @@ def test_the_claims_hold_on_runs_built_to_hold_them_and_fail_on_the_others() -> 
     assert compare(fast, _group("elimination", 1)) is Match.MATCHES
     obstacle = _group("pfcbg", 1, "obstacle")
     assert _claim({obstacle.key: obstacle}, "avoid the obstacle") is Verdict.HOLDS
+    # the same on three seeds: too few to call it held
+    few = _group("pfcbg", 1, "obstacle", seeds=3)
+    assert _claim({few.key: few}, "avoid the obstacle") is Verdict.CAVEAT

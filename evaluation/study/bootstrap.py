@@ -57,6 +57,8 @@ class Interval:
                 return f"{100.0 * v:.0f}"
             return f"{v:.{digits}f}"
 
+        if math.isinf(self.estimate) and self.lo == self.hi == self.estimate:
+            return one(self.estimate)  # "never", every replicate alike
         if percent:
             return f"{one(self.estimate)} % [{one(self.lo)}, {one(self.hi)}]"
         return f"{one(self.estimate)} [{one(self.lo)}, {one(self.hi)}]"

@@ -23,11 +23,13 @@ from enum import Enum
 
 from evaluation.study.bootstrap import NO_DATA, Interval
 from evaluation.study.metrics import GroupKey, GroupMetrics
+from pfcbg.pfc_bg import PfcbgConfig
 
 EVERY = 0.9
 GENERALLY = 0.75
 FAIL = 0.5
 OBSTACLE_SUCCESS = 0.9
+MIN_RUNS = 5  # fewer runs make too coarse a percentile interval to call a claim held
 
 PFCBG = "pfcbg"
 BASELINES = ("q-learning", "actor-critic")  # the paper's "traditional" learners
@@ -43,6 +45,7 @@ RULES = (
     " interval's upper end is <= t, caveat if only its lower end is, does not hold otherwise.",
     "A claimed to do better than B (success rate): holds if A's interval lies wholly above"
     " B's, caveat if only A's estimate is higher, does not hold otherwise.",
+    f"A claim that would hold on fewer than {MIN_RUNS} runs holds with caveat.",
     "Two learners match when their success intervals overlap and so do their intervals of"
     " decisions in the run's last episode.",
     '"Learned" is the greedy choice correct at every later trial of the run'
@@ -213,7 +216,17 @@ def claim_rows(metrics: Lookup) -> list[ClaimRow]:
         for variant in ("window", "door", "obstacle")
         for rival in BASELINES
     ]
-    return rows
+    return [_few_runs(r) for r in rows]
+
+
+def _few_runs(row: ClaimRow) -> ClaimRow:
+    """A claim that holds on fewer than ``MIN_RUNS`` runs holds with caveat."""
+    if row.verdict is Verdict.HOLDS and row.figure.n < MIN_RUNS:
+        note = f"only {row.figure.n} runs; " + row.note
+        return ClaimRow(
+            row.claim, row.where, row.measured, row.figure, row.percent, Verdict.CAVEAT, note
+        )
+    return row
 
 
 # ---- the critic question -----------------------------------------------------------
@@ -265,8 +278,9 @@ class CriticRow:
 
 
 def tiny_alpha_group(metrics: Lookup, variant: str) -> GroupMetrics | None:
-    """PFC-BG at the smallest alpha of the sensitivity part, other parameters default
-    (failing that, at the smallest alpha of any setting), nominal conditions."""
+    """PFC-BG at the smallest alpha of the sensitivity part (nominal conditions), of those
+    the setting nearest PFC-BG's default: beta and gamma unset or the default's, reward
+    scale 1."""
     cands = [
         m
         for k, m in metrics.items()
@@ -278,12 +292,19 @@ def tiny_alpha_group(metrics: Lookup, variant: str) -> GroupMetrics | None:
     ]
     if not cands:
         return None
+    default = PfcbgConfig()
 
-    def plain(m: GroupMetrics) -> bool:
+    def distance(m: GroupMetrics) -> tuple[float, int, int, int, str]:
         s = m.setting
-        return s.beta is None and s.gamma is None and s.reward_scale == 1.0
+        return (
+            s.alpha or 0.0,
+            int(s.beta not in (None, default.beta)),
+            int(s.gamma not in (None, default.gamma)),
+            int(s.reward_scale != 1.0),
+            m.key.setting,
+        )
 
-    return min(cands, key=lambda m: (not plain(m), m.setting.alpha or 0.0))
+    return min(cands, key=distance)
 
 
 def rival_rows(metrics: Lookup) -> list[RivalRow]:
@@ -346,7 +367,71 @@ def critic_rows(metrics: Lookup) -> list[CriticRow]:
     return rows
 
 
-def critic_answer(rows: Sequence[CriticRow], rivals: Sequence[RivalRow]) -> str:
+SUCCEEDS = 0.9  # "where on the grid it succeeds": a success rate of at least this
+
+
+@dataclass(frozen=True, slots=True)
+class GridRow:
+    """Where on the sensitivity grid one learner succeeds, on one variant and condition."""
+
+    learner: str
+    variant: str
+    condition: str
+    settings: int
+    succeeds: tuple[str, ...]  # setting labels with a success estimate >= SUCCEEDS
+    best: GroupMetrics
+    worst: GroupMetrics
+
+
+def grid_rows(metrics: Lookup) -> list[GridRow]:
+    cells: dict[tuple[str, str, str], list[GroupMetrics]] = {}
+    for k, m in metrics.items():
+        if k.part == "sensitivity" and not m.success.empty:
+            cells.setdefault((k.learner, k.variant, k.condition), []).append(m)
+    rows = []
+    for (learner, variant, condition), group in sorted(cells.items()):
+        ranked = sorted(group, key=lambda m: (m.success.estimate, m.key.setting))
+        rows.append(
+            GridRow(
+                learner,
+                variant,
+                condition,
+                len(group),
+                tuple(m.key.setting for m in group if m.success.estimate >= SUCCEEDS),
+                ranked[-1],
+                ranked[0],
+            )
+        )
+    return rows
+
+
+CRITIC_FREE = ("elimination", "q-learning-relative")  # no critic, the same relative reward
+
+
+def critic_free_beaten(metrics: Lookup) -> list[tuple[GroupMetrics, GroupMetrics]] | None:
+    """(PFC-BG at a sensitivity setting, a critic-free rival of the main part) where PFC-BG's
+    success interval lies wholly above the rival's: a setting where the critic's machinery
+    earns something the relative reward alone does not. None: nothing to compare (no
+    PFC-BG map, or no critic-free rival on its variants)."""
+    variants = {k.variant for k in metrics if k.part == "sensitivity" and k.learner == PFCBG}
+    if not any(main_group(metrics, v, r) for v in variants for r in CRITIC_FREE):
+        return None
+    out = []
+    for k, m in metrics.items():
+        if k.part != "sensitivity" or k.learner != PFCBG or k.condition != "nominal":
+            continue
+        for rival in CRITIC_FREE:
+            o = main_group(metrics, k.variant, rival)
+            if o is not None and better(m.success, o.success) is Verdict.HOLDS:
+                out.append((m, o))
+    return out
+
+
+def critic_answer(
+    rows: Sequence[CriticRow],
+    rivals: Sequence[RivalRow],
+    beaten: Sequence[tuple[GroupMetrics, GroupMetrics]] | None = None,
+) -> str:
     """The critic question answered in plain words, from the rows."""
     lines: list[str] = []
     matched = [r for r in rivals if r.match is Match.MATCHES]
@@ -365,6 +450,19 @@ def critic_answer(rows: Sequence[CriticRow], rivals: Sequence[RivalRow]) -> str:
     if not rows:
         lines.append("The sensitivity part holds no PFC-BG alpha pairs: the map was not measured.")
         return " ".join(lines)
+    if beaten:
+        lines.append(
+            "Settings where PFC-BG does better than a critic-free rival (elimination or"
+            " Q-learning on r(t+1) - r(t), main part): "
+            + "; ".join(f"{m.key.setting} over {o.key.learner}" for m, o in beaten[:6])
+            + ("; ..." if len(beaten) > 6 else "")
+            + "."
+        )
+    elif beaten is not None:
+        lines.append(
+            "At no setting of the map does PFC-BG do better than elimination or Q-learning"
+            " on r(t+1) - r(t) (success intervals)."
+        )
     matters = [r for r in rows if r.matters]
     if not matters:
         lines.append(

@@ -185,70 +185,63 @@ def _axis(values: set[float | None]) -> list[float | None]:
 
 
 def sensitivity_png(path: Path, groups: Sequence[GroupMetrics], title: str) -> Path:
-    """``groups`` of one learner and variant over the sensitivity grid: per (gamma, reward
-    scale) a heatmap of the success rate (top) and of the last episode's decisions (bottom)
-    over alpha (across) x beta (up), each cell written with its value."""
-    panels = sorted(
-        {(g.setting.gamma, g.setting.reward_scale) for g in groups},
-        key=lambda p: (p[0] is not None, p[0] or 0.0, p[1]),
-    )
+    """``groups`` of one learner and variant over the sensitivity grid: a row a reward
+    scale, and per gamma a heatmap pair, the success rate and the last episode's
+    decisions, over alpha (across) x beta (up), each cell written with its value."""
+    gammas = _axis({g.setting.gamma for g in groups})
+    scales = sorted({g.setting.reward_scale for g in groups})
     alphas = _axis({g.setting.alpha for g in groups})
     betas = _axis({g.setting.beta for g in groups})
+    measures = (("success rate", "viridis"), ("decisions, last episode", "magma_r"))
+    last = [
+        next((iv.estimate for iv in reversed(g.curve) if not iv.empty), math.nan) for g in groups
+    ]
+    top_decisions = max([1.0, *(v for v in last if math.isfinite(v))])
+    cols = len(gammas) * len(measures)
     fig, axes = plt.subplots(
-        2,
-        max(1, len(panels)),
-        figsize=(
-            max(4.2, 1.1 * len(alphas) + 1.6) * max(1, len(panels)),
-            2 * (1.0 + 0.6 * len(betas)) + 1.6,
-        ),
+        len(scales),
+        cols,
+        figsize=(cols * (0.9 * len(alphas) + 1.9), len(scales) * (0.45 * len(betas) + 1.5) + 0.8),
         squeeze=False,
     )
-    for col, (gamma, scale) in enumerate(panels):
-        cells = {
-            (g.setting.alpha, g.setting.beta): g
-            for g in groups
-            if g.setting.gamma == gamma and g.setting.reward_scale == scale
-        }
-        for row, (what, cmap, vmax) in enumerate(
-            (("success rate", "viridis", 1.0), ("decisions, last episode", "magma_r", None))
-        ):
-            ax = axes[row][col]
-            grid = np.full((len(betas), len(alphas)), math.nan)
-            for (a, b), g in cells.items():
-                if row == 0:
-                    value = g.success.estimate
-                else:
-                    value = next(
-                        (iv.estimate for iv in reversed(g.curve) if not iv.empty), math.nan
-                    )
-                grid[betas.index(b), alphas.index(a)] = value
-            top = (
-                vmax
-                if vmax is not None
-                else max(1.0, float(np.nanmax(grid)) if np.isfinite(grid).any() else 1.0)
-            )
-            image = ax.imshow(grid, origin="lower", cmap=cmap, vmin=0.0, vmax=top, aspect="auto")
-            for (i, j), v in np.ndenumerate(grid):
-                if math.isfinite(v):
-                    text = f"{100 * v:.0f}%" if row == 0 else f"{v:.1f}"
-                    ax.text(
-                        j,
-                        i,
-                        text,
-                        ha="center",
-                        va="center",
-                        fontsize=7,
-                        # viridis is dark at the bottom of its scale, magma_r at the top
-                        color="w" if ((v / top) < 0.5) == (row == 0) else "k",
-                    )
-            ax.set_xticks(range(len(alphas)), [_axis_value(a) for a in alphas], fontsize=7)
-            ax.set_yticks(range(len(betas)), [_axis_value(b) for b in betas], fontsize=7)
-            ax.set_xlabel("alpha (critic / Q step)", fontsize=8)
-            ax.set_ylabel("beta (actor step)", fontsize=8)
-            ax.set_title(f"{what}\ngamma {_axis_value(gamma)}, reward x{scale:g}", fontsize=8)
-            fig.colorbar(image, ax=ax, shrink=0.8)
+    for row, scale in enumerate(scales):
+        for gi, gamma in enumerate(gammas):
+            cells = {
+                (g.setting.alpha, g.setting.beta): (g, v)
+                for g, v in zip(groups, last, strict=True)
+                if g.setting.gamma == gamma and g.setting.reward_scale == scale
+            }
+            for mi, (what, cmap) in enumerate(measures):
+                ax = axes[row][gi * len(measures) + mi]
+                top = 1.0 if mi == 0 else top_decisions
+                grid = np.full((len(betas), len(alphas)), math.nan)
+                for (a, b), (g, v) in cells.items():
+                    grid[betas.index(b), alphas.index(a)] = g.success.estimate if mi == 0 else v
+                image = ax.imshow(
+                    grid, origin="lower", cmap=cmap, vmin=0.0, vmax=top, aspect="auto"
+                )
+                for (i, j), v in np.ndenumerate(grid):
+                    if math.isfinite(v):
+                        ax.text(
+                            j,
+                            i,
+                            f"{100 * v:.0f}%" if mi == 0 else f"{v:.1f}",
+                            ha="center",
+                            va="center",
+                            fontsize=7,
+                            # viridis is dark at the bottom of its scale, magma_r at the top
+                            color="w" if ((v / top) < 0.5) == (mi == 0) else "k",
+                        )
+                ax.set_xticks(range(len(alphas)), [_axis_value(a) for a in alphas], fontsize=7)
+                ax.set_yticks(range(len(betas)), [_axis_value(b) for b in betas], fontsize=7)
+                if row == len(scales) - 1:
+                    ax.set_xlabel("alpha (critic / Q step)", fontsize=8)
+                if gi == 0 and mi == 0:
+                    ax.set_ylabel(f"reward x{scale:g}\nbeta (actor step)", fontsize=8)
+                ax.set_title(f"{what}, gamma {_axis_value(gamma)}", fontsize=8)
+                fig.colorbar(image, ax=ax, shrink=0.8)
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     return _save(fig, path)
 
 

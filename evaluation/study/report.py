@@ -22,14 +22,18 @@ from evaluation.study.claims import (
     BASELINES,
     PFCBG,
     RULES,
+    SUCCEEDS,
     ClaimRow,
     CriticRow,
+    GridRow,
     RivalRow,
     Verdict,
     better,
     claim_rows,
     critic_answer,
+    critic_free_beaten,
     critic_rows,
+    grid_rows,
     last_decisions,
     rival_rows,
 )
@@ -72,6 +76,8 @@ class Report:
     claims: tuple[ClaimRow, ...]
     rivals: tuple[RivalRow, ...]
     critic: tuple[CriticRow, ...]
+    grid: tuple[GridRow, ...]
+    beaten: tuple[tuple[GroupMetrics, GroupMetrics], ...] | None
 
 
 def build_report(store: ReportSource, b: int = B_DEFAULT) -> Report:
@@ -79,12 +85,15 @@ def build_report(store: ReportSource, b: int = B_DEFAULT) -> Report:
     records = tuple(store.records())
     groups = group_records(records)
     metrics = {key: compute_group(key, groups[key], b) for key in sorted(groups)}
+    beaten = critic_free_beaten(metrics)
     return Report(
         records,
         metrics,
         tuple(claim_rows(metrics)),
         tuple(rival_rows(metrics)),
         tuple(critic_rows(metrics)),
+        tuple(grid_rows(metrics)),
+        None if beaten is None else tuple(beaten),
     )
 
 
@@ -343,7 +352,7 @@ def _trials(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
 
 def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
     lines = ["## The critic question", ""]
-    lines += [critic_answer(report.critic, report.rivals), ""]
+    lines += [critic_answer(report.critic, report.rivals, report.beaten), ""]
     if report.rivals:
         lines += [
             "PFC-BG (main part, nominal, default settings) against its closest rivals, the"
@@ -414,6 +423,27 @@ def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
     if not sens:
         return [*lines, "The store holds no run of the sensitivity part.", ""]
     lines += ["### The sensitivity map", ""]
+    lines += [
+        f"Where on the grid each learner succeeds (success rate >= {100 * SUCCEEDS:.0f} %):",
+        "",
+    ]
+    lines += table(
+        ("learner", "variant", "condition", "settings", "succeeds at", "best", "worst"),
+        (
+            (
+                g.learner,
+                g.variant,
+                g.condition,
+                str(g.settings),
+                f"{len(g.succeeds)} of {g.settings}"
+                + (f": {', '.join(g.succeeds[:8])}" if g.succeeds else "")
+                + (", ..." if len(g.succeeds) > 8 else ""),
+                f"{g.best.key.setting}: {pct(g.best.success)}",
+                f"{g.worst.key.setting}: {pct(g.worst.success)}",
+            )
+            for g in report.grid
+        ),
+    )
     sens_table = [
         (
             m.key.variant,
