@@ -199,6 +199,12 @@ class AutoMission:
         """Back to the first item (after the mission ended and the vehicle disarmed)."""
         self._progress = _Progress()
 
+    def set_speed(self, speed_mps: float | None) -> None:
+        """DO_CHANGE_SPEED as a command (not an item): the cruise speed from now on (None:
+        CRUISE_MPS again)."""
+        speed = CRUISE_MPS if speed_mps is None else speed_mps
+        self._progress = replace(self._progress, speed_mps=speed)
+
     def set_current(self, seq: int) -> bool:
         """Fly from item ``seq`` on (MISSION_SET_CURRENT); False if there is none."""
         if not 0 <= seq < self.total:

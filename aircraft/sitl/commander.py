@@ -45,7 +45,10 @@ from aircraft.sitl.failsafes import (
     detect_crash,
     link_arming_denied,
 )
+from aircraft.sitl.geofence import REPOSITION_OUTSIDE_TEXT, Fence, GeofenceWatch
+from aircraft.sitl.goto import CRUISE_MPS, GotoTarget, goto_setpoint
 from aircraft.sitl.modes import Px4Mode
+from aircraft.sitl.orbit import Orbit, OrbitRequest, OrbitStatus
 from aircraft.sitl.params import ParamValues
 from aircraft.sitl.protocol import LandedState, MavResult, Severity
 from aircraft.state import VehicleState
@@ -59,6 +62,8 @@ RTL_ALT_REACHED_TOL_M = 0.5
 OFFBOARD_FRESH_MIN_S = 0.5
 # Entering HOLD faster than this, brake to a stop first, then hold there (m/s).
 HOLD_BRAKE_DONE_MPS = 0.3
+# A DO_REPOSITION point counts as reached this close (m), and is held from then on.
+GOTO_REACHED_M = 0.3
 
 
 def takeoff_hold(state: VehicleState, alt_m: float) -> PositionNed | None:
@@ -107,6 +112,7 @@ class Snapshot:
     # PX4's data-link preflight check passes (MAVSDK's is_armable follows it through the
     # SYS_STATUS pre-arm bit, so a client that waits for armable waits for its own heartbeat)
     link_check_ok: bool = True
+    orbit: OrbitStatus | None = None  # in ORBIT: what ORBIT_EXECUTION_STATUS reports
 
 
 class RtlPhase(Enum):
@@ -144,6 +150,7 @@ class ModeProgress:
     hold_braking: bool = False
     rtl_phase: RtlPhase = RtlPhase.CLIMB
     rtl_alt_m: float = 0.0
+    goto: GotoTarget | None = None  # HOLD flying to a DO_REPOSITION point (aircraft.sitl.goto)
 
 
 @dataclass(frozen=True, slots=True)
@@ -181,6 +188,9 @@ class Commander:
         self._applied_sp: Setpoint | None = None  # what the simulator flies now
         self._auto = AutoMission()  # AUTO.MISSION (aircraft.sitl.auto_mission)
         self._mission_status: MissionStatus | None = None  # as last reported
+        self._geofence = GeofenceWatch()  # the fence and its breach latch
+        self._orbit: Orbit | None = None  # in ORBIT (aircraft.sitl.orbit)
+        self._cruise_mps = CRUISE_MPS  # DO_CHANGE_SPEED's, for goto (MPC_XY_CRUISE)
 
     # ----- what others read ------------------------------------------------------------
 
@@ -201,8 +211,16 @@ class Commander:
         if self._state is None:
             return None
         link_ok = self.armed or link_arming_denied(self, self._moment(wall_s)) is None
+        orbit = None if self._orbit is None else self._orbit.status
         return Snapshot(
-            self._state, self._mode, self.armed, self._crashed, self._landed_state, wall_s, link_ok
+            self._state,
+            self._mode,
+            self.armed,
+            self._crashed,
+            self._landed_state,
+            wall_s,
+            link_ok,
+            orbit,
         )
 
     def offboard_setpoint_age(self, now: Moment) -> InputAge:
@@ -234,6 +252,8 @@ class Commander:
             self._enter_hold(reason)
         elif action == FailsafeAction.RETURN:
             self._enter_rtl(reason)
+        elif action == FailsafeAction.TERMINATE:
+            self._disarm(f"flight termination ({reason})")
         else:
             self._enter_land(reason)
 
@@ -283,6 +303,8 @@ class Commander:
             return
         previous, self._mode = self._mode, mode
         self._progress = ModeProgress()
+        if mode != Px4Mode.ORBIT:
+            self._orbit = None
         if reason:
             self.announce(Severity.WARNING, f"{reason}: {mode.name}")
         else:
@@ -355,8 +377,12 @@ class Commander:
         """Why the preflight checks refuse to arm, or None."""
         if not self._on_ground():
             return "not landed"
-        if self._mode in (Px4Mode.MISSION, Px4Mode.RTL, Px4Mode.LAND):
+        if self._mode in (Px4Mode.MISSION, Px4Mode.RTL, Px4Mode.LAND, Px4Mode.ORBIT):
             return f"not in {self._mode.name}"
+        if self._state is not None and self._geofence.point_outside(
+            self._state.pos_ned_m, self._params
+        ):
+            return "vehicle outside geofence"  # PX4's geofence arming check
         if self._mode == Px4Mode.OFFBOARD and self._inputs.offboard_sp is None:
             return "no offboard setpoint"
         battery = None if self._state is None else self._state.battery.remaining_frac
@@ -382,7 +408,13 @@ class Commander:
         self._applied_sp = None
         self.announce(Severity.INFO, f"Disarmed by {reason}")
         # Like PX4 after landing, leave the auto modes so the next arm() is accepted.
-        if self._mode in (Px4Mode.TAKEOFF, Px4Mode.LAND, Px4Mode.RTL, Px4Mode.MISSION):
+        if self._mode in (
+            Px4Mode.TAKEOFF,
+            Px4Mode.LAND,
+            Px4Mode.RTL,
+            Px4Mode.MISSION,
+            Px4Mode.ORBIT,
+        ):
             self._set_mode(Px4Mode.HOLD)
         if self._auto.complete:
             self._auto.restart()
@@ -527,16 +559,48 @@ class Commander:
             self._mission_status = status
             self._emit(MissionCurrent(status))
 
-    def request_reposition(self, pos_ned_m: Ned, yaw_rad: float | None) -> MavResult:
-        """DO_REPOSITION: fly to a point and hold there (PX4 switches to HOLD)."""
-        if not self._flying():
-            self.announce(Severity.WARNING, "Reposition denied: not flying")
-            return MavResult.DENIED
-        _, yaw_now = self._pose()
-        self._set_mode(Px4Mode.HOLD)
-        self._progress = replace(self._progress, hold_braking=False)
-        self._apply(PositionNed(pos_ned_m, yaw_now if yaw_rad is None else yaw_rad))
+    def request_reposition(self, target: GotoTarget, change_mode: bool = True) -> MavResult:
+        """DO_REPOSITION, as PX4: with ``change_mode`` (p2 bit 1) switch to HOLD, and in
+        HOLD fly to the point (aircraft.sitl.goto) and hold there. Not flying, PX4 acks
+        it and stays put; a point outside the geofence is not flown ("Reposition is
+        outside geofence"), the vehicle holds where it is."""
+        if change_mode and self._mode != Px4Mode.HOLD:
+            self._enter_hold()
+        if self._mode != Px4Mode.HOLD or not self._flying():
+            return MavResult.ACCEPTED
+        if self._geofence.point_outside(target.pos_ned_m, self._params):
+            self.announce(Severity.CRITICAL, REPOSITION_OUTSIDE_TEXT)
+            return MavResult.ACCEPTED
+        self._progress = replace(self._progress, hold_braking=False, goto=target)
+        if self._state is not None:
+            self._apply(goto_setpoint(target, self._state, self._cruise_mps))
         return MavResult.ACCEPTED
+
+    def request_speed(self, speed_mps: float | None) -> MavResult:
+        """DO_CHANGE_SPEED outside a mission: the cruise speed of goto and the mission from
+        now on (None or <= 0: back to the default, as PX4's navigator)."""
+        speed = speed_mps if speed_mps is not None and speed_mps > 0 else None
+        self._cruise_mps = CRUISE_MPS if speed is None else speed
+        self._auto.set_speed(speed)
+        return MavResult.ACCEPTED
+
+    def request_orbit(self, req: OrbitRequest) -> MavResult:
+        """DO_ORBIT: enter ORBIT (or change the orbit flown). PX4's orbit mode prevents
+        arming, so it needs a vehicle armed and in the air (TEMPORARILY_REJECTED)."""
+        if not self._flying() or self._state is None:
+            self.announce(Severity.CRITICAL, "Orbit denied: not flying")
+            return MavResult.TEMPORARILY_REJECTED
+        if self._mode != Px4Mode.ORBIT or self._orbit is None:
+            orbit = Orbit(self._state, self._params)
+            self._set_mode(Px4Mode.ORBIT)
+            self._orbit = orbit
+        self._orbit.apply(req, self._state, self._params)
+        self._apply(self._orbit.setpoint(self._state))
+        return MavResult.ACCEPTED
+
+    def use_fence(self, fence: Fence) -> None:
+        """A newly stored fence (aircraft.sitl.geofence): checked from the next chunk."""
+        self._geofence.use_fence(fence)
 
     def offer_offboard_setpoint(self, sp: Setpoint, wall_s: float) -> None:
         self._inputs = replace(self._inputs, offboard_sp=sp, offboard_sp_at=self._moment(wall_s))
@@ -562,6 +626,8 @@ class Commander:
         if self.armed:
             self._progress_mode(state)
             self._failsafes.check(self, state, wall_s)
+        if self.armed:
+            self._geofence.check(self, state)
         self._landed_state = self._landed_state_of(state)
         self._report_mission()
 
@@ -619,6 +685,10 @@ class Commander:
                 self._apply(hold)
         elif self._mode == Px4Mode.MISSION:
             self._fly_mission(state)
+        elif self._mode == Px4Mode.ORBIT and self._orbit is not None:
+            self._apply(self._orbit.setpoint(state))
+        elif self._mode == Px4Mode.HOLD and progress.goto is not None:
+            self._fly_goto(state, progress.goto)
         elif self._mode == Px4Mode.RTL:
             alt_m = progress.rtl_alt_m
             if progress.rtl_phase == RtlPhase.CLIMB:
@@ -633,6 +703,20 @@ class Commander:
                 self._progress = replace(progress, rtl_phase=RtlPhase.LAND)
                 self.announce(Severity.INFO, "RTL: landing at home")
                 self._apply(Land())
+
+    def _fly_goto(self, state: VehicleState, goto: GotoTarget) -> None:
+        """Toward the DO_REPOSITION point; there (within GOTO_REACHED_M), hold it."""
+        to, pos = goto.pos_ned_m, state.pos_ned_m
+        there = (
+            math.hypot(to.north - pos.north, to.east - pos.east) <= GOTO_REACHED_M
+            and abs(to.down - pos.down) <= GOTO_REACHED_M
+        )
+        if not there:
+            self._apply(goto_setpoint(goto, state, self._cruise_mps))
+            return
+        self._progress = replace(self._progress, goto=None)
+        yaw = goto.yaw_rad if goto.yaw_rad is not None else state.euler_rad.yaw
+        self._apply(PositionNed(to, yaw))
 
     def _landed_state_of(self, state: VehicleState) -> LandedState:
         if not self.armed or state.on_ground:

@@ -18,8 +18,10 @@ from pymavlink.dialects.v20 import common as mavlink
 from aircraft.frames import Ned
 from aircraft.sitl.camera_component import CameraComponent
 from aircraft.sitl.geo import GeoPoint, LocalFrame
+from aircraft.sitl.goto import MAX_SPEED_MPS, MIN_SPEED_MPS, GotoTarget
 from aircraft.sitl.links import Address, UdpLink
 from aircraft.sitl.modes import Px4Mode
+from aircraft.sitl.orbit import OrbitRequest, YawBehaviour
 from aircraft.sitl.outbox import Outbox
 from aircraft.sitl.physics_host import PhysicsHost
 from aircraft.sitl.protocol import (
@@ -39,6 +41,8 @@ from sim_camera.protocol import CAMERA_COMPONENT_ID
 FORCE_ARM_MAGIC = 21196  # ARM_DISARM param2 that forces (PX4, MAVSDK kill/arm_force)
 
 # MAV_CMD values handled by the autopilot.
+CMD_DO_ORBIT = 34
+CMD_DO_CHANGE_SPEED = 178
 CMD_NAV_RETURN_TO_LAUNCH = 20
 CMD_NAV_LAND = 21
 CMD_NAV_TAKEOFF = 22
@@ -50,6 +54,10 @@ CMD_GET_MESSAGE_INTERVAL = 510
 CMD_SET_MESSAGE_INTERVAL = 511
 CMD_REQUEST_PROTOCOL_VERSION = 519
 CMD_REQUEST_AUTOPILOT_CAPABILITIES = 520
+
+REPOSITION_FLAG_CHANGE_MODE = 1  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE (p2)
+INT32_UNSET = 2**31 - 1  # COMMAND_INT x/y "not given" (INT32_MAX), as 0
+MAX_LOCAL_M = 10_000.0  # a target farther from home than this is refused
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,8 +198,22 @@ class CommandHandler:
             target = self._reposition_target(p, frame)
             if target is None:
                 return MavResult.DENIED
-            pos_ned_m, yaw_rad = target
-            return call(lambda c: c.request_reposition(pos_ned_m, yaw_rad))
+            goto, change_mode = target
+            return call(lambda c: c.request_reposition(goto, change_mode))
+        if command == CMD_DO_ORBIT:
+            orbit = self._orbit_request(p, frame)
+            if orbit is None:
+                return MavResult.DENIED
+            return call(lambda c: c.request_orbit(orbit))
+        if command == CMD_DO_CHANGE_SPEED:
+            # p1 speed type (0 air, 1 ground: one speed here), p2 m/s (-1 no change, -2 or
+            # 0 back to the default), p3 throttle (ignored).
+            if not _finite(p[1]) or p[1] > MAX_SPEED_MPS:
+                return MavResult.DENIED
+            if p[1] == -1.0:
+                return MavResult.ACCEPTED
+            speed = None if p[1] <= 0 else max(float(p[1]), MIN_SPEED_MPS)
+            return call(lambda c: c.request_speed(speed))
         if command == CMD_SET_MESSAGE_INTERVAL:
             if not (_finite(p[0]) and _finite(p[1])) or not self.factory.can_build(int(p[0])):
                 return MavResult.DENIED
@@ -249,30 +271,75 @@ class CommandHandler:
             return float(param7)
         return float(param7) - self.home.alt_amsl_m
 
+    def _global_xy(
+        self, lat: float, lon: float, frame: int | None
+    ) -> tuple[float, float] | bool | None:
+        """(lat, lon) deg of p5/p6 (COMMAND_INT: x/y degE7, 0 or INT32_MAX unset; else deg,
+        NaN unset); None when not given, False when out of range."""
+        if frame is not None:
+            if not _finite(lat) or not _finite(lon) or lat in (0, INT32_UNSET):
+                return None
+            if lon in (0, INT32_UNSET):
+                return None
+            lat, lon = lat * 1e-7, lon * 1e-7
+        elif not (_finite(lat) and _finite(lon)):
+            return None
+        if abs(lat) > 90 or abs(lon) > 180:
+            return False
+        return float(lat), float(lon)
+
     def _reposition_target(
         self, p: tuple[float, ...], frame: int | None
-    ) -> tuple[Ned, float | None] | None:
-        """DO_REPOSITION: p4 yaw deg (NaN: keep), p5/p6 lat/lon (deg, or degE7 in
-        COMMAND_INT), p7 altitude (AMSL, or above home in frames 3/6); NaN keeps each."""
+    ) -> tuple[GotoTarget, bool] | None:
+        """DO_REPOSITION as PX4 reads it: p1 ground speed m/s (<= 0 or NaN: the cruise
+        speed), p2 flags (bit 1: switch to Hold), p4 yaw rad (NaN: along the way, as
+        MAVSDK's goto_location sends it), p5/p6 lat/lon (NaN keeps the position), p7
+        altitude AMSL (frames 3/6: above home; NaN keeps it). All NaN: hold here."""
         here = self.physics.pose().pos_ned_m
-        lat, lon, alt = p[4], p[5], p[6]
-        scale = 1e-7 if frame is not None else 1.0
-        lat_ok = _finite(lat) and (frame is None or lat != 0)
-        lon_ok = _finite(lon) and (frame is None or lon != 0)
+        alt = p[6]
         if not _finite(alt):
             alt_amsl_m = self.home.alt_amsl_m - here.down
         elif frame in (FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT):
             alt_amsl_m = self.home.alt_amsl_m + alt
         else:
             alt_amsl_m = alt
-        if lat_ok and lon_ok:
-            lat_deg, lon_deg = lat * scale, lon * scale
-            if abs(lat_deg) > 90 or abs(lon_deg) > 180:
-                return None
-            target = self.local.to_ned(lat_deg, lon_deg, alt_amsl_m)
+        xy = self._global_xy(p[4], p[5], frame)
+        if xy is False:
+            return None
+        if isinstance(xy, tuple):
+            target = self.local.to_ned(xy[0], xy[1], alt_amsl_m)
         else:
             target = Ned(here.north, here.east, self.home.alt_amsl_m - alt_amsl_m)
-        if any(abs(v) > 10_000.0 for v in target):
+        if any(abs(v) > MAX_LOCAL_M for v in target):
             return None
-        yaw_rad = math.radians(p[3]) if _finite(p[3]) else None
-        return target, yaw_rad
+        speed = float(p[0]) if _finite(p[0]) and p[0] > 0 else None
+        if speed is not None:
+            speed = min(max(speed, MIN_SPEED_MPS), MAX_SPEED_MPS)
+        yaw_rad = float(p[3]) if _finite(p[3]) else None
+        flags = int(p[1]) if _finite(p[1]) and p[1] >= 0 else 0
+        return GotoTarget(target, yaw_rad, speed), bool(flags & REPOSITION_FLAG_CHANGE_MODE)
+
+    def _orbit_request(self, p: tuple[float, ...], frame: int | None) -> OrbitRequest | None:
+        """DO_ORBIT: p1 radius m (sign: direction), p2 speed m/s, p3 ORBIT_YAW_BEHAVIOUR,
+        p5/p6 centre, p7 centre altitude AMSL whatever the frame (as PX4; MAVSDK sends
+        frame 3 with an AMSL z); NaN (or an unset int) keeps each. None: refused (a yaw
+        behaviour that is no ORBIT_YAW_BEHAVIOUR, a centre out of range)."""
+        yaw: YawBehaviour | None = None
+        if _finite(p[2]):
+            if p[2] != int(p[2]) or int(p[2]) not in YawBehaviour._value2member_map_:
+                self.outbox.statustext(Severity.CRITICAL, f"Orbit: yaw behaviour {p[2]:g} unknown")
+                return None
+            yaw = YawBehaviour(int(p[2]))
+        xy = self._global_xy(p[4], p[5], frame)
+        if xy is False:
+            return None
+        centre_ne: tuple[float, float] | None = None
+        if isinstance(xy, tuple):
+            c = self.local.to_ned(xy[0], xy[1], self.home.alt_amsl_m)
+            centre_ne = (c.north, c.east)
+        down = self.home.alt_amsl_m - float(p[6]) if _finite(p[6]) else None
+        if any(abs(v) > MAX_LOCAL_M for v in (*(centre_ne or ()), down or 0.0)):
+            return None
+        radius = float(p[0]) if _finite(p[0]) else None
+        speed = float(p[1]) if _finite(p[1]) else None
+        return OrbitRequest(radius, speed, yaw, centre_ne, down)

@@ -34,6 +34,7 @@ class FailsafeAction(Enum):
     HOLD = "hold"
     RETURN = "return"  # RTL
     LAND = "land"
+    TERMINATE = "terminate"  # motors off in the air (GF_ACTION 4)
 
 
 # NAV_DLL_ACT (PX4): 0 warn only, 1 hold, 2 return, 3 land.

@@ -32,6 +32,7 @@ from enum import Enum
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.sitl.geofence import check_fence_plan
 from aircraft.sitl.links import Address, UdpLink
 from aircraft.sitl.mission_plan import (
     DEGE7_PER_DEG,
@@ -308,6 +309,17 @@ class MissionProtocol:
         items = (*transfer.items, item)
         if len(items) == transfer.count:
             self._end()
+            plan_result = (
+                check_fence_plan(items)
+                if transfer.mission_type == MissionType.FENCE
+                else MissionResult.ACCEPTED
+            )
+            if plan_result != MissionResult.ACCEPTED:  # e.g. a polygon that does not close
+                self._outbox.statustext(Severity.CRITICAL, f"Fence refused: {plan_result.name}")
+                self._ack(
+                    transfer.link, transfer.addr, transfer.partner, plan_result, MissionType.FENCE
+                )
+                return
             self._store(transfer.mission_type, items)
             self._ack(
                 transfer.link,

@@ -34,6 +34,7 @@ class Px4Mode(Enum):
     MANUAL = (MainMode.MANUAL, 0)
     ALTCTL = (MainMode.ALTCTL, 0)
     POSCTL = (MainMode.POSCTL, 0)
+    ORBIT = (MainMode.POSCTL, 1)  # PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT (MAVSDK: Posctl)
     OFFBOARD = (MainMode.OFFBOARD, 0)
     READY = (MainMode.AUTO, AutoSubMode.READY)
     TAKEOFF = (MainMode.AUTO, AutoSubMode.TAKEOFF)
@@ -58,9 +59,10 @@ class Px4Mode(Enum):
     def from_main_sub(cls, main_mode: int, sub_mode: int) -> "Px4Mode | None":
         """The mode for DO_SET_MODE's (param2, param3); None when PX4 has no such mode here."""
         for mode in cls:
-            if mode.main_mode != main_mode:
-                continue
-            if mode.main_mode != MainMode.AUTO or mode.sub_mode == sub_mode:
+            if mode.main_mode == main_mode and mode.sub_mode == sub_mode:
+                return mode
+        for mode in cls:  # a non-auto main mode with another sub mode: its plain mode
+            if mode.main_mode == main_mode != MainMode.AUTO and mode.sub_mode == 0:
                 return mode
         return None
 

@@ -327,6 +327,21 @@ def commander_param_specs(sys_id: int) -> list[ParamSpec]:
         _i("FD_FAIL_P", 60, 0, 180, "crash if |pitch| exceeds, deg (0: check off, as PX4)"),
         # navigator/navigator_params.c: @min 0.05 @max 200
         _f("NAV_ACC_RAD", 1.0, 0.05, 200.0, "acceptance radius for RTL / reposition, m"),
+        # navigator/geofence_params: GF_ACTION @min 0 @max 5, GF_MAX_*_DIST @min 0 @max 10000,
+        # GF_PREDICT boolean (default 0 in current PX4, 1 in v1.13-v1.14)
+        _i(
+            "GF_ACTION",
+            2,
+            0,
+            5,
+            "geofence breach: 0 none, 1 warn, 2 hold, 3 RTL, 4 terminate, 5 land",
+        ),
+        _f("GF_MAX_HOR_DIST", 0.0, 0.0, 10000.0, "max horizontal distance from home, m (0 off)"),
+        _f("GF_MAX_VER_DIST", 0.0, 0.0, 10000.0, "max height above home, m (0 off)"),
+        _i("GF_PREDICT", 0, 0, 1, "geofence: test where the vehicle would stop braking"),
+        # flight_mode_manager/tasks/Orbit: MC_ORBIT_RAD_MAX @min 1 @max 10000, YAW_MOD 0..4
+        _f("MC_ORBIT_RAD_MAX", 1000.0, 1.0, 10000.0, "orbit: largest radius, m"),
+        _i("MC_ORBIT_YAW_MOD", 0, 0, 4, "orbit: yaw behaviour on entering (ORBIT_YAW_BEHAVIOUR)"),
         # simulation/battery_simulator (PX4 v1.13-v1.15): SIM_BAT_DRAIN @min 1 @max 86400,
         # default 60; the SITL's 0 (its default) keeps the physical TB47D pack instead
         _f(

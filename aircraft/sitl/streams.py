@@ -22,6 +22,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from aircraft.sitl import telemetry
 from aircraft.sitl.commander import Snapshot
 from aircraft.sitl.geo import LocalFrame
+from aircraft.sitl.orbit import ORBIT_EXECUTION_STATUS, orbit_execution_status
 from aircraft.sitl.protocol import (
     ALTITUDE,
     ATTITUDE,
@@ -55,6 +56,7 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     GPS_RAW_INT: 5.0,
     BATTERY_STATUS: 1.0,
     VFR_HUD: 4.0,
+    ORBIT_EXECUTION_STATUS: 2.0,  # sent only in ORBIT, as PX4
 }
 MAX_RATE_HZ = 200.0  # the highest rate SET_MESSAGE_INTERVAL may ask for (simulated time)
 # No stream is sent more often than this on one link, in wall time (see the module doc):
@@ -64,7 +66,7 @@ STREAM_WALL_CAP_HZ = 1000.0
 DUE_SLACK_S = 1e-6
 
 
-Builder = Callable[[Snapshot], mavlink.MAVLink_message]
+Builder = Callable[[Snapshot], mavlink.MAVLink_message | None]  # None: nothing to send now
 
 
 class MessageFactory:
@@ -90,6 +92,11 @@ class MessageFactory:
             SCALED_PRESSURE: partial(telemetry.scaled_pressure, local),
             AUTOPILOT_VERSION: lambda _snap: telemetry.autopilot_version(uid),
             HOME_POSITION: partial(telemetry.home_position, local),
+            ORBIT_EXECUTION_STATUS: lambda snap: (
+                None
+                if snap.orbit is None
+                else orbit_execution_status(local, snap.orbit, round(snap.state.time_s * 1e6))
+            ),
         }
 
     def can_build(self, msg_id: int) -> bool:

@@ -36,6 +36,7 @@ from aircraft.sitl.commands import CommandHandler, PendingAck
 from aircraft.sitl.errors import SitlConfigError
 from aircraft.sitl.failsafes import CollisionChecker
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
+from aircraft.sitl.geofence import fence_from_items
 from aircraft.sitl.links import Address, LinkConfig, UdpLink
 from aircraft.sitl.mission_plan import MissionItem, MissionType
 from aircraft.sitl.mission_protocol import MissionProtocol
@@ -523,6 +524,9 @@ class SitlVehicle:
         if mission_type == MissionType.MISSION and self._physics.started:
             plan = flight_plan(items, self.local, self.config.home)
             self._physics.call(lambda c: c.use_mission(plan))
+        elif mission_type == MissionType.FENCE and self._physics.started:
+            fence = fence_from_items(items, self.local)
+            self._physics.call(lambda c: c.use_fence(fence))
 
     def _handle_mission_set_current(
         self, link: UdpLink, msg: mavlink.MAVLink_mission_set_current_message, addr: Address
