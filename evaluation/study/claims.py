@@ -220,13 +220,13 @@ def claim_rows(metrics: Lookup) -> list[ClaimRow]:
 
 
 def _few_runs(row: ClaimRow) -> ClaimRow:
-    """A claim that holds on fewer than ``MIN_RUNS`` runs holds with caveat."""
-    if row.verdict is Verdict.HOLDS and row.figure.n < MIN_RUNS:
-        note = f"only {row.figure.n} runs; " + row.note
-        return ClaimRow(
-            row.claim, row.where, row.measured, row.figure, row.percent, Verdict.CAVEAT, note
-        )
-    return row
+    """A claim that holds on fewer than ``MIN_RUNS`` runs holds with caveat; any verdict on
+    so few says so."""
+    if row.verdict is Verdict.NO_DATA or row.figure.n >= MIN_RUNS:
+        return row
+    verdict = Verdict.CAVEAT if row.verdict is Verdict.HOLDS else row.verdict
+    note = f"only {row.figure.n} runs; " + row.note
+    return ClaimRow(row.claim, row.where, row.measured, row.figure, row.percent, verdict, note)
 
 
 # ---- the critic question -----------------------------------------------------------

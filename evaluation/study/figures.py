@@ -25,6 +25,7 @@ matplotlib.use("Agg")  # files only: no display on this machine or in CI
 import matplotlib.pyplot as plt  # after the backend is chosen
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.ticker import MaxNLocator
 
 from evaluation.plots import DPI, STYLE, trajectory_png
 from evaluation.study.bootstrap import Interval
@@ -106,6 +107,7 @@ def learning_curves_png(
         bottom.set_xlabel("episode (a new scene each)")
         for ax in (top, bottom):
             ax.grid(True, lw=0.4, alpha=0.5)
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     axes[0][0].set_ylabel("decisions (dashed: the budget, a timeout)")
     axes[1][0].set_ylabel("success rate")
     handles, labels = axes[0][0].get_legend_handles_labels()
