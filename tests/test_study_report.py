@@ -229,7 +229,11 @@ def test_the_critic_section_says_where_a_rival_matches(
     _, text, _ = written
     critic = text[text.index("## The critic question") : text.index("## Robustness")]
     # elimination learns as PFC-BG does in these runs; q-learning never does
-    assert "elimination on window" in critic.split("\n\n")[1]
+    answer = critic.split("\n\n")[1]
+    assert re.search(r"^- Rivals that match PFC-BG .*elimination on window", answer, re.M)
+    assert re.search(
+        r"^- No setting makes the critic help: .* every time for the worse", answer, re.M
+    )
     assert re.search(r"\| window \| elimination \|.*\*\*matches PFC-BG\*\* \|", critic)
     assert re.search(r"\| window \| q-learning \|.*\*\*does worse than PFC-BG\*\* \|", critic)
     # alpha 0.1 never learns where 0.0001 does: the critic matters there, and hurts

@@ -431,56 +431,64 @@ def critic_answer(
     rows: Sequence[CriticRow],
     rivals: Sequence[RivalRow],
     beaten: Sequence[tuple[GroupMetrics, GroupMetrics]] | None = None,
-) -> str:
-    """The critic question answered in plain words, from the rows."""
+) -> list[str]:
+    """The critic question answered in plain words, one Markdown bullet a finding."""
     lines: list[str] = []
-    matched = [r for r in rivals if r.match is Match.MATCHES]
-    if matched:
+
+    def where(rs: Sequence[RivalRow]) -> str:
+        return "; ".join(f"{r.rival} on {r.variant}" for r in rs)
+
+    if rivals:
+        matched = [r for r in rivals if r.match is Match.MATCHES]
+        beat = [r for r in rivals if r.match is Match.BETTER]
         lines.append(
-            "Rivals that match PFC-BG (success and last-episode decisions within each"
-            " other's intervals): " + "; ".join(f"{r.rival} on {r.variant}" for r in matched) + "."
+            "- Rivals that match PFC-BG (success and last-episode decisions within each"
+            f" other's intervals): {where(matched)}."
+            if matched
+            else "- No rival matches PFC-BG on any variant measured."
         )
-    beat = [r for r in rivals if r.match is Match.BETTER]
-    if beat:
-        lines.append(
-            "Rivals that do better than PFC-BG: "
-            + "; ".join(f"{r.rival} on {r.variant}" for r in beat)
-            + "."
-        )
-    if not rows:
-        lines.append("The sensitivity part holds no PFC-BG alpha pairs: the map was not measured.")
-        return " ".join(lines)
+        if beat:
+            lines.append(f"- Rivals that do better than PFC-BG: {where(beat)}.")
+    else:
+        lines.append("- PFC-BG and its rivals were not both measured in the main part.")
     if beaten:
+        more = "; ..." if len(beaten) > 6 else ""
+        pairs = "; ".join(f"{m.key.setting} over {o.key.learner}" for m, o in beaten[:6])
         lines.append(
-            "Settings where PFC-BG does better than a critic-free rival (elimination or"
-            " Q-learning on r(t+1) - r(t), main part): "
-            + "; ".join(f"{m.key.setting} over {o.key.learner}" for m, o in beaten[:6])
-            + ("; ..." if len(beaten) > 6 else "")
-            + "."
+            "- Settings of the map where PFC-BG does better than a critic-free rival"
+            f" (elimination or Q-learning on r(t+1) - r(t), main part): {pairs}{more}."
         )
     elif beaten is not None:
         lines.append(
-            "At no setting of the map does PFC-BG do better than elimination or Q-learning"
+            "- At no setting of the map does PFC-BG do better than elimination or Q-learning"
             " on r(t+1) - r(t) (success intervals)."
         )
+    if not rows:
+        lines.append(
+            "- The sensitivity part holds no two PFC-BG settings that differ in alpha alone:"
+            " whether the critic matters was not measured."
+        )
+        return lines
     matters = [r for r in rows if r.matters]
+    helps = [r for r in matters if r.helps]
     if not matters:
         lines.append(
-            f"No setting makes the critic matter: in all {len(rows)} comparisons of PFC-BG at"
-            " a larger alpha with the same beta, gamma and reward scale at the smallest"
-            " alpha, the success intervals overlap."
+            f"- No setting makes the critic matter: in all {len(rows)} comparisons of PFC-BG"
+            " at a larger alpha (a critic that moves) with the same beta, gamma and reward"
+            " scale at the smallest alpha, the success intervals overlap."
+        )
+    elif not helps:
+        lines.append(
+            "- No setting makes the critic help: a larger alpha changes the success rate"
+            f" beyond the intervals in {len(matters)} of {len(rows)} comparisons, every time"
+            " for the worse."
         )
     else:
-        helps = [r for r in matters if r.helps]
+        listed = "; ".join(f"{r.variant} {r.setting} a={r.alpha:g}" for r in helps[:6])
         lines.append(
-            f"The critic's step changes the success rate beyond the intervals in"
-            f" {len(matters)} of {len(rows)} comparisons; a larger alpha helps in {len(helps)}"
-            f" of them"
-            + (
-                " (" + "; ".join(f"{r.variant} {r.setting} a={r.alpha:g}" for r in helps[:6]) + ")"
-                if helps
-                else ""
-            )
-            + " and hurts in the others."
+            f"- The critic helps somewhere: a larger alpha changes the success rate beyond the"
+            f" intervals in {len(matters)} of {len(rows)} comparisons, for the better in"
+            f" {len(helps)} ({listed}{'; ...' if len(helps) > 6 else ''}), for the worse in"
+            f" {len(matters) - len(helps)}."
         )
-    return " ".join(lines)
+    return lines

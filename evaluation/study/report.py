@@ -151,8 +151,11 @@ def _header(store: ReportSource, command: str, now: datetime) -> list[str]:
     return lines
 
 
-def _coverage(report: Report) -> list[str]:
+def _coverage(report: Report, meta: Mapping[str, str]) -> list[str]:
     lines = ["## What the plan covered", ""]
+    if "plan" in meta:
+        covers = f": {meta['covers']}" if meta.get("covers") else ""
+        lines += [f"The {meta['plan']} plan{covers}.", ""]
     rows = []
     for part in (*PARTS, *sorted({r.spec.part for r in report.records} - set(PARTS))):
         runs = [r for r in report.records if r.spec.part == part]
@@ -352,7 +355,7 @@ def _trials(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
 
 def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
     lines = ["## The critic question", ""]
-    lines += [critic_answer(report.critic, report.rivals, report.beaten), ""]
+    lines += [*critic_answer(report.critic, report.rivals, report.beaten), ""]
     if report.rivals:
         lines += [
             "PFC-BG (main part, nominal, default settings) against its closest rivals, the"
@@ -656,17 +659,20 @@ def write_report(
     report = build_report(store, b)
     pngs: list[str] = []
     when = now or datetime.now(UTC)
-    text = [
-        *_header(store, command or f"write_report(store, {str(out_dir)!r})", when),
-        *_coverage(report),
-        *_claims(report),
-        *_main(report, out_dir, pngs),
-        *_trials(report, out_dir, pngs),
-        *_critic(report, out_dir, pngs),
-        *_robustness(report, out_dir, pngs),
-        *_trajectories(report, out_dir, pngs),
-        *_definitions(),
-    ]
     path = out_dir / REPORT_NAME
-    path.write_text("\n".join(text), encoding="utf-8")
+    try:
+        text = [
+            *_header(store, command or f"write_report(store, {str(out_dir)!r})", when),
+            *_coverage(report, store.meta()),
+            *_claims(report),
+            *_main(report, out_dir, pngs),
+            *_trials(report, out_dir, pngs),
+            *_critic(report, out_dir, pngs),
+            *_robustness(report, out_dir, pngs),
+            *_trajectories(report, out_dir, pngs),
+            *_definitions(),
+        ]
+        path.write_text("\n".join(text), encoding="utf-8")
+    except OSError as exc:
+        raise StudyError(f"report: cannot write into {out_dir}: {exc}") from exc
     return path
