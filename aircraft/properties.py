@@ -96,6 +96,14 @@ def throttle_pos_norm(i: int) -> JsbProperty:
     return _p(f"fcs/throttle-pos-norm[{i}]", "0..1")
 
 
+MOTOR_NAMES = ("fr", "bl", "fl", "br")  # PX4's quad-x motor order (motor 1..4)
+
+
+def motor_running_norm(i: int) -> JsbProperty:
+    """Motor i (PX4 order) runs (1) or is stopped (0): failure injection."""
+    return _p(f"fcs/m100/motor-{MOTOR_NAMES[i]}-running", "1 runs, 0 stopped", writable=True)
+
+
 # --- inputs of the inner loops (fcs/m100/* in m100.xml; written) -----------------------
 ARMED_NORM = _p("fcs/m100/armed-norm", "0 or 1", writable=True)
 COLLECTIVE_NORM = _p("fcs/m100/collective-norm", "thrust / full-scale", writable=True)

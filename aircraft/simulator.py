@@ -135,6 +135,19 @@ def hover_thrust_norm(mass_kg: float) -> float:
     return mass_kg * G_MPS2 / (4.0 * THRUST_PER_NORM_N)
 
 
+# A measurement beyond these is a blown-up integration, not flight (seen as a tumbling
+# vehicle hit the ground, e.g. after a motor failure: finite but absurd values first).
+PLAUSIBLE_POS_M = 1e5
+PLAUSIBLE_SPEED_MPS = 1e3
+
+
+def _plausible(m: Measurement) -> bool:
+    return (
+        max(abs(m.pos_n_m), abs(m.pos_e_m), abs(m.pos_d_m)) < PLAUSIBLE_POS_M
+        and max(abs(m.vel_n_mps), abs(m.vel_e_mps), abs(m.vel_d_mps)) < PLAUSIBLE_SPEED_MPS
+    )
+
+
 class Simulator:
     """See the module docstring. Not thread-safe: callers serialise every call."""
 
@@ -262,6 +275,15 @@ class Simulator:
         from the next control tick on, kept across resets."""
         self._battery.simulate(drain_interval_s, floor_frac)
         self._battery_simulation = (drain_interval_s, floor_frac)
+
+    def set_motor_running(self, index: int, running: bool) -> None:
+        """Run or stop motor ``index`` (0..3, PX4 order: front right, back left, front
+        left, back right) whatever the controller asks: a failed motor (failure injection).
+        A new reset() runs all four again."""
+        self._require_open()
+        if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < 4:
+            raise AircraftConfigError(f"motor index must be 0..3, got {index!r}")
+        self._require_open()[1].write(P.motor_running_norm(index), 1.0 if running else 0.0)
 
     def set_wind(self, wind: Wind) -> None:
         """Change the wind from now on (a gust front); the turbulence keeps its seed."""
@@ -424,7 +446,7 @@ class Simulator:
             and math.isfinite(m.pos_e_m)
             and math.isfinite(m.pos_d_m)
             and math.isfinite(m.vel_d_mps)
-        ):
+        ) or not _plausible(m):
             self._diverge()
             return False
         self._last_good = m
@@ -432,14 +454,16 @@ class Simulator:
         return True
 
     def _diverge(self) -> None:
-        # JSBSim's state went non-finite (only seen after violent ground impacts with
-        # the motors fighting): keep the last finite state, crashed, and stop the physics.
+        # JSBSim's state went non-finite or absurd (only seen after violent ground impacts:
+        # the motors fighting, or a tumbling fall): keep the last good state, crashed, and
+        # stop the physics. A tumbling impact can pass the ground before it blows up: the
+        # wreck is left on the ground (down <= 0), not under it.
         self.crash("simulation diverged (non-finite state)")
         m = self._last_good
         calm = Frd(0.0, 0.0, 0.0)
         self._frozen = VehicleState(
             time_s=self.time_s,
-            pos_ned_m=Ned(m.pos_n_m, m.pos_e_m, m.pos_d_m),
+            pos_ned_m=Ned(m.pos_n_m, m.pos_e_m, min(m.pos_d_m, 0.0)),
             vel_ned_mps=Ned(0.0, 0.0, 0.0),
             euler_rad=Euler(m.roll_rad, m.pitch_rad, wrap_angle_rad(m.yaw_rad)),
             quat_wxyz=euler_to_quaternion(Euler(m.roll_rad, m.pitch_rad, m.yaw_rad)),
@@ -482,6 +506,10 @@ class Simulator:
         if self._frozen is not None:
             return replace(self._frozen, time_s=self.time_s)
         m = self._measure(self._battery_ratio())
+        if not _plausible(m):  # blew up since the last control tick: freeze now
+            self._diverge()
+            assert self._frozen is not None
+            return replace(self._frozen, time_s=self.time_s)
         att = Euler(m.roll_rad, m.pitch_rad, wrap_angle_rad(m.yaw_rad))
         per_kg = 1.0 / self._mass_kg
         vel = Ned(m.vel_n_mps, m.vel_e_mps, m.vel_d_mps)

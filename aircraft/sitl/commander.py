@@ -45,8 +45,15 @@ from aircraft.sitl.failsafes import (
     detect_crash,
     link_arming_denied,
 )
+from aircraft.sitl.failure_injection import (
+    NO_FAILURES,
+    Failures,
+    inject,
+    reported_battery_voltage_v,
+)
 from aircraft.sitl.geofence import REPOSITION_OUTSIDE_TEXT, Fence, GeofenceWatch
 from aircraft.sitl.goto import CRUISE_MPS, GotoTarget, goto_setpoint
+from aircraft.sitl.manual_control import Sticks, manual_setpoint, takes_mavlink_sticks
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.orbit import Orbit, OrbitRequest, OrbitStatus
 from aircraft.sitl.params import ParamValues
@@ -97,6 +104,7 @@ class SimControl(Protocol):
     def disarm(self) -> None: ...
     def set_setpoint(self, sp: Setpoint) -> None: ...
     def crash(self, reason: str) -> None: ...
+    def set_motor_running(self, index: int, running: bool) -> None: ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,6 +120,7 @@ class Snapshot:
     # PX4's data-link preflight check passes (MAVSDK's is_armable follows it through the
     # SYS_STATUS pre-arm bit, so a client that waits for armable waits for its own heartbeat)
     link_check_ok: bool = True
+    failures: Failures = NO_FAILURES  # injected (aircraft.sitl.failure_injection)
     orbit: OrbitStatus | None = None  # in ORBIT: what ORBIT_EXECUTION_STATUS reports
 
 
@@ -150,6 +159,7 @@ class ModeProgress:
     hold_braking: bool = False
     rtl_phase: RtlPhase = RtlPhase.CLIMB
     rtl_alt_m: float = 0.0
+    manual_holding: bool = False  # POSCTL/ALTCTL: sticks centred, holding (or braking)
     goto: GotoTarget | None = None  # HOLD flying to a DO_REPOSITION point (aircraft.sitl.goto)
 
 
@@ -161,6 +171,8 @@ class ClientInputs:
     offboard_sp: Setpoint | None = None
     offboard_sp_at: Moment | None = None  # None: no setpoint yet
     gcs_heartbeat_at: Moment | None = None  # None: no ground station heard yet
+    sticks: Sticks | None = None  # the last MANUAL_CONTROL taken (manual_control)
+    sticks_at: Moment | None = None  # None: no manual control yet
 
 
 class Commander:
@@ -188,6 +200,7 @@ class Commander:
         self._applied_sp: Setpoint | None = None  # what the simulator flies now
         self._auto = AutoMission()  # AUTO.MISSION (aircraft.sitl.auto_mission)
         self._mission_status: MissionStatus | None = None  # as last reported
+        self._failures = NO_FAILURES  # injected (MAV_CMD_INJECT_FAILURE)
         self._geofence = GeofenceWatch()  # the fence and its breach latch
         self._orbit: Orbit | None = None  # in ORBIT (aircraft.sitl.orbit)
         self._cruise_mps = CRUISE_MPS  # DO_CHANGE_SPEED's, for goto (MPC_XY_CRUISE)
@@ -212,16 +225,38 @@ class Commander:
             return None
         link_ok = self.armed or link_arming_denied(self, self._moment(wall_s)) is None
         orbit = None if self._orbit is None else self._orbit.status
+        return replace(self._snapshot_of(wall_s, link_ok), failures=self._failures, orbit=orbit)
+
+    def _snapshot_of(self, wall_s: float, link_ok: bool) -> Snapshot:
+        assert self._state is not None
         return Snapshot(
-            self._state,
+            self._reported(self._state),
             self._mode,
             self.armed,
             self._crashed,
             self._landed_state,
             wall_s,
             link_ok,
-            orbit,
         )
+
+    def _reported(self, state: VehicleState) -> VehicleState:
+        """The state as the vehicle's sensors report it: a failed battery reads empty."""
+        if not self._failures.battery_empty:
+            return state
+        battery = replace(state.battery, voltage_v=reported_battery_voltage_v(), remaining_frac=0.0)
+        return replace(state, battery=battery)
+
+    @property
+    def failures(self) -> Failures:
+        return self._failures
+
+    @property
+    def position_valid(self) -> bool:
+        return not self._failures.gps_off
+
+    def manual_control_age(self, now: Moment) -> InputAge | None:
+        at = self._inputs.sticks_at
+        return None if at is None else at.age(now)
 
     def offboard_setpoint_age(self, now: Moment) -> InputAge:
         at = self._inputs.offboard_sp_at
@@ -250,12 +285,20 @@ class Commander:
         """Switch to the failsafe's mode, announcing ``reason``."""
         if action == FailsafeAction.HOLD:
             self._enter_hold(reason)
+        elif action == FailsafeAction.ALTITUDE:
+            self._set_mode(Px4Mode.ALTCTL, reason)
+            self._fly_manual(force=True)
         elif action == FailsafeAction.RETURN:
             self._enter_rtl(reason)
         elif action == FailsafeAction.TERMINATE:
             self._disarm(f"flight termination ({reason})")
         else:
             self._enter_land(reason)
+
+    def resume_mode(self, mode: Px4Mode, reason: str) -> None:
+        """Back to the mode a fallback replaced (the position is back)."""
+        self.announce(Severity.INFO, f"{reason}: back to {mode.name}")
+        self.request_mode(mode, time.monotonic())
 
     # ----- helpers -------------------------------------------------------------------
 
@@ -484,7 +527,21 @@ class Commander:
     def request_mode(self, mode: Px4Mode, wall_s: float) -> MavResult:
         if mode == self._mode:
             return MavResult.ACCEPTED
-        if mode in (Px4Mode.HOLD, Px4Mode.POSCTL):
+        if self._failures.gps_off and mode not in (Px4Mode.MANUAL, Px4Mode.ALTCTL, Px4Mode.LAND):
+            self.announce(Severity.CRITICAL, f"Switching to {mode.name} denied: no global position")
+            return MavResult.DENIED
+        if mode in (Px4Mode.POSCTL, Px4Mode.ALTCTL):
+            # PX4's manual modes need manual control input (its mode requirements)
+            age = self.manual_control_age(self._moment(wall_s))
+            if age is None or age.exceeds(self._params.get_float("COM_RC_LOSS_T")):
+                self.announce(
+                    Severity.CRITICAL, f"Switching to {mode.name} denied: no manual control input"
+                )
+                return MavResult.DENIED
+            self._set_mode(mode)
+            self._fly_manual(force=True)
+            return MavResult.ACCEPTED
+        if mode == Px4Mode.HOLD:
             self._set_mode(mode)
             self._hold_here()
             return MavResult.ACCEPTED
@@ -610,6 +667,55 @@ class Commander:
     def note_gcs_heartbeat(self, wall_s: float) -> None:
         self._inputs = replace(self._inputs, gcs_heartbeat_at=self._moment(wall_s))
 
+    # ----- manual control (MANUAL_CONTROL; aircraft.sitl.manual_control) ----------------
+
+    def offer_manual_control(self, sticks: Sticks, wall_s: float) -> None:
+        """A MANUAL_CONTROL's sticks: flown at once in POSCTL/ALTCTL (ignored when
+        COM_RC_IN_MODE does not take MAVLink sticks)."""
+        if not takes_mavlink_sticks(self._params):
+            return
+        self._inputs = replace(self._inputs, sticks=sticks, sticks_at=self._moment(wall_s))
+        if self._mode in (Px4Mode.POSCTL, Px4Mode.ALTCTL):
+            self._fly_manual()
+
+    def _fly_manual(self, force: bool = False) -> None:
+        """POSCTL/ALTCTL: the sticks' velocity, or hold (braking first) when centred.
+        On the ground the vehicle stays put (the SITL takes off with NAV_TAKEOFF only)."""
+        if not self._flying():
+            if force:
+                self._hold_here()
+            return
+        sticks = self._inputs.sticks
+        sp = None if sticks is None else manual_setpoint(sticks, self._params)
+        if sp is None:
+            if force or not self._progress.manual_holding:
+                self._hold_here()
+                self._progress = replace(self._progress, manual_holding=True)
+            return
+        self._progress = replace(self._progress, manual_holding=False, hold_braking=False)
+        self._apply(sp)
+
+    # ----- failure injection (aircraft.sitl.failure_injection) -------------------------
+
+    def request_failure(
+        self, unit: float, failure_type: float, instance: float, camera: bool = False
+    ) -> MavResult:
+        """MAV_CMD_INJECT_FAILURE: refused unless SYS_FAILURE_EN; motors act at once."""
+        enabled = int(self._params.get("SYS_FAILURE_EN")) != 0
+        outcome = inject(
+            self._failures, unit, failure_type, instance, enabled=enabled, camera=camera
+        )
+        if outcome.text is not None:
+            severity = Severity.WARNING if outcome.result == MavResult.ACCEPTED else Severity.INFO
+            self.announce(severity, outcome.text)
+        before, self._failures = self._failures, outcome.failures
+        for index in sorted(before.motors_off ^ self._failures.motors_off):
+            try:
+                self._sim.set_motor_running(index, index not in self._failures.motors_off)
+            except AircraftError as exc:
+                log.warning("motor %d: %s", index, exc)
+        return outcome.result
+
     # ----- the periodic update ----------------------------------------------------------
 
     def tick(self, state: VehicleState, wall_s: float) -> None:
@@ -625,7 +731,7 @@ class Commander:
             self._detect_landing(state)
         if self.armed:
             self._progress_mode(state)
-            self._failsafes.check(self, state, wall_s)
+            self._failsafes.check(self, self._reported(state), wall_s)
         if self.armed:
             self._geofence.check(self, state)
         self._landed_state = self._landed_state_of(state)
@@ -685,6 +791,8 @@ class Commander:
                 self._apply(hold)
         elif self._mode == Px4Mode.MISSION:
             self._fly_mission(state)
+        elif self._mode in (Px4Mode.POSCTL, Px4Mode.ALTCTL):
+            self._fly_manual()
         elif self._mode == Px4Mode.ORBIT and self._orbit is not None:
             self._apply(self._orbit.setpoint(state))
         elif self._mode == Px4Mode.HOLD and progress.goto is not None:

@@ -17,6 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.frames import Ned
 from aircraft.sitl.camera_component import CameraComponent
+from aircraft.sitl.failure_injection import CMD_INJECT_FAILURE
 from aircraft.sitl.geo import GeoPoint, LocalFrame
 from aircraft.sitl.goto import MAX_SPEED_MPS, MIN_SPEED_MPS, GotoTarget
 from aircraft.sitl.links import Address, UdpLink
@@ -131,6 +132,16 @@ class CommandHandler:
             return
         target = cmd.msg.target_component
         p = cmd.params
+        if cmd.command == CMD_INJECT_FAILURE and target == CAMERA_COMPONENT_ID:
+            # the camera's failure: the SITL's own (aircraft.sitl.failure_injection)
+            if self.camera is None:
+                return  # no camera component: nobody to answer, as for its other commands
+            fut = self.physics.call(lambda c: c.request_failure(p[0], p[1], p[2], camera=True))
+            loop = asyncio.get_running_loop()
+            fut.add_done_callback(
+                lambda f: loop.call_soon_threadsafe(self._ack_camera_failure, cmd, f)
+            )
+            return
         if self.camera is not None and (
             target == CAMERA_COMPONENT_ID
             or (target == 0 and self.camera.handles(cmd.command, p[0]))
@@ -152,6 +163,13 @@ class CommandHandler:
             self._ack(cmd, outcome)
             return
         self.acks.put_nowait((outcome, cmd))
+
+    def _ack_camera_failure(
+        self, cmd: ReceivedCommand, fut: concurrent.futures.Future[MavResult]
+    ) -> None:
+        """The camera's ack of its failure injection, from the camera component."""
+        result = MavResult.FAILED if fut.exception() is not None else fut.result()
+        self._ack(cmd, result, camera=True)
 
     def _ack(self, cmd: ReceivedCommand, result: MavResult | int, camera: bool = False) -> None:
         """COMMAND_ACK to the sender, from the autopilot or the camera component."""
@@ -214,6 +232,8 @@ class CommandHandler:
                 return MavResult.ACCEPTED
             speed = None if p[1] <= 0 else max(float(p[1]), MIN_SPEED_MPS)
             return call(lambda c: c.request_speed(speed))
+        if command == CMD_INJECT_FAILURE:
+            return call(lambda c: c.request_failure(p[0], p[1], p[2]))
         if command == CMD_SET_MESSAGE_INTERVAL:
             if not (_finite(p[0]) and _finite(p[1])) or not self.factory.can_build(int(p[0])):
                 return MavResult.DENIED

@@ -1,4 +1,5 @@
-"""Crash detection and the failsafes: offboard setpoint loss, data link loss, battery.
+"""Crash detection and the failsafes: offboard setpoint loss, data link loss, battery,
+manual control (RC) loss, position (GPS) loss.
 
 Run by the commander after each physics chunk (physics thread). The failsafes keep
 their own latches and see the commander only through :class:`CommanderView`: its mode,
@@ -34,11 +35,18 @@ class FailsafeAction(Enum):
     HOLD = "hold"
     RETURN = "return"  # RTL
     LAND = "land"
+    ALTITUDE = "altitude"  # ALTCTL: PX4's POSCTL fallback without a position
     TERMINATE = "terminate"  # motors off in the air (GF_ACTION 4)
 
 
 # NAV_DLL_ACT (PX4): 0 warn only, 1 hold, 2 return, 3 land.
 LINK_LOSS_ACTIONS = {1: FailsafeAction.HOLD, 2: FailsafeAction.RETURN, 3: FailsafeAction.LAND}
+# NAV_RCL_ACT (PX4) has the same values for manual control loss.
+RC_LOSS_ACTIONS = LINK_LOSS_ACTIONS
+# COM_RCL_EXCEPT bits (PX4): the modes in which manual control loss is ignored.
+RC_LOSS_EXCEPTION_BITS = {Px4Mode.MISSION: 1, Px4Mode.HOLD: 2, Px4Mode.OFFBOARD: 4}
+# The modes PX4 flies without a position estimate (the others fall back when it is lost).
+MODES_WITHOUT_POSITION = (Px4Mode.MANUAL, Px4Mode.ALTCTL, Px4Mode.LAND)
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,6 +90,19 @@ class CommanderView(Protocol):
 
     def gcs_heartbeat_age(self, now: Moment) -> InputAge | None:
         """Since the last ground-station heartbeat (None if none came)."""
+        ...
+
+    def manual_control_age(self, now: Moment) -> InputAge | None:
+        """Since the last MANUAL_CONTROL taken as manual input (None if none came)."""
+        ...
+
+    @property
+    def position_valid(self) -> bool:
+        """Whether the vehicle has a global position (False: the GPS failed)."""
+        ...
+
+    def resume_mode(self, mode: Px4Mode, reason: str) -> None:
+        """Back to ``mode`` (the mode a fallback replaced), announcing ``reason``."""
         ...
 
     def trigger_failsafe(self, action: FailsafeAction, reason: str) -> None: ...
@@ -146,6 +167,10 @@ class Latches:
     gcs_lost: bool = False  # the loss was announced (kept over arming: a state of the link)
     gcs_loss_acted: bool = False  # NAV_DLL_ACT was carried out for this loss
     offboard_lost_at: Moment | None = None  # when the offboard-loss HOLD began
+    rc_lost: bool = False  # manual control was lost (kept over arming, as gcs_lost)
+    rc_loss_acted: bool = False  # NAV_RCL_ACT was carried out for this loss
+    position_lost: bool = False  # the loss of the global position was announced
+    position_fallback_from: Px4Mode | None = None  # the mode the position fallback replaced
 
 
 class Failsafes:
@@ -156,7 +181,11 @@ class Failsafes:
 
     def reset(self) -> None:
         """On arming: every failsafe may act again (a link lost before is still lost)."""
-        self.latches = Latches(gcs_lost=self.latches.gcs_lost)
+        self.latches = Latches(
+            gcs_lost=self.latches.gcs_lost,
+            rc_lost=self.latches.rc_lost,
+            position_lost=self.latches.position_lost,
+        )
 
     def on_mode_change(self, mode: Px4Mode) -> None:
         """Any mode but HOLD ends an offboard-loss HOLD (no LAND follows it then)."""
@@ -168,6 +197,8 @@ class Failsafes:
         now = Moment(wall_s, state.time_s)
         self._check_offboard(cmd, flying, now)
         self._check_link(cmd, flying, now)
+        self._check_manual_control(cmd, flying, now)
+        self._check_position(cmd, flying)
         self._check_battery(cmd, flying, state.battery.remaining_frac)
 
     def _check_offboard(self, cmd: CommanderView, flying: bool, now: Moment) -> None:
@@ -209,6 +240,74 @@ class Failsafes:
             return
         self.latches = replace(latches, gcs_loss_acted=True)
         cmd.trigger_failsafe(action, "Failsafe: data link lost")
+
+    def _check_manual_control(self, cmd: CommanderView, flying: bool, now: Moment) -> None:
+        """Manual control (RC) loss -> NAV_RCL_ACT, as PX4's failsafe (commander
+        failsafe.cpp): lost once MANUAL_CONTROL has come and then not for COM_RC_LOSS_T
+        (both clocks); not acted on in the modes COM_RCL_EXCEPT excepts, nor with
+        COM_RC_IN_MODE 4; once per loss, while flying in a mode other than LAND/RTL.
+        A vehicle that never had manual control has none to lose (MAVSDK-only flights)."""
+        age = cmd.manual_control_age(now)
+        if age is None:
+            return
+        params = cmd.params
+        lost = age.exceeds(params.get_float("COM_RC_LOSS_T"))
+        latches = self.latches
+        if lost and not latches.rc_lost:
+            self.latches = latches = replace(latches, rc_lost=True, rc_loss_acted=False)
+            cmd.announce(Severity.WARNING, "Manual control lost")
+        elif not lost and latches.rc_lost:
+            self.latches = replace(latches, rc_lost=False, rc_loss_acted=False)
+            cmd.announce(Severity.INFO, "Manual control regained")
+            return
+        if not lost or latches.rc_loss_acted or not flying:
+            return
+        if int(params.get("COM_RC_IN_MODE")) == 4:
+            return
+        bit = RC_LOSS_EXCEPTION_BITS.get(cmd.mode, 0)
+        if bit & int(params.get("COM_RCL_EXCEPT")):
+            return
+        action = RC_LOSS_ACTIONS.get(int(params.get("NAV_RCL_ACT")))
+        if action is None or cmd.mode in (Px4Mode.LAND, Px4Mode.RTL):
+            return
+        self.latches = replace(latches, rc_loss_acted=True)
+        cmd.trigger_failsafe(action, "Failsafe: manual control lost")
+
+    def _check_position(self, cmd: CommanderView, flying: bool) -> None:
+        """Global position loss (the GPS failed), as PX4's mode fallback: a mode that
+        needs a position cannot run, so POSCTL falls back to ALTCTL (COM_POSCTL_NAVL 0)
+        and every other such mode to a descent (LAND; PX4's Descend, which MAVSDK also
+        shows as Land). The fallback clears with the condition: with the position back
+        the vehicle returns to the mode it replaced, if still in the fallback's mode."""
+        latches = self.latches
+        if not cmd.position_valid:
+            if not latches.position_lost:
+                self.latches = latches = replace(latches, position_lost=True)
+                cmd.announce(Severity.CRITICAL, "Global position lost")
+            if latches.position_fallback_from is not None or not flying:
+                return
+            mode = cmd.mode
+            if mode in MODES_WITHOUT_POSITION:
+                return
+            if mode == Px4Mode.POSCTL and int(cmd.params.get("COM_POSCTL_NAVL")) == 0:
+                action = FailsafeAction.ALTITUDE
+            else:
+                action = FailsafeAction.LAND
+            self.latches = replace(latches, position_fallback_from=mode)
+            cmd.trigger_failsafe(action, "Failsafe: no global position")
+            return
+        if not latches.position_lost:
+            return
+        from_mode = latches.position_fallback_from
+        self.latches = replace(latches, position_lost=False, position_fallback_from=None)
+        cmd.announce(Severity.INFO, "Global position regained")
+        fallback_mode = (
+            Px4Mode.ALTCTL
+            if from_mode == Px4Mode.POSCTL and int(cmd.params.get("COM_POSCTL_NAVL")) == 0
+            else Px4Mode.LAND
+        )
+        if from_mode is not None and flying and cmd.mode == fallback_mode:
+            cmd.resume_mode(from_mode, "Global position regained")
 
     def _check_battery(self, cmd: CommanderView, flying: bool, remaining: float) -> None:
         """COM_LOW_BAT_ACT 0: warn at BAT_LOW_THR; otherwise RTL at low, LAND at critical."""

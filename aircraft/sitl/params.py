@@ -349,6 +349,34 @@ def commander_param_specs(sys_id: int) -> list[ParamSpec]:
         ),
         # SIM_BAT_MIN_PCT @min 0 @max 100, PX4 default 50; SITL 0, so the pack can run down
         _f("SIM_BAT_MIN_PCT", 0.0, 0.0, 100.0, "simulated battery floor, % (PX4 default 50)"),
+        # commander_params: SYS_FAILURE_EN boolean, default 0 (MAV_CMD_INJECT_FAILURE denied)
+        _i(
+            "SYS_FAILURE_EN",
+            0,
+            0,
+            1,
+            "failure injection: 1 enabled (aircraft.sitl.failure_injection)",
+        ),
+        # commander_params: COM_POSCTL_NAVL 0 (Altitude/Manual) or 1 (Land/Descend)
+        _i("COM_POSCTL_NAVL", 0, 0, 1, "POSCTL without position: 0 ALTCTL, 1 descend (LAND)"),
+        # commander_params: COM_RC_IN_MODE 0 RC, 1 MAVLink, 2 both (fallback), 3 both (keep
+        # first), 4 disabled; default 3 (aircraft.sitl.manual_control)
+        _i("COM_RC_IN_MODE", 3, 0, 4, "manual control source: 1..3 take MANUAL_CONTROL"),
+        # commander_params: COM_RC_LOSS_T @min 0 @max 35, default 0.5
+        _f("COM_RC_LOSS_T", 0.5, 0.0, 35.0, "manual control (RC) loss timeout (wall clock), s"),
+        # commander_params: NAV_RCL_ACT 0 off, 1 hold, 2 return (default), 3 land, 5 terminate,
+        # 6 disarm: the SITL has 0..3
+        _i("NAV_RCL_ACT", 2, 0, 3, "RC loss action: 0 none, 1 hold, 2 RTL, 3 land"),
+        # commander_params: COM_RCL_EXCEPT bitmask @min 0 @max 31: 1 Mission, 2 Hold, 4 Offboard
+        _i("COM_RCL_EXCEPT", 0, 0, 31, "modes without RC loss failsafe: 1 mission, 2 hold, 4 offb"),
+        # mc_pos_control (multicopter_stabilized_mode / _position_mode params), PX4 defaults:
+        # MPC_VEL_MANUAL @min 3 @max 20; MPC_HOLD_DZ @min 0 @max 1; *_MAN_EXPO @min 0 @max 1;
+        # MPC_MAN_Y_MAX @min 0 @max 400 (deg/s)
+        _f("MPC_VEL_MANUAL", 10.0, 3.0, 20.0, "POSCTL full-stick horizontal speed, m/s"),
+        _f("MPC_HOLD_DZ", 0.1, 0.0, 1.0, "stick deadzone (POSCTL/ALTCTL), fraction"),
+        _f("MPC_XY_MAN_EXPO", 0.6, 0.0, 1.0, "horizontal stick expo"),
+        _f("MPC_Z_MAN_EXPO", 0.6, 0.0, 1.0, "throttle stick expo"),
+        _f("MPC_MAN_Y_MAX", 150.0, 0.0, 400.0, "full-stick yaw rate, deg/s"),
     ]
 
 

@@ -12,6 +12,7 @@ AUTOPILOT_VERSION, HOME_POSITION, PROTOCOL_VERSION.
 """
 
 import math
+import platform
 import struct
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -47,6 +48,7 @@ def time_boot_ms(snap: Snapshot) -> int:
 # 0x10000000. MAVSDK's health: GPS -> global position ok, pre-arm -> armable.
 SENSORS_PRESENT = 0x0220002F | 0x10000000
 PREARM_CHECK_BIT = 0x10000000
+GPS_BIT = 0x20  # cleared from the health while the GPS has failed (failure injection)
 
 
 def heartbeat(snap: Snapshot) -> mavlink.MAVLink_heartbeat_message:
@@ -70,6 +72,8 @@ def sys_status(snap: Snapshot) -> mavlink.MAVLink_sys_status_message:
     battery = snap.state.battery
     prearm_ok = not snap.crashed and snap.link_check_ok
     health = SENSORS_PRESENT if prearm_ok else SENSORS_PRESENT & ~PREARM_CHECK_BIT
+    if snap.failures.gps_off:
+        health &= ~GPS_BIT
     return mavlink.MAVLink_sys_status_message(
         SENSORS_PRESENT,
         SENSORS_PRESENT,
@@ -118,7 +122,10 @@ def extended_sys_state(snap: Snapshot) -> mavlink.MAVLink_extended_sys_state_mes
 # ----- position and attitude ------------------------------------------------------
 
 
-def gps_raw_int(local: LocalFrame, snap: Snapshot) -> mavlink.MAVLink_gps_raw_int_message:
+def gps_raw_int(local: LocalFrame, snap: Snapshot) -> mavlink.MAVLink_gps_raw_int_message | None:
+    """None while the GPS has failed: PX4 sends GPS_RAW_INT per GPS sample, and has none."""
+    if snap.failures.gps_off:
+        return None
     state = snap.state
     geo = local.to_geodetic(state.pos_ned_m)
     vn, ve = state.vel_ned_mps.north, state.vel_ned_mps.east
@@ -146,7 +153,10 @@ def gps_raw_int(local: LocalFrame, snap: Snapshot) -> mavlink.MAVLink_gps_raw_in
 
 def global_position_int(
     local: LocalFrame, snap: Snapshot
-) -> mavlink.MAVLink_global_position_int_message:
+) -> mavlink.MAVLink_global_position_int_message | None:
+    """None without a GPS: PX4's estimator publishes no global position then."""
+    if snap.failures.gps_off:
+        return None
     s = snap.state
     geo = local.to_geodetic(s.pos_ned_m)
     return mavlink.MAVLink_global_position_int_message(
@@ -285,25 +295,58 @@ def isa_pressure_hpa(alt_amsl_m: float) -> float:
 
 # ----- vehicle information, on request ----------------------------------------------
 
-# PX4-style version word: major.minor.patch.type (0xFF = release).
-FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 0xFF
+
+def version_word(major: int, minor: int, patch: int, version_type: int) -> int:
+    """PX4's version encoding (src/lib/version/version.c, version_tag_to_number):
+    major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE (0 dev, 64 alpha,
+    128 beta, 192 rc, 255 official release)."""
+    for part in (major, minor, patch, version_type):
+        if not 0 <= part <= 255:
+            raise ValueError(f"a version part is a byte, got {part}")
+    return (major << 24) | (minor << 16) | (patch << 8) | version_type
+
+
+def os_version_word(release: str) -> int:
+    """PX4 SITL on Linux: the kernel release (uname -r) up to its first '-', encoded as
+    a tag (a plain x.y.z tag is an official release); 0 when it does not parse (PX4)."""
+    parts = release.split("-", 1)[0].split(".")
+    try:
+        major, minor, patch = (int(p) for p in [*parts, "0", "0"][:3])
+        return version_word(major, minor, patch, mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL)
+    except ValueError:
+        return 0
+
+
+# The PX4 release the SITL stands in for: v1.15.0, an official release.
+FLIGHT_SW_VERSION = version_word(1, 15, 0, mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL)
+OS_SW_VERSION = os_version_word(platform.release())
+BOARD_VERSION = 1  # px4_board_version() off NuttX (SITL)
+# PX4's capability bits (mavlink_main.cpp, send_autopilot_capabilities) but FTP and
+# SET_ACTUATOR_TARGET (the SITL has no MAVLink FTP and no actuator control); PX4 also
+# answers SET_POSITION_TARGET_GLOBAL_INT without advertising it, so does the SITL.
 CAPABILITIES = (
-    mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
     | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
     | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
     | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
     | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
 )
 
 
 def autopilot_version(uid: int) -> mavlink.MAVLink_autopilot_version_message:
+    """As PX4: middleware_sw_version = flight_sw_version; no git hashes (zeros)."""
     return mavlink.MAVLink_autopilot_version_message(
         CAPABILITIES,
         FLIGHT_SW_VERSION,
-        0,
-        0,
-        0,
+        FLIGHT_SW_VERSION,
+        OS_SW_VERSION,
+        BOARD_VERSION,
         [0] * 8,
         [0] * 8,
         [0] * 8,

@@ -38,6 +38,7 @@ from aircraft.sitl.failsafes import CollisionChecker
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint, LocalFrame
 from aircraft.sitl.geofence import fence_from_items
 from aircraft.sitl.links import Address, LinkConfig, UdpLink
+from aircraft.sitl.manual_control import PilotMessages
 from aircraft.sitl.mission_plan import MissionItem, MissionType
 from aircraft.sitl.mission_protocol import MissionProtocol
 from aircraft.sitl.offboard_messages import OffboardMessages
@@ -157,6 +158,7 @@ class SitlVehicle:
         self._offboard = OffboardMessages(
             self.sys_id, self.local, self.params, self._physics, self._outbox
         )
+        self.pilot = PilotMessages(self.sys_id, self._physics)  # MANUAL_CONTROL, PLAY_TUNE
         self._schedules: dict[int, StreamSchedule] = {}  # id(link) -> its streams
         self._heartbeat_wall_s: dict[int, float] = {}  # id(link) -> its last heartbeat (wall)
         self._main_task: asyncio.Task[None] | None = None
@@ -174,6 +176,7 @@ class SitlVehicle:
             "PARAM_REQUEST_LIST": self._param_protocol.handle_request_list,
             "PARAM_SET": self._param_protocol.handle_set,
             **self.mission.handlers,
+            **self.pilot.handlers,
             "MISSION_SET_CURRENT": self._handle_mission_set_current,
         }
         self.handler_errors = 0
@@ -431,7 +434,8 @@ class SitlVehicle:
             return
         if self.scene_camera is not None:  # its frames are due on simulated time too
             for snap in snapshots:
-                self.scene_camera.offer(snap)
+                if not snap.failures.camera_off:  # an injected camera failure: no frames
+                    self.scene_camera.offer(snap)
         min_spacing_s = self.runner.speed_factor / STREAM_WALL_CAP_HZ
         links = [(link, self._schedules[id(link)]) for link in self._outbox.links if link.peers()]
         for snap in snapshots:

@@ -160,6 +160,12 @@
     <property value="0"> fcs/m100/pitch-sp-rad </property>
     <property value="0"> fcs/m100/yaw-rate-sp-radps </property>   <!-- Euler yaw rate (d psi / dt) -->
     <property value="1"> fcs/m100/volts-ratio </property>         <!-- battery terminal volts / 25.2 V -->
+    <!-- 1 runs, 0 stops one motor (failure injection, aircraft.sitl.failure_injection);
+         PX4 motor order: fr, bl, fl, br. -->
+    <property value="1"> fcs/m100/motor-fr-running </property>
+    <property value="1"> fcs/m100/motor-bl-running </property>
+    <property value="1"> fcs/m100/motor-fl-running </property>
+    <property value="1"> fcs/m100/motor-br-running </property>
     <property value="-1"> fcs/m100/integrator-trigger </property> <!-- -1 reset, 0 integrate, 1 hold -->
     <!-- Direct body-rate input (offboard SET_ATTITUDE_TARGET with the attitude
          ignored): with rate-mode-norm 1 the three body-rate setpoints below
@@ -382,6 +388,7 @@
           <product>
             <pow> <property> fcs/m100-u-fr-norm </property> <value> 0.5 </value> </pow>
             <property> fcs/m100/armed-norm </property>
+            <property> fcs/m100/motor-fr-running </property>
           </product>
         </function>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
@@ -404,6 +411,7 @@
           <product>
             <pow> <property> fcs/m100-u-bl-norm </property> <value> 0.5 </value> </pow>
             <property> fcs/m100/armed-norm </property>
+            <property> fcs/m100/motor-bl-running </property>
           </product>
         </function>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
@@ -426,6 +434,7 @@
           <product>
             <pow> <property> fcs/m100-u-fl-norm </property> <value> 0.5 </value> </pow>
             <property> fcs/m100/armed-norm </property>
+            <property> fcs/m100/motor-fl-running </property>
           </product>
         </function>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
@@ -448,6 +457,7 @@
           <product>
             <pow> <property> fcs/m100-u-br-norm </property> <value> 0.5 </value> </pow>
             <property> fcs/m100/armed-norm </property>
+            <property> fcs/m100/motor-br-running </property>
           </product>
         </function>
         <clipto> <min> 0.0 </min> <max> 1.0 </max> </clipto>
