@@ -43,8 +43,18 @@ class FailsafeAction(Enum):
 LINK_LOSS_ACTIONS = {1: FailsafeAction.HOLD, 2: FailsafeAction.RETURN, 3: FailsafeAction.LAND}
 # NAV_RCL_ACT (PX4) has the same values for manual control loss.
 RC_LOSS_ACTIONS = LINK_LOSS_ACTIONS
-# COM_RCL_EXCEPT bits (PX4): the modes in which manual control loss is ignored.
-RC_LOSS_EXCEPTION_BITS = {Px4Mode.MISSION: 1, Px4Mode.HOLD: 2, Px4Mode.OFFBOARD: 4}
+# COM_RCL_EXCEPT bits (PX4 commander_params.yaml): the modes in which manual control loss
+# is ignored: 1 Mission, 2 the auto modes (Hold, Takeoff, Land, RTL, Orbit, ...; "Hold"
+# before PX4 v1.15), 4 Offboard.
+RC_LOSS_EXCEPTION_BITS = {
+    Px4Mode.MISSION: 1,
+    Px4Mode.HOLD: 2,
+    Px4Mode.TAKEOFF: 2,
+    Px4Mode.LAND: 2,
+    Px4Mode.RTL: 2,
+    Px4Mode.ORBIT: 2,
+    Px4Mode.OFFBOARD: 4,
+}
 # The modes PX4 flies without a position estimate (the others fall back when it is lost).
 MODES_WITHOUT_POSITION = (Px4Mode.MANUAL, Px4Mode.ALTCTL, Px4Mode.LAND)
 

@@ -364,11 +364,17 @@ def commander_param_specs(sys_id: int) -> list[ParamSpec]:
         _i("COM_RC_IN_MODE", 3, 0, 4, "manual control source: 1..3 take MANUAL_CONTROL"),
         # commander_params: COM_RC_LOSS_T @min 0 @max 35, default 0.5
         _f("COM_RC_LOSS_T", 0.5, 0.0, 35.0, "manual control (RC) loss timeout (wall clock), s"),
-        # commander_params: NAV_RCL_ACT 0 off, 1 hold, 2 return (default), 3 land, 5 terminate,
-        # 6 disarm: the SITL has 0..3
+        # commander_params: NAV_RCL_ACT 1 hold, 2 return (default), 3 land, 5 terminate,
+        # 6 disarm, 7 hold without failsafe (0 disabled before v1.15): the SITL has 0..3
         _i("NAV_RCL_ACT", 2, 0, 3, "RC loss action: 0 none, 1 hold, 2 RTL, 3 land"),
-        # commander_params: COM_RCL_EXCEPT bitmask @min 0 @max 31: 1 Mission, 2 Hold, 4 Offboard
-        _i("COM_RCL_EXCEPT", 0, 0, 31, "modes without RC loss failsafe: 1 mission, 2 hold, 4 offb"),
+        # commander_params: COM_RCL_EXCEPT bitmask @min 0 @max 31: 1 Mission, 2 auto modes, 4 Offboard
+        _i(
+            "COM_RCL_EXCEPT",
+            0,
+            0,
+            31,
+            "no RC loss failsafe in: 1 mission, 2 auto modes, 4 offboard",
+        ),
         # mc_pos_control (multicopter_stabilized_mode / _position_mode params), PX4 defaults:
         # MPC_VEL_MANUAL @min 3 @max 20; MPC_HOLD_DZ @min 0 @max 1; *_MAN_EXPO @min 0 @max 1;
         # MPC_MAN_Y_MAX @min 0 @max 400 (deg/s)
