@@ -14,7 +14,9 @@ from aircraft.simulator import SimConfig
 from aircraft.sitl.camera_component import CameraConfig
 from aircraft.sitl.geo import DEFAULT_HOME, GeoPoint
 from aircraft.sitl.scene_camera import SceneCameraConfig
+from aircraft.sitl.serial_link import SerialLinkConfig
 from aircraft.sitl.signing import SigningConfig
+from aircraft.sitl.tcp_link import default_tcp_port
 from aircraft.sitl.tlog import DEFAULT_TLOG_KEEP_FILES, DEFAULT_TLOG_MAX_BYTES
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 
@@ -115,6 +117,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --signing-key: the links that sign, comma-separated among api, gcs"
         " (default gcs; MAVSDK 4 on the api link cannot sign)",
     )
+    p.add_argument(
+        "--tcp-port",
+        type=int,
+        nargs="?",
+        const=-1,
+        default=None,
+        metavar="PORT",
+        help="also listen for MAVLink clients on TCP (MAVSDK tcpout://HOST:PORT); PORT"
+        " defaults to 5760 + 10 N as ArduPilot SITL's (0: any free port, printed)",
+    )
+    p.add_argument(
+        "--serial",
+        action="store_true",
+        help="also carry MAVLink on a serial line, a pseudo-terminal pair; the device to open"
+        " (MAVSDK serial:///dev/pts/K:57600) is printed",
+    )
+    p.add_argument(
+        "--serial-bytes-per-s",
+        type=float,
+        default=None,
+        metavar="RATE",
+        help="with --serial: send at most this many bytes/s, as a UART (57600 baud: 5760)",
+    )
     p.add_argument("-v", "--verbose", action="store_true")
     return p
 
@@ -153,7 +178,17 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         camera=camera,
         param_overrides=overrides,
         signing=_signing_config(args),
+        tcp_port=default_tcp_port(args.instance) if args.tcp_port == -1 else args.tcp_port,
+        serial=_serial_config(args),
     )
+
+
+def _serial_config(args: argparse.Namespace) -> SerialLinkConfig | None:
+    if not args.serial:
+        if args.serial_bytes_per_s is not None:
+            raise AircraftError("--serial-bytes-per-s needs --serial")
+        return None
+    return SerialLinkConfig(bytes_per_s=args.serial_bytes_per_s)
 
 
 def _signing_config(args: argparse.Namespace) -> SigningConfig | None:
@@ -216,6 +251,19 @@ async def run(config: SitlConfig) -> None:
             + (f", tlog {vehicle.tlog_path}" if vehicle.tlog_path else ""),
             flush=True,
         )
+        if vehicle.tcp_address is not None:
+            host, port = vehicle.tcp_address
+            print(
+                f"m100-sitl {config.sys_id}: TCP listening on {host}:{port}"
+                f" (MAVSDK tcpout://{host}:{port})",
+                flush=True,
+            )
+        if vehicle.serial_path is not None:
+            print(
+                f"m100-sitl {config.sys_id}: serial line {vehicle.serial_path}"
+                f" (MAVSDK serial://{vehicle.serial_path}:57600)",
+                flush=True,
+            )
         if vehicle.signing is not None and config.signing is not None:
             state = "on" if vehicle.signing.active else "off (no key yet: SETUP_SIGNING sets one)"
             links = ", ".join(sorted(config.signing.signed_links)) or "none"

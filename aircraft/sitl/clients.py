@@ -55,15 +55,23 @@ async def first_match(
 @contextlib.asynccontextmanager
 async def mavsdk_system(port: int, timeout_s: float = 10.0) -> AsyncIterator[MavsdkSystem]:
     """Listen like a PX4 API client (udpin on ``port``) and yield the first autopilot."""
+    async with mavsdk_system_at(f"udpin://127.0.0.1:{port}", timeout_s) as system:
+        yield system
+
+
+@contextlib.asynccontextmanager
+async def mavsdk_system_at(url: str, timeout_s: float = 10.0) -> AsyncIterator[MavsdkSystem]:
+    """Connect MAVSDK by ``url`` (udpin://, tcpout://, serial://...) and yield the first
+    autopilot."""
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 
     config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
     mav = Mavsdk(config)
     try:
-        await mav.add_any_connection(f"udpin://127.0.0.1:{port}")
+        await mav.add_any_connection(url)
         system = await mav.first_autopilot(timeout_s=timeout_s)
         if system is None:
-            raise TimeoutError(f"no autopilot on udp port {port} within {timeout_s} s")
+            raise TimeoutError(f"no autopilot at {url} within {timeout_s} s")
         yield system
     finally:
         mav.destroy()

@@ -49,8 +49,10 @@ from aircraft.sitl.physics_host import PhysicsConfig, PhysicsHost
 from aircraft.sitl.protocol import HEARTBEAT, MavResult, Severity
 from aircraft.sitl.runner import PhysicsRunner, check_speed_factor
 from aircraft.sitl.scene_camera import SceneCamera, SceneCameraConfig
-from aircraft.sitl.signing import SigningConfig, SigningControl
+from aircraft.sitl.serial_link import SerialLink, SerialLinkConfig
+from aircraft.sitl.signing import LinkSigning, SigningConfig, SigningControl
 from aircraft.sitl.streams import STREAM_WALL_CAP_HZ, MessageFactory, StreamSchedule
+from aircraft.sitl.tcp_link import TcpLink
 from aircraft.sitl.telemetry import heartbeat
 from aircraft.sitl.tlog import DEFAULT_TLOG_KEEP_FILES, DEFAULT_TLOG_MAX_BYTES, TlogWriter
 from sim_camera.protocol import STEREO_BASELINE_PARAM
@@ -107,6 +109,10 @@ class SitlConfig:
     rates_hz: dict[int, float] | None = None  # stream rates per message id (None: defaults)
     param_overrides: dict[str, float] = field(default_factory=dict)
     signing: SigningConfig | None = None  # MAVLink 2 signing (aircraft.sitl.signing)
+    # Field links besides the UDP ones: a TCP server on this port (0: ephemeral; None:
+    # none; aircraft.sitl.tcp_link) and a pty serial line (aircraft.sitl.serial_link).
+    tcp_port: int | None = None
+    serial: SerialLinkConfig | None = None
 
     def __post_init__(self) -> None:
         if not 0 <= self.instance <= 200:
@@ -118,6 +124,8 @@ class SitlConfig:
             raise SitlConfigError(f"tlog_max_mb must be >= 0.01 or None, got {self.tlog_max_mb}")
         if self.tlog_keep_files < 1:
             raise SitlConfigError(f"tlog_keep_files must be >= 1, got {self.tlog_keep_files}")
+        if self.tcp_port is not None and not 0 <= self.tcp_port <= 65535:
+            raise SitlConfigError(f"tcp_port must be in [0, 65535] or None, got {self.tcp_port}")
 
     @property
     def sys_id(self) -> int:
@@ -241,6 +249,10 @@ class SitlVehicle:
                 await link.start()
                 links.append(link)
                 self._schedules[id(link)] = StreamSchedule(cfg.rates_hz)
+            for link in self._field_links():
+                await link.start()
+                links.append(link)
+                self._schedules[id(link)] = StreamSchedule(cfg.rates_hz)
         except BaseException:
             await self._undo_start()
             raise
@@ -254,6 +266,22 @@ class SitlVehicle:
             ports.gcs_remote,
             cfg.speed_factor,
         )
+
+    def _field_links(self) -> list[UdpLink]:
+        """The TCP and serial links the config asks for (after the api and gcs links)."""
+        cfg = self.config
+        links: list[UdpLink] = []
+        if cfg.tcp_port is not None:
+            lc = LinkConfig("tcp", cfg.bind_host, cfg.tcp_port, cfg.remote_host, 0)
+            links.append(TcpLink(lc, self._on_message, self._link_signing("tcp", 2)))
+        if cfg.serial is not None:
+            lc = LinkConfig("serial", cfg.bind_host, 0, cfg.remote_host, 0)
+            signing = self._link_signing("serial", 3)
+            links.append(SerialLink(lc, self._on_message, signing, cfg.serial))
+        return links
+
+    def _link_signing(self, name: str, link_id: int) -> LinkSigning | None:
+        return None if self.signing is None else self.signing.link(name, link_id)
 
     async def _undo_start(self) -> None:
         """Stop whatever a failed start() had started (idempotent pieces only)."""
@@ -345,6 +373,18 @@ class SitlVehicle:
     @property
     def gcs_address(self) -> Address:
         return self._outbox.links[1].local_address
+
+    @property
+    def tcp_address(self) -> Address | None:
+        """Where the TCP link listens (None: no TCP link)."""
+        tcp = [link for link in self._outbox.links if isinstance(link, TcpLink)]
+        return tcp[0].local_address if tcp else None
+
+    @property
+    def serial_path(self) -> str | None:
+        """The serial line's device for clients, the pty's slave end (None: no serial link)."""
+        serial = [link for link in self._outbox.links if isinstance(link, SerialLink)]
+        return serial[0].device_path if serial else None
 
     @property
     def tlog_path(self) -> Path | None:
