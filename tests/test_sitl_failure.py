@@ -13,6 +13,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
 from mavsdk.asyncio.plugins.failure import (
     FailureAsync,
     FailureError,
@@ -134,6 +135,14 @@ async def test_battery_off_reads_empty_and_the_battery_failsafe_lands() -> None:
         await first_match(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.LAND, 5)
         await first_match(telemetry.subscribe_armed(), lambda armed: not armed, 30)
         assert any("battery critical" in t for t in monitor.statustexts)  # long since sent
+        # Landed with the battery read empty: arming is refused (battery critical), as PX4.
+        with pytest.raises(ActionError):
+            await ActionAsync(system).arm()
+        for _ in range(100):
+            if any("Arming denied: battery critical" in t for t in monitor.statustexts):
+                break
+            await asyncio.sleep(0.05)
+        assert any("Arming denied: battery critical" in t for t in monitor.statustexts)
         await failure.inject(FailureUnit.SYSTEM_BATTERY, FailureType.OK, 0)
         await first_match(telemetry.subscribe_battery(), lambda b: b.remaining_percent > 50, 5)
 

@@ -428,7 +428,10 @@ class Commander:
             return "vehicle outside geofence"  # PX4's geofence arming check
         if self._mode == Px4Mode.OFFBOARD and self._inputs.offboard_sp is None:
             return "no offboard setpoint"
-        battery = None if self._state is None else self._state.battery.remaining_frac
+        # as the sensors report it: a failed (injected) battery reads empty and refuses too
+        battery = (
+            None if self._state is None else self._reported(self._state).battery.remaining_frac
+        )
         if battery is not None and battery <= self._params.get_float("BAT_CRIT_THR"):
             return "battery critical"
         return link_arming_denied(self, self._moment(wall_s))
