@@ -32,6 +32,8 @@ from evaluation.study.bootstrap import Interval
 from evaluation.study.metrics import GroupKey, GroupMetrics
 from evaluation.study.records import RunRecord
 from evaluation.trials import PAPER_TRIALS
+from pfcbg.errors import PfcbgError
+from pfcbg.registry import default_config
 
 Lookup = Mapping[GroupKey, GroupMetrics]
 HIST_CAP = 12  # trials beyond this share one bar, "more"
@@ -186,64 +188,88 @@ def _axis(values: set[float | None]) -> list[float | None]:
     return sorted(values, key=lambda v: (v is not None, v if v is not None else 0.0))
 
 
+def resolved_setting(g: GroupMetrics) -> tuple[float | None, float | None, float | None]:
+    """(alpha, beta, gamma) of a group's setting, an unset one as the learner's default
+    (pfcbg.registry.default_config), so that a point that only changes the reward scale
+    sits where the defaults are; None where the learner has no such parameter."""
+    try:
+        config = default_config(g.key.learner)
+    except PfcbgError:
+        config = None
+    s = g.setting
+
+    def value(name: str, v: float | None) -> float | None:
+        if v is not None:
+            return v
+        d = getattr(config, name, None)
+        return float(d) if isinstance(d, int | float) else None
+
+    return value("alpha", s.alpha), value("beta", s.beta), value("gamma", s.gamma)
+
+
 def sensitivity_png(path: Path, groups: Sequence[GroupMetrics], title: str) -> Path:
-    """``groups`` of one learner and variant over the sensitivity grid: a row a reward
-    scale, and per gamma a heatmap pair, the success rate and the last episode's
-    decisions, over alpha (across) x beta (up), each cell written with its value."""
-    gammas = _axis({g.setting.gamma for g in groups})
-    scales = sorted({g.setting.reward_scale for g in groups})
-    alphas = _axis({g.setting.alpha for g in groups})
-    betas = _axis({g.setting.beta for g in groups})
+    """``groups`` of one learner and variant over the sensitivity grid: for every (gamma,
+    reward scale) the grid holds, a heatmap pair, the success rate and the last episode's
+    decisions, over alpha (across) x beta (up), each cell written with its value. An unset
+    parameter is placed at the learner's default (``resolved_setting``)."""
+    points = [(resolved_setting(g), g) for g in groups]
+    panels = sorted(
+        {(gamma, g.setting.reward_scale) for (_, _, gamma), g in points},
+        key=lambda p: (p[1], p[0] is not None, p[0] or 0.0),
+    )
+    alphas = _axis({a for (a, _, _), _ in points})
+    betas = _axis({b for (_, b, _), _ in points})
     measures = (("success rate", "viridis"), ("decisions, last episode", "magma_r"))
-    last = [
-        next((iv.estimate for iv in reversed(g.curve) if not iv.empty), math.nan) for g in groups
-    ]
-    top_decisions = max([1.0, *(v for v in last if math.isfinite(v))])
-    cols = len(gammas) * len(measures)
+    last = {
+        id(g): next((iv.estimate for iv in reversed(g.curve) if not iv.empty), math.nan)
+        for g in groups
+    }
+    top_decisions = max([1.0, *(v for v in last.values() if math.isfinite(v))])
+    per_row = 2 if len(panels) > 1 else 1  # panel pairs side by side
+    rows = max(1, math.ceil(len(panels) / per_row))
+    cols = per_row * len(measures)
     fig, axes = plt.subplots(
-        len(scales),
+        rows,
         cols,
-        figsize=(cols * (0.9 * len(alphas) + 1.9), len(scales) * (0.45 * len(betas) + 1.5) + 0.8),
+        figsize=(cols * (0.9 * len(alphas) + 1.9), rows * (0.45 * len(betas) + 1.6) + 0.8),
         squeeze=False,
     )
-    for row, scale in enumerate(scales):
-        for gi, gamma in enumerate(gammas):
-            cells = {
-                (g.setting.alpha, g.setting.beta): (g, v)
-                for g, v in zip(groups, last, strict=True)
-                if g.setting.gamma == gamma and g.setting.reward_scale == scale
-            }
-            for mi, (what, cmap) in enumerate(measures):
-                ax = axes[row][gi * len(measures) + mi]
-                top = 1.0 if mi == 0 else top_decisions
-                grid = np.full((len(betas), len(alphas)), math.nan)
-                for (a, b), (g, v) in cells.items():
-                    grid[betas.index(b), alphas.index(a)] = g.success.estimate if mi == 0 else v
-                image = ax.imshow(
-                    grid, origin="lower", cmap=cmap, vmin=0.0, vmax=top, aspect="auto"
+    for ax in axes.flat[len(panels) * len(measures) :]:
+        ax.set_visible(False)
+    for p_idx, (gamma, scale) in enumerate(panels):
+        cells = {
+            (a, b): g for (a, b, gm), g in points if gm == gamma and g.setting.reward_scale == scale
+        }
+        for mi, (what, cmap) in enumerate(measures):
+            ax = axes[p_idx // per_row][(p_idx % per_row) * len(measures) + mi]
+            top = 1.0 if mi == 0 else top_decisions
+            grid = np.full((len(betas), len(alphas)), math.nan)
+            for (a, b), g in cells.items():
+                grid[betas.index(b), alphas.index(a)] = (
+                    g.success.estimate if mi == 0 else last[id(g)]
                 )
-                for (i, j), v in np.ndenumerate(grid):
-                    if math.isfinite(v):
-                        ax.text(
-                            j,
-                            i,
-                            f"{100 * v:.0f}%" if mi == 0 else f"{v:.1f}",
-                            ha="center",
-                            va="center",
-                            fontsize=7,
-                            # viridis is dark at the bottom of its scale, magma_r at the top
-                            color="w" if ((v / top) < 0.5) == (mi == 0) else "k",
-                        )
-                ax.set_xticks(range(len(alphas)), [_axis_value(a) for a in alphas], fontsize=7)
-                ax.set_yticks(range(len(betas)), [_axis_value(b) for b in betas], fontsize=7)
-                if row == len(scales) - 1:
-                    ax.set_xlabel("alpha (critic / Q step)", fontsize=8)
-                if gi == 0 and mi == 0:
-                    ax.set_ylabel(f"reward x{scale:g}\nbeta (actor step)", fontsize=8)
-                ax.set_title(f"{what}, gamma {_axis_value(gamma)}", fontsize=8)
-                fig.colorbar(image, ax=ax, shrink=0.8)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+            image = ax.imshow(grid, origin="lower", cmap=cmap, vmin=0.0, vmax=top, aspect="auto")
+            for (i, j), v in np.ndenumerate(grid):
+                if math.isfinite(v):
+                    ax.text(
+                        j,
+                        i,
+                        f"{100 * v:.0f}%" if mi == 0 else f"{v:.1f}",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        # viridis is dark at the bottom of its scale, magma_r at the top
+                        color="w" if ((v / top) < 0.5) == (mi == 0) else "k",
+                    )
+            ax.set_xticks(range(len(alphas)), [_axis_value(a) for a in alphas], fontsize=7)
+            ax.set_yticks(range(len(betas)), [_axis_value(b) for b in betas], fontsize=7)
+            ax.set_xlabel("alpha (critic / Q step)", fontsize=7)
+            if mi == 0:
+                ax.set_ylabel("beta (actor step)", fontsize=7)
+            ax.set_title(f"{what}\ngamma {_axis_value(gamma)}, reward x{scale:g}", fontsize=8)
+            fig.colorbar(image, ax=ax, shrink=0.8)
+    fig.suptitle(title + "\n(an unset parameter at the learner's default)", fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
     return _save(fig, path)
 
 

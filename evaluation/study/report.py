@@ -484,7 +484,7 @@ def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
         figures.sensitivity_png(
             out_dir / name,
             groups,
-            f"Sensitivity: {learner} on {variant} ({condition}); 'default': the learner's own",
+            f"Sensitivity: {learner} on {variant} ({condition})",
         )
         pngs.append(name)
         lines += [f"![sensitivity of {learner} on {variant}]({name})", ""]
@@ -592,9 +592,9 @@ def _trajectories(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
         seed = min(r.spec.seed for r in runs)
         by_learner = {r.spec.learner: r for r in runs if r.spec.seed == seed}
         chosen = [n for n in TRAJECTORY_LEARNERS if n in by_learner] or sorted(by_learner)[:3]
-        last = max(len(r.episodes) for r in by_learner.values())
-        for episode in sorted({1, last}):
-            first = by_learner[chosen[0]]
+        first = by_learner[chosen[0]]
+        flown = sorted({d.episode for d in first.decisions})  # episodes with a decision
+        for episode in sorted({flown[0], flown[-1]} if flown else set()):
             ep = next((e for e in first.episodes if e.episode == episode), None)
             if ep is None:
                 continue
