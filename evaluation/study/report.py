@@ -283,14 +283,20 @@ def _main(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
         for k, m in report.metrics.items()
         if k.part == "main" and k.condition == "nominal" and k.setting == "default"
     ]
-    name = "learning-curves.png"
-    figures.learning_curves_png(
-        out_dir / name, groups, "Learning curves (main part, nominal, default settings)"
-    )
-    pngs.append(name)
+    paper = [m for m in groups if m.key.learner in (PFCBG, *BASELINES)]
+    rivals = [m for m in groups if m.key.learner not in BASELINES]
+    figures_of = [("learning-curves.png", paper, "PFC-BG and the paper's baselines")]
+    if any(m.key.learner != PFCBG for m in rivals):
+        figures_of.append(("learning-curves-rivals.png", rivals, "PFC-BG and the other learners"))
+    for name, chosen, what in figures_of:
+        if not chosen:
+            continue
+        figures.learning_curves_png(
+            out_dir / name, chosen, f"Learning curves: {what} (main part, nominal)"
+        )
+        pngs.append(name)
+        lines += [f"![learning curves: {what}]({name})", ""]
     lines += [
-        f"![learning curves]({name})",
-        "",
         "Decisions per episode and success rate per episode: the mean over seeds, the band"
         " its 95 % interval; an episode that started in the goal is left out of both.",
         "",
