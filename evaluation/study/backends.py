@@ -165,8 +165,10 @@ def _check_reachable(address: str, timeout_s: float) -> None:
 
 
 def _init_within(ray: Any, timeout_s: float, **kwargs: Any) -> None:
-    """``ray.init(**kwargs)``, given up after ``timeout_s`` (in a daemon thread: a
-    connection that never completes does not keep the process alive)."""
+    """``ray.init(**kwargs)`` joining a running cluster, given up after ``timeout_s`` (in
+    a daemon thread: a connection that never completes does not keep the process alive).
+    Not for starting a local Ray: its processes die with the thread that started them
+    (Linux's parent-death signal is per thread)."""
     error: list[BaseException] = []
 
     def connect() -> None:
@@ -213,13 +215,11 @@ class RayBackend:
             self._update_processes(ray)
             return
         if self.address == "local":
-            _init_within(
-                ray,
-                self.connect_timeout_s,
-                num_cpus=self.processes,
-                include_dashboard=False,
-                log_to_driver=False,
-            )
+            # in this thread (see _init_within); Ray bounds its own start-up waits
+            try:
+                ray.init(num_cpus=self.processes, include_dashboard=False, log_to_driver=False)
+            except Exception as exc:
+                raise BackendError(f"a local Ray did not start: {exc}") from exc
         else:
             _check_reachable(self.address, min(10.0, self.connect_timeout_s))
             _init_within(ray, self.connect_timeout_s, address=self.address, log_to_driver=False)

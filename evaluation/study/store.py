@@ -14,7 +14,7 @@ of the one it was in, so its rerun (``keys()``) starts at the first missing run.
 
 A store belongs to the code version that made it (``evaluation.study.version``); opening
 it with another raises ``StoreError`` unless ``allow_other_version`` (the runs then keep
-their own versions, ``meta()["code_versions"]`` lists them all).
+their own versions, ``meta()["code_versions"]`` lists them all, and any of them opens it).
 """
 
 import json
@@ -169,17 +169,16 @@ class ResultStore:
                 f" reads {SCHEMA_VERSION!r}"
             )
         stored = meta.get("code_version", "")
+        versions = meta.get("code_versions", stored).split(",")
         store = cls(path, conn, code_version)
-        if code_version is not None and not same_code(stored, code_version):
+        if code_version is not None and not any(same_code(v, code_version) for v in versions):
             if not allow_other_version:
                 raise StoreError(
                     f"the results store {path} was made by code version {stored}, this is"
                     f" {code_version}: use another store, or --allow-other-version to add"
                     " runs of this version to it"
                 )
-            versions = meta.get("code_versions", stored).split(",")
-            if code_version not in versions:
-                store.set_meta("code_versions", ",".join([*versions, code_version]))
+            store.set_meta("code_versions", ",".join([*versions, code_version]))
         return store
 
     # ---- reading ---------------------------------------------------------------------
