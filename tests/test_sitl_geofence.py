@@ -14,7 +14,12 @@ from mavsdk.asyncio.plugins.geofence import Circle, FenceType, GeofenceAsync, Ge
 from mavsdk.asyncio.plugins.geofence import Point as FencePoint
 from mavsdk.asyncio.plugins.geofence import Polygon as FencePolygon
 from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
-from mavsdk.asyncio.plugins.offboard import OffboardAsync, VelocityNedYaw
+from mavsdk.asyncio.plugins.offboard import (
+    OffboardAsync,
+    OffboardError,
+    PositionNedYaw,
+    VelocityNedYaw,
+)
 from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import FlightMode as MavsdkMode
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
@@ -211,10 +216,10 @@ async def test_max_horizontal_distance_and_a_fence_that_does_not_close() -> None
         await vehicle.sleep_sim(2.0, timeout_s=10.0)
         assert vehicle.snapshot.mode == Px4Mode.OFFBOARD
         assert north_m(vehicle) > 14.0
-        # Back inside, then out again with GF_ACTION 2: a new breach, acted on (hold).
-        await offboard.set_velocity_ned(VelocityNedYaw(-4.0, 0.0, 0.0, 0.0))
-        await vehicle.sleep_sim(6.0, timeout_s=10.0)
-        assert north_m(vehicle) < 8.0
+        # Back home, then out again with GF_ACTION 2: a new breach, acted on (hold).
+        await offboard.set_position_ned(PositionNedYaw(0.0, 0.0, -4.0, 0.0))
+        await vehicle.sleep_sim(12.0, timeout_s=20.0)
+        assert abs(north_m(vehicle)) < 1.0
         await param.set_param_int("GF_ACTION", 2)
         await offboard.set_velocity_ned(VelocityNedYaw(3.0, 0.0, 0.0, 0.0))
         await monitor.wait_mode(Px4Mode.HOLD, 10.0)
@@ -225,5 +230,44 @@ async def test_max_horizontal_distance_and_a_fence_that_does_not_close() -> None
         await ActionAsync(system).land()
         await monitor.wait_armed(False, 40.0)
         mark = texts.mark
-        assert await monitor.command(400, (1,), target_system=vehicle.sys_id) == 2  # DENIED
+        assert await monitor.command(400, (1,), target_system=vehicle.sys_id, timeout_s=5.0) == 2
         await texts.wait("Arming denied: vehicle outside geofence", mark)
+
+
+async def test_max_height_breach_terminates_the_flight() -> None:
+    async with (
+        sitl(137, speed=SPEED) as (vehicle, system, monitor, _),
+        StatusTexts(system) as texts,
+    ):
+        param = ParamAsync(system)
+        await param.set_param_float("GF_MAX_VER_DIST", 6.0)
+        await param.set_param_int("GF_ACTION", 4)  # terminate
+        await take_off(system, 4.0)
+        sink_mps: list[float] = []  # the descent speed, every 0.02 simulated s
+
+        async def watch() -> None:
+            while True:
+                await vehicle.sleep_sim(0.02)
+                sink_mps.append(vehicle.snapshot.state.vel_ned_mps.down)
+
+        watcher = asyncio.create_task(watch())
+        try:
+            mark = texts.mark
+            offboard = OffboardAsync(system)  # climbing at 1 m/s (a goto up there is not flown)
+            await offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
+            await offboard.start()
+            await offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, -1.0, 0.0))
+            await texts.wait("Maximum altitude above home reached (6.00000)", mark)
+            await texts.wait("Geofence violation! Flight terminated", mark)
+            await monitor.wait_armed(False, 5.0)
+            async with asyncio.timeout(10.0):
+                while not vehicle.snapshot.state.on_ground:
+                    await vehicle.sleep_sim(0.1)
+            # Motors off above 6 m: a fall, not a landing (those descend at 0.7 m/s).
+            assert max(sink_mps) > 4.0
+            with contextlib.suppress(OffboardError):
+                await offboard.stop()
+        finally:
+            watcher.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await watcher

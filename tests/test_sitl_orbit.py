@@ -23,6 +23,20 @@ SPEED = 6.0  # speed factor
 ACCEPTED, TEMPORARILY_REJECTED, DENIED = 0, 1, 2
 
 
+async def command(
+    monitor: GcsMonitor, vehicle: SitlVehicle, cmd: int, params: tuple[float, ...]
+) -> int:
+    """COMMAND_LONG from the GCS and its ack's result, resent unacked (as MAVSDK: 3 tries;
+    the handlers are idempotent): the GCS shares its process with a loaded vehicle."""
+    for attempt in range(3):
+        try:
+            return await monitor.command(cmd, params, target_system=vehicle.sys_id, timeout_s=1.5)
+        except TimeoutError:
+            if attempt == 2:
+                raise
+    raise AssertionError("unreachable")
+
+
 def offset(vehicle: SitlVehicle, centre: Ned) -> tuple[float, float, float]:
     """(distance from the centre, bearing of the vehicle from it, yaw) now (m, rad, rad)."""
     snap = vehicle.snapshot
@@ -113,31 +127,26 @@ async def test_do_orbit_holds_its_radius_turns_by_its_sign_and_faces_the_centre(
 async def test_orbit_bad_input_and_limits() -> None:
     async with sitl(132, speed=SPEED) as (vehicle, system, monitor, _):
         action = ActionAsync(system)
-        sid = vehicle.sys_id
         # Disarmed: the orbit mode prevents arming, so it needs a flying vehicle.
         with pytest.raises(ActionError):
             await action.do_orbit(
                 5.0, 1.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, NAN, NAN, NAN
             )
-        assert await monitor.command(34, (5.0, 1.0, 0.0), target_system=sid) == (
-            TEMPORARILY_REJECTED
-        )
+        assert await command(monitor, vehicle, 34, (5.0, 1.0, 0.0)) == (TEMPORARILY_REJECTED)
         assert vehicle.snapshot.mode == Px4Mode.HOLD
         await take_off(system, 4.0)
         # Not a yaw behaviour; a centre latitude beyond 90 deg: refused, still holding.
-        assert await monitor.command(34, (5.0, 1.0, 9.0), target_system=sid) == DENIED
-        assert await monitor.command(34, (5.0, 1.0, 0.0, NAN, 95.0, 8.5), target_system=sid) == (
-            DENIED
-        )
+        assert await command(monitor, vehicle, 34, (5.0, 1.0, 9.0)) == DENIED
+        assert await command(monitor, vehicle, 34, (5.0, 1.0, 0.0, NAN, 95.0, 8.5)) == DENIED
         assert vehicle.snapshot.mode == Px4Mode.HOLD
         # All NaN, as PX4: the orbit it starts is 1 m (the minimum) around where it is.
         pos = vehicle.snapshot.state.pos_ned_m
-        assert await monitor.command(34, (NAN,) * 7, target_system=sid) == ACCEPTED
+        assert await command(monitor, vehicle, 34, (NAN,) * 7) == ACCEPTED
         status = await orbit_status(monitor, 1.0)
         centre = vehicle.local.to_ned(status.x * 1e-7, status.y * 1e-7, status.z)
         assert math.dist(centre, pos) < 0.3
         # 30 m/s on a 5 m radius: lowered until v^2/r is 2 m/s^2 (sqrt(10) = 3.16 m/s).
-        assert await monitor.command(34, (5.0, 30.0, 2.0), target_system=sid) == ACCEPTED
+        assert await command(monitor, vehicle, 34, (5.0, 30.0, 2.0)) == ACCEPTED
         await orbit_status(monitor, 5.0)
         await vehicle.sleep_sim(6.0, timeout_s=10.0)
         speeds = []
@@ -153,7 +162,6 @@ async def test_orbit_bad_input_and_limits() -> None:
 async def test_goto_location_flies_at_its_speed_and_holds_there() -> None:
     async with sitl(133, speed=SPEED) as (vehicle, system, monitor, _):
         action = ActionAsync(system)
-        sid = vehicle.sys_id
         await take_off(system, 4.0)
         # DO_CHANGE_SPEED outside a mission (MAVSDK's set_current_speed): 3 m/s from now on.
         await action.set_current_speed(3.0)
@@ -174,24 +182,22 @@ async def test_goto_location_flies_at_its_speed_and_holds_there() -> None:
         # DO_REPOSITION with a ground speed (p1 5 m/s) and only a new altitude (lat/lon NaN):
         # straight up, where it is.
         up_amsl_m = vehicle.config.home.alt_amsl_m + 8.0
-        assert await monitor.command(
-            192, (5.0, 1, 0, NAN, NAN, NAN, up_amsl_m), target_system=sid
-        ) == (ACCEPTED)
+        assert (
+            await command(monitor, vehicle, 192, (5.0, 1, 0, NAN, NAN, NAN, up_amsl_m)) == ACCEPTED
+        )
         await vehicle.sleep_sim(6.0, timeout_s=10.0)
         assert math.dist(vehicle.snapshot.state.pos_ned_m, (25.0, 0.0, -8.0)) < 0.5
         # Out of range: refused and nothing changes.
-        assert await monitor.command(
-            192, (NAN, 1, 0, NAN, 91.0, 8.5, up_amsl_m), target_system=sid
-        ) == (DENIED)
-        # All NaN: hold where it is (PX4's "pause").
-        assert await monitor.command(192, (NAN, 1, 0, NAN, NAN, NAN, NAN), target_system=sid) == (
-            ACCEPTED
+        assert (
+            await command(monitor, vehicle, 192, (NAN, 1, 0, NAN, 91.0, 8.5, up_amsl_m)) == DENIED
         )
+        # All NaN: hold where it is (PX4's "pause").
+        assert await command(monitor, vehicle, 192, (NAN, 1, 0, NAN, NAN, NAN, NAN)) == ACCEPTED
         await vehicle.sleep_sim(3.0, timeout_s=10.0)
         assert math.dist(vehicle.snapshot.state.pos_ned_m, (25.0, 0.0, -8.0)) < 0.5
         # A DO_CHANGE_SPEED of -2 is the default (5 m/s) again; NaN speed is refused.
-        assert await monitor.command(178, (1, -2.0, -1, 0), target_system=sid) == ACCEPTED
-        assert await monitor.command(178, (1, NAN, -1, 0), target_system=sid) == DENIED
+        assert await command(monitor, vehicle, 178, (1, -2.0, -1, 0)) == ACCEPTED
+        assert await command(monitor, vehicle, 178, (1, NAN, -1, 0)) == DENIED
         back = vehicle.local.to_geodetic(Ned(0.0, 0.0, -8.0))
         await action.goto_location(back.lat_deg, back.lon_deg, back.alt_amsl_m, NAN)
         await vehicle.sleep_sim(4.0, timeout_s=10.0)

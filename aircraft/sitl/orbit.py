@@ -41,6 +41,10 @@ APPROACH_MPS = 5.0  # MPC_XY_CRUISE default: the approach to the circle
 RADIUS_GAIN_PER_S = 1.0  # radial velocity per metre of radius error (as PX4)
 HEIGHT_GAIN_PER_S = 1.0  # vertical velocity per metre of height error
 MAX_VERTICAL_MPS = 1.5
+# PX4 feeds the centripetal acceleration v^2/r forward; a velocity setpoint cannot carry
+# it, so an inward velocity of v^2/r times this lead (about the velocity loop's lag)
+# stands for it (without it the circle sits about 2 % wide).
+CENTRIPETAL_LEAD_S = 0.3
 ORBIT_EXECUTION_STATUS = 360  # MAVLink message id
 
 
@@ -160,7 +164,9 @@ class Orbit:
             return VelocityNed(Ned(u_n * step, u_e * step, down_mps), face_centre_rad)
         v = s.velocity_mps
         # clockwise tangent of (n, e) is (-e, n); plus the radius error, outward positive
-        radial_mps = RADIUS_GAIN_PER_S * (s.radius_m - dist_m)
+        radial_mps = (
+            RADIUS_GAIN_PER_S * (s.radius_m - dist_m) - CENTRIPETAL_LEAD_S * v * v / s.radius_m
+        )
         vel_n = -u_e * v + u_n * radial_mps
         vel_e = u_n * v + u_e * radial_mps
         return VelocityNed(Ned(vel_n, vel_e, down_mps), self._yaw(state, c_n, c_e, face_centre_rad))
