@@ -28,7 +28,9 @@ from mavsdk.plugins.mission_raw import MissionRawError, MissionRawResult
 
 from aircraft.frames import Ned
 from aircraft.sitl.clients import first_match, take_off
-from aircraft.sitl.mission_plan import MissionType
+from aircraft.sitl.geo import DEFAULT_HOME, LocalFrame
+from aircraft.sitl.geofence import check_fence_plan, fence_from_items
+from aircraft.sitl.mission_plan import MissionItem, MissionResult, MissionType
 from aircraft.sitl.modes import Px4Mode
 from aircraft.sitl.vehicle import SitlVehicle
 from tests.sitl_support import sitl
@@ -271,3 +273,32 @@ async def test_max_height_breach_terminates_the_flight() -> None:
             watcher.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await watcher
+
+
+def fence_item(seq: int, command: int, p1: float, north_m: float, east_m: float) -> MissionItem:
+    geo = LocalFrame(DEFAULT_HOME).to_geodetic(Ned(north_m, east_m, 0.0))
+    return MissionItem(
+        seq, 5, command, int(seq == 0), 0, p1, 0.0, 0.0, 0.0,
+        round(geo.lat_deg * 1e7), round(geo.lon_deg * 1e7), 0.0, MissionType.FENCE,
+    )  # fmt: skip
+
+
+def test_zones_from_the_plan_and_the_plans_refused() -> None:
+    """The zone geometry without a flight: a concave (L-shaped) exclusion polygon and an
+    inclusion circle, and the fence plans refused at upload."""
+    ell = [(0, 0), (20, 0), (20, 10), (10, 10), (10, 20), (0, 20)]  # north, east (m)
+    items = [fence_item(i, 5002, len(ell), n, e) for i, (n, e) in enumerate(ell)]
+    items.append(fence_item(len(ell), 5003, 50.0, 0.0, 0.0))
+    assert check_fence_plan(items) == MissionResult.ACCEPTED
+    fence = fence_from_items(items, LocalFrame(DEFAULT_HOME))
+    assert [type(z).__name__ for z in fence.zones] == ["PolygonZone", "CircleZone"]
+    assert fence.breached_by(5.0, 5.0) is fence.zones[0]  # inside the L: excluded
+    assert fence.breached_by(15.0, 15.0) is None  # in the L's notch: allowed
+    assert fence.breached_by(-5.0, 5.0) is None
+    assert fence.breached_by(40.0, 40.0) is fence.zones[1]  # outside the 50 m circle
+    square = [(0, 0), (10, 0), (10, 10), (0, 10)]
+    wrong_count = [fence_item(i, 5001, 5, n, e) for i, (n, e) in enumerate(square)]
+    mixed = [fence_item(i, 5001 if i < 2 else 5002, 4, n, e) for i, (n, e) in enumerate(square)]
+    too_few = [fence_item(i, 5001, 2, n, e) for i, (n, e) in enumerate(square[:2])]
+    for plan in (wrong_count, mixed, too_few):
+        assert check_fence_plan(plan) == MissionResult.ERROR
