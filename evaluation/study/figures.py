@@ -163,20 +163,31 @@ def trials_hist_png(path: Path, groups: Sequence[GroupMetrics], title: str) -> P
                     where="mid",
                     color=learner_colour(g.key.learner, names),
                     lw=_lw(g.key.learner),
-                    label=f"{g.key.learner} ({len(flat)} pairs)",
+                    label=g.key.learner,
                 )
             ax.axvline(PAPER_TRIALS + 0.5, color="k", ls="--", lw=0.8)
             ax.set_xticks(xs, ticks, fontsize=7)
             ax.set_ylim(0, 1.02)
             ax.set_title(f"{variant}: {what}", fontsize=9)
             ax.grid(True, lw=0.4, alpha=0.5)
-            ax.legend(fontsize=7, loc="upper right")
         axes[row][0].set_ylabel("fraction of (run, state) pairs")
+    legend: dict[str, Any] = {}
+    for ax in axes.flat:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            legend.setdefault(label, handle)
+    fig.legend(
+        list(legend.values()),
+        list(legend),
+        loc="lower center",
+        ncol=min(5, len(legend)),
+        fontsize=8,
+    )
     fig.suptitle(
-        title + '\ndashed: the paper\'s "within three trials"; "never": not within the run',
+        title + '\ndashed: the paper\'s "within three trials"; "never": not within the run;'
+        " the pairs of each learner: the tables",
         fontsize=9,
     )
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.05, 1, 0.95))
     return _save(fig, path)
 
 
