@@ -167,6 +167,7 @@ def test_metrics_of_one_hand_made_run() -> None:
     assert dict(m.outcomes) == {"crash": 1, "success": 2}
     assert m.crash_rate.estimate == pytest.approx(1.0 / 3.0)
     assert dict(m.crash_reasons) == {"hit the wall": 1}
+    assert m.crash_reason_rates["hit the wall"].estimate == pytest.approx(1.0 / 3.0)
     assert m.decisions_at[1].estimate == 3.0
     assert m.decisions_at[5].empty and m.decisions_at[20].empty  # a 4-episode run
     assert [iv.estimate for iv in m.curve[:2]] == [3.0, 3.0]

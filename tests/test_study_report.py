@@ -72,6 +72,7 @@ def synthetic_run(
         n, ok = 0, True
         for state, correct in rng.sample(STATES[variant], 2):
             for _ in range(3):
+                greedy: tuple[str, ...]
                 v = visits.get(state, 0)
                 visits[state] = v + 1
                 if learns_after is not None and v >= learns_after:

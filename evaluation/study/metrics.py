@@ -23,7 +23,8 @@ one cell of the plan. Within a group, the unit of resampling is the run (``boots
 - **episodes to 95 % success**: the first episode from which the success rate over runs,
   pooled over a window of ``WINDOW_95`` episodes (fewer at the end of the run), stays at or
   above 95 % to the last episode; ``inf`` if it never does (bootstrap.first_stable_interval).
-- **crashes**: the crash rate over the counted episodes, and the ``crash_reason`` counts.
+- **crashes**: the crash rate over the counted episodes, the ``crash_reason`` counts, and
+  each reason's rate over the counted episodes.
 """
 
 import math
@@ -109,7 +110,8 @@ class GroupMetrics:
     learned: TrialMeasure
     episodes_to_95: Interval
     crash_rate: Interval
-    crash_reasons: Mapping[str, int]
+    crash_reasons: Mapping[str, int]  # most frequent first
+    crash_reason_rates: Mapping[str, Interval]  # per reason, over the counted episodes
     outcomes: Mapping[str, int]  # of the counted episodes
 
 
@@ -192,11 +194,13 @@ def compute_group(key: GroupKey, records: Sequence[RunRecord], b: int = B_DEFAUL
     goal_at = np.zeros(n_ep, dtype=int)
     outcomes: Counter[str] = Counter()
     reasons: Counter[str] = Counter()
+    run_reasons: list[Counter[str]] = []
     crashes: list[float] = []
     counted: list[float] = []
     wins: list[float] = []
     for i, r in enumerate(records):
         run_crashes = run_counted = run_wins = 0
+        by_reason: Counter[str] = Counter()
         for e in r.episodes:
             if not 1 <= e.episode <= n_ep:
                 raise StudyError(f"{r.spec.label()}: episode {e.episode} out of 1..{n_ep}")
@@ -214,6 +218,8 @@ def compute_group(key: GroupKey, records: Sequence[RunRecord], b: int = B_DEFAUL
             if e.outcome == "crash":
                 run_crashes += 1
                 reasons[e.crash_reason or NO_REASON] += 1
+                by_reason[e.crash_reason or NO_REASON] += 1
+        run_reasons.append(by_reason)
         crashes.append(float(run_crashes))
         counted.append(float(run_counted))
         wins.append(float(run_wins))
@@ -248,6 +254,12 @@ def compute_group(key: GroupKey, records: Sequence[RunRecord], b: int = B_DEFAUL
         ),
         crash_rate=ratio_interval(crashes, counted, f"{label}/crash", b),
         crash_reasons=dict(reasons.most_common()),
+        crash_reason_rates={
+            reason: ratio_interval(
+                [float(c[reason]) for c in run_reasons], counted, f"{label}/crash/{reason}", b
+            )
+            for reason, _ in reasons.most_common()
+        },
         outcomes=dict(sorted(outcomes.items())),
     )
 

@@ -121,8 +121,15 @@ def num(v: float) -> str:
     return "never" if math.isinf(v) else f"{v:g}"
 
 
-def _reasons(counts: Mapping[str, int]) -> str:
-    return ", ".join(f"{k} ({v})" for k, v in counts.items()) or "-"
+def _reasons(m: GroupMetrics) -> str:
+    """``hit the wall: 4, 2 % [0, 5]; ...``: each reason's count and rate."""
+    return (
+        "; ".join(
+            f"{reason}: {n}, {pct(m.crash_reason_rates[reason])}"
+            for reason, n in m.crash_reasons.items()
+        )
+        or "-"
+    )
 
 
 def _slug(text: str) -> str:
@@ -274,7 +281,7 @@ def _main(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
                     f"{m.goal_starts} of {m.episodes}",
                     m.episodes_to_95.fmt(0),
                     pct(m.crash_rate),
-                    _reasons(m.crash_reasons),
+                    _reasons(m),
                 )
             )
         lines += table(header, rows)
@@ -527,7 +534,7 @@ def _robustness(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
             pct(m.success),
             last_decisions(m).fmt(1),
             pct(m.crash_rate),
-            _reasons(m.crash_reasons),
+            _reasons(m),
         )
         for m in groups
     ]
