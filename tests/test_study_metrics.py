@@ -54,6 +54,22 @@ def test_ratio_pools_over_runs_and_skips_runs_without_a_denominator() -> None:
     assert 0.5 <= iv.lo <= iv.estimate <= iv.hi <= 0.75  # 1/2 .. 3/4: the runs' own rates
 
 
+def test_a_paired_difference_sees_what_two_overlapping_intervals_do_not() -> None:
+    # seeds of very different difficulty (the same scenes for both learners), A one
+    # success ahead of B on every seed: the rates' intervals overlap, the difference's not
+    wins_a = [2.0, 4.0, 6.0, 8.0, 9.0, 10.0]
+    wins_b = [w - 1.0 for w in wins_a]
+    counted = [10.0] * 6
+    a = bootstrap.ratio_interval(wins_a, counted, "a")
+    b = bootstrap.ratio_interval(wins_b, counted, "b")
+    assert a.lo <= b.hi  # overlapping
+    d = bootstrap.paired_ratio_difference(wins_a, counted, wins_b, counted, "a-b")
+    assert d.estimate == pytest.approx(0.1)
+    assert d.lo == pytest.approx(0.1) and d.hi == pytest.approx(0.1)
+    with pytest.raises(StudyError):
+        bootstrap.paired_ratio_difference(wins_a, counted, wins_b[:3], counted, "short")
+
+
 def test_pooled_median_is_the_lower_median_and_keeps_never() -> None:
     groups = [[1.0, 2.0, math.inf], [1.0, 1.0], [3.0, 4.0]]  # sorted: 1 1 1 2 3 4 inf
     iv = bootstrap.pooled_quantile_interval(groups, 0.5, "median")

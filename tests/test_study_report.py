@@ -288,6 +288,10 @@ def test_the_claims_hold_on_runs_built_to_hold_them_and_fail_on_the_others() -> 
     assert _claim(failed, "within three trials") is Verdict.FAILS
     assert _claim(failed, 'q-learning: "could not choose') is Verdict.FAILS
     assert _claim(failed, "better than q-learning (window)") is not Verdict.HOLDS
+    # the paired difference is the claim's figure: PFC-BG's rate minus Q-learning's
+    row = next(c for c in claim_rows(held) if "better than q-learning (window)" in c.claim)
+    assert row.figure.estimate == pytest.approx(fast.success.estimate - q_never.success.estimate)
+    assert row.figure.lo > 0.0
     assert compare(fast, q_never) is Match.WORSE
     assert compare(fast, _group("elimination", 1)) is Match.MATCHES
     obstacle = _group("pfcbg", 1, "obstacle")

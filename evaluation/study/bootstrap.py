@@ -128,6 +128,31 @@ def ratio_interval(
     return Interval(float(num.sum() / den.sum()), lo, hi, int(num.size))
 
 
+def paired_ratio_difference(
+    num_a: Sequence[float],
+    den_a: Sequence[float],
+    num_b: Sequence[float],
+    den_b: Sequence[float],
+    label: str,
+    b: int = B_DEFAULT,
+) -> Interval:
+    """sum(num_a) / sum(den_a) - sum(num_b) / sum(den_b) over paired runs (index i of each
+    sequence is one seed: the same scenes for both), the pairs resampled together. A
+    replicate where either side has no denominator is left out."""
+    arrays = [np.asarray(v, dtype=float) for v in (num_a, den_a, num_b, den_b)]
+    if len({a.shape for a in arrays}) != 1:
+        raise StudyError(f"paired difference {label!r}: the four sequences differ in length")
+    na, da, nb, db = arrays
+    if na.size == 0 or da.sum() <= 0 or db.sum() <= 0:
+        return NO_DATA
+    counts = resample_counts(na.size, label, b).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        reps = (counts @ na) / (counts @ da) - (counts @ nb) / (counts @ db)
+    reps[~np.isfinite(reps)] = np.nan
+    lo, hi = _percentiles(reps, discrete=False)
+    return Interval(float(na.sum() / da.sum() - nb.sum() / db.sum()), lo, hi, int(na.size))
+
+
 def pooled_quantile_interval(
     groups: Sequence[Sequence[float]], q: float, label: str, b: int = B_DEFAULT
 ) -> Interval:

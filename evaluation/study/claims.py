@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from evaluation.study.bootstrap import NO_DATA, Interval
-from evaluation.study.metrics import GroupKey, GroupMetrics
+from evaluation.study.metrics import GroupKey, GroupMetrics, success_difference
 from pfcbg.pfc_bg import PfcbgConfig
 
 EVERY = 0.9
@@ -43,8 +43,10 @@ RULES = (
     f'A learner claimed to fail ("no correct action even with at least six trials"): the'
     f" fraction of states learned within six trials at most t = {FAIL:.2f}: holds if the"
     " interval's upper end is <= t, caveat if only its lower end is, does not hold otherwise.",
-    "A claimed to do better than B (success rate): holds if A's interval lies wholly above"
-    " B's, caveat if only A's estimate is higher, does not hold otherwise.",
+    "A claimed to do better than B (success rate): on the difference A - B paired over the"
+    " seeds both flew (the same scenes), holds if its interval lies above 0, caveat if only"
+    " its estimate does, does not hold otherwise (without shared seeds: holds if A's"
+    " interval lies wholly above B's).",
     f"A claim that would hold on fewer than {MIN_RUNS} runs holds with caveat.",
     "Two learners match when their success intervals overlap and so do their intervals of"
     " decisions in the run's last episode.",
@@ -83,6 +85,19 @@ def better(a: Interval, b: Interval) -> Verdict:
     if a.lo > b.hi:
         return Verdict.HOLDS
     return Verdict.CAVEAT if a.estimate > b.estimate else Verdict.FAILS
+
+
+def better_paired(a: GroupMetrics, b: GroupMetrics) -> tuple[Verdict, Interval]:
+    """A does better than B on success: on the paired difference over the seeds both flew
+    (the same scenes; ``metrics.success_difference``): holds if its interval lies above 0,
+    caveat if only its estimate does, does not hold otherwise. Without two shared seeds,
+    ``better`` on the two intervals."""
+    d = success_difference(a, b)
+    if d.empty or d.n < 2:
+        return better(a.success, b.success), d
+    if d.lo > 0.0:
+        return Verdict.HOLDS, d
+    return (Verdict.CAVEAT if d.estimate > 0.0 else Verdict.FAILS), d
 
 
 def overlap(a: Interval, b: Interval) -> bool:
@@ -160,15 +175,20 @@ def _fail_claim(metrics: Lookup, learner: str) -> ClaimRow:
 def _better_claim(metrics: Lookup, variant: str, rival: str) -> ClaimRow:
     claim = f"PFC-BG does better than {rival} ({variant})"
     where = "Conclusion"
-    measured = f"{variant}: success rate of PFC-BG (the figure) against {rival}'s"
+    measured = f"{variant}: success rate of PFC-BG minus {rival}'s, paired over the seeds both flew"
     a, b = main_group(metrics, variant, PFCBG), main_group(metrics, variant, rival)
     if a is None or b is None:
         return ClaimRow(claim, where, measured, NO_DATA, True, Verdict.NO_DATA, "no runs")
+    verdict, d = better_paired(a, b)
     note = (
-        f"{rival}: {b.success.fmt(percent=True)}; decisions in the last episode"
-        f" {last_decisions(a).fmt(1)} (PFC-BG) against {last_decisions(b).fmt(1)}"
+        f"PFC-BG {a.success.fmt(percent=True)}, {rival} {b.success.fmt(percent=True)};"
+        f" decisions in the last episode {last_decisions(a).fmt(1)} (PFC-BG) against"
+        f" {last_decisions(b).fmt(1)}"
     )
-    return ClaimRow(claim, where, measured, a.success, True, better(a.success, b.success), note)
+    if d.empty or d.n < 2:
+        note = "no shared seeds: the two intervals compared; " + note
+        return ClaimRow(claim, where, measured, a.success, True, verdict, note)
+    return ClaimRow(claim, where, measured, d, True, verdict, note)
 
 
 def claim_rows(metrics: Lookup) -> list[ClaimRow]:
@@ -422,7 +442,7 @@ def critic_free_beaten(metrics: Lookup) -> list[tuple[GroupMetrics, GroupMetrics
             continue
         for rival in CRITIC_FREE:
             o = main_group(metrics, k.variant, rival)
-            if o is not None and better(m.success, o.success) is Verdict.HOLDS:
+            if o is not None and better_paired(m, o)[0] is Verdict.HOLDS:
                 out.append((m, o))
     return out
 

@@ -41,6 +41,7 @@ from evaluation.study.bootstrap import (
     Interval,
     first_stable_interval,
     mean_interval,
+    paired_ratio_difference,
     pooled_quantile_interval,
     ratio_interval,
 )
@@ -113,6 +114,7 @@ class GroupMetrics:
     crash_reasons: Mapping[str, int]  # most frequent first
     crash_reason_rates: Mapping[str, Interval]  # per reason, over the counted episodes
     outcomes: Mapping[str, int]  # of the counted episodes
+    run_wins: Mapping[int, tuple[int, int]]  # seed -> (successes, counted episodes)
 
 
 def decision_dicts(record: RunRecord) -> list[dict[str, Any]]:
@@ -261,7 +263,22 @@ def compute_group(key: GroupKey, records: Sequence[RunRecord], b: int = B_DEFAUL
             for reason, _ in reasons.most_common()
         },
         outcomes=dict(sorted(outcomes.items())),
+        run_wins={
+            r.spec.seed: (int(w), int(c)) for r, w, c in zip(records, wins, counted, strict=True)
+        },
     )
+
+
+def success_difference(a: GroupMetrics, other: GroupMetrics, b: int = B_DEFAULT) -> Interval:
+    """a's success rate minus ``other``'s over the seeds both flew (the same scenes), the
+    seeds resampled in pairs (``bootstrap.paired_ratio_difference``)."""
+    seeds = sorted(set(a.run_wins) & set(other.run_wins))
+    if not seeds:
+        return NO_DATA
+    wa, ca = zip(*(a.run_wins[s] for s in seeds), strict=True)
+    wb, cb = zip(*(other.run_wins[s] for s in seeds), strict=True)
+    label = f"{a.key.label()}-vs-{other.key.label()}/success"
+    return paired_ratio_difference(wa, ca, wb, cb, label, b)
 
 
 def group_records(records: Iterable[RunRecord]) -> dict[GroupKey, list[RunRecord]]:

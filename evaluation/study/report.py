@@ -28,7 +28,7 @@ from evaluation.study.claims import (
     GridRow,
     RivalRow,
     Verdict,
-    better,
+    better_paired,
     claim_rows,
     critic_answer,
     critic_free_beaten,
@@ -524,7 +524,10 @@ def _robustness(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
         and k.variant in variants
         and "nominal" not in conditions
     ]
-    groups = sorted([*reference, *rob], key=lambda m: m.key)
+    groups = sorted(
+        [*reference, *rob],
+        key=lambda m: (m.key.variant, m.key.condition != "nominal", m.key.condition, m.key),
+    )
     rows = [
         (
             m.key.variant,
@@ -553,13 +556,15 @@ def _robustness(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
     )
     edge = []
     by = {(m.key.variant, m.key.condition, m.key.learner): m for m in groups}
-    for variant, condition in sorted({(m.key.variant, m.key.condition) for m in groups}):
+    cells = {(m.key.variant, m.key.condition) for m in groups}
+    for variant, condition in sorted(cells, key=lambda c: (c[0], c[1] != "nominal", c[1])):
         p = by.get((variant, condition, PFCBG))
         if p is None:
             continue
         for rival in BASELINES:
             o = by.get((variant, condition, rival))
             if o is not None:
+                verdict, d = better_paired(p, o)
                 edge.append(
                     (
                         variant,
@@ -567,12 +572,14 @@ def _robustness(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
                         rival,
                         pct(p.success),
                         pct(o.success),
-                        f"**{better(p.success, o.success).value}**",
+                        pct(d),
+                        f"**{verdict.value}**",
                     )
                 )
     if edge:
         lines += ["Does PFC-BG's edge survive? (PFC-BG does better than the rival, success)", ""]
-        lines += table(("variant", "condition", "rival", "PFC-BG", "rival", "PFC-BG better"), edge)
+        header = ("variant", "condition", "rival", "PFC-BG", "rival", "difference, paired")
+        lines += table((*header, "PFC-BG better"), edge)
     name = "robustness.png"
     figures.robustness_png(out_dir / name, groups, "Robustness: success rate per condition")
     pngs.append(name)
