@@ -136,15 +136,18 @@ def hover_thrust_norm(mass_kg: float) -> float:
 
 
 # A measurement beyond these is a blown-up integration, not flight (seen as a tumbling
-# vehicle hit the ground, e.g. after a motor failure: finite but absurd values first).
+# vehicle hit the ground, e.g. after a motor failure: finite but absurd values first, or
+# the vehicle passing through the ground, whose contact points it no longer rests on).
 PLAUSIBLE_POS_M = 1e5
 PLAUSIBLE_SPEED_MPS = 1e3
+PLAUSIBLE_BELOW_GROUND_M = 1.0  # down from the resting position on the gear (flat ground)
 
 
 def _plausible(m: Measurement) -> bool:
     return (
         max(abs(m.pos_n_m), abs(m.pos_e_m), abs(m.pos_d_m)) < PLAUSIBLE_POS_M
         and max(abs(m.vel_n_mps), abs(m.vel_e_mps), abs(m.vel_d_mps)) < PLAUSIBLE_SPEED_MPS
+        and m.pos_d_m < PLAUSIBLE_BELOW_GROUND_M
     )
 
 

@@ -28,7 +28,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl import telemetry as sitl_telemetry
 from aircraft.sitl.clients import first_match, take_off
-from aircraft.sitl.failure_injection import CMD_INJECT_FAILURE
+from aircraft.sitl.failure_injection import CMD_INJECT_FAILURE, NO_FAILURES, inject
+from aircraft.sitl.protocol import MavResult
 from sim_camera.protocol import CAMERA_COMPONENT_ID
 from tests.sitl_support import gcs_vehicle, sitl
 
@@ -108,10 +109,14 @@ async def test_a_motor_off_mid_air_the_vehicle_falls_and_the_crash_is_reported()
                 break
             await asyncio.sleep(0.05)
         assert any("Crash detected" in t for t in monitor.statustexts)
+        # down from 8 m: at rest on the ground (the wreck's last pose if the impact blew
+        # up the physics: aircraft.simulator freezes it there)
         pos = await first_match(
-            telemetry.subscribe_position_velocity_ned(), lambda p: -p.position.down_m < 0.5, 15
+            telemetry.subscribe_position_velocity_ned(),
+            lambda p: abs(p.position.down_m) < 0.5 and abs(p.velocity.down_m_s) < 0.1,
+            15,
         )
-        assert -0.5 < pos.position.down_m < 0.5  # down from 8 m, on the ground
+        assert abs(pos.position.down_m) < 0.5
         heartbeat = await monitor.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
         assert heartbeat.system_status == mavlink.MAV_STATE_CRITICAL
         # The motor's OK comes too late: a crashed vehicle stays crashed.
@@ -222,3 +227,19 @@ def test_version_words_encode_and_refuse_what_is_no_byte() -> None:
     with pytest.raises(ValueError):
         sitl_telemetry.version_word(1, 256, 0, 255)
     assert math.isfinite(sitl_telemetry.FLIGHT_SW_VERSION)
+
+
+def test_injection_outcomes_for_bad_and_unsimulated_requests() -> None:
+    def result(unit: float, ftype: float, instance: float, **kw: bool) -> MavResult:
+        return inject(NO_FAILURES, unit, ftype, instance, enabled=kw.get("enabled", True)).result
+
+    assert result(4, 1, 0, enabled=False) == MavResult.DENIED
+    assert result(math.nan, 1, 0) == MavResult.DENIED
+    assert result(4, math.inf, 0) == MavResult.DENIED
+    assert result(4, 2, 0) == MavResult.UNSUPPORTED  # GPS stuck: PX4 has it, the SITL not
+    assert result(250, 1, 0) == MavResult.UNSUPPORTED  # no such unit
+    assert result(101, 1, -1) == MavResult.DENIED  # no motor -1
+    all_off = inject(NO_FAILURES, 101, 1, 0, enabled=True).failures
+    assert all_off.motors_off == frozenset({0, 1, 2, 3})
+    one_back = inject(all_off, 101, 0, 2, enabled=True).failures
+    assert one_back.motors_off == frozenset({0, 2, 3})

@@ -10,22 +10,32 @@ import contextlib
 import math
 from collections.abc import AsyncIterator, Callable
 
+import pytest
 from mavsdk.asyncio.plugins.manual_control import ManualControlAsync
 from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.clients import GcsMonitor, MavsdkSystem, first_match, take_off
-from aircraft.sitl.manual_control import expo_deadzone
+from aircraft.sitl.manual_control import (
+    INT16_MAX,
+    ManualControlError,
+    Sticks,
+    expo_deadzone,
+    sticks_from_message,
+)
 from aircraft.sitl.modes import MainMode, Px4Mode
 from tests.sitl_support import ned_position, sitl
 
 SPEED = 4.0
 STICK_PERIOD_S = 0.05  # 20 Hz of wall time (MAVSDK: at least 10 Hz against RC loss)
 CENTRE = (0.0, 0.0, 0.5, 0.0)  # MAVSDK's x, y, z (0..1, 0.5 centre), r
+# COM_RC_LOSS_T 1.5 s instead of PX4's 0.5: on the loaded test machine MAVSDK's executor
+# thread can hold a stick message back longer than 0.5 s of wall time.
+RC_LOSS = {"COM_RC_LOSS_T": 1.5}
 
 
-class Sticks:
+class Joystick:
     """A joystick app: the current sticks, sent through MAVSDK until stopped."""
 
     def __init__(self, system: MavsdkSystem) -> None:
@@ -39,8 +49,8 @@ class Sticks:
 
 
 @contextlib.asynccontextmanager
-async def sticks_sent(system: MavsdkSystem) -> AsyncIterator[tuple[Sticks, asyncio.Task[None]]]:
-    sticks = Sticks(system)
+async def sticks_sent(system: MavsdkSystem) -> AsyncIterator[tuple[Joystick, asyncio.Task[None]]]:
+    sticks = Joystick(system)
     task = asyncio.create_task(sticks.run())
     try:
         await asyncio.sleep(0.3)  # a few inputs in before a mode change (as PX4 needs)
@@ -77,7 +87,7 @@ async def _velocity_ned(telemetry: TelemetryAsync) -> tuple[float, float, float]
 
 
 async def test_posctl_forward_stick_flies_at_the_shaped_speed_and_centred_sticks_hold() -> None:
-    async with sitl(160, speed=SPEED) as (vehicle, system, monitor, _):
+    async with sitl(160, speed=SPEED, param_overrides=RC_LOSS) as (vehicle, system, monitor, _):
         telemetry = TelemetryAsync(system)
         # POSCTL without manual control input: PX4's mode requirement refuses it.
         denied = await monitor.command(
@@ -108,7 +118,7 @@ async def test_posctl_forward_stick_flies_at_the_shaped_speed_and_centred_sticks
 
 
 async def test_altctl_throttle_climbs_then_stick_loss_returns_after_com_rc_loss_t() -> None:
-    async with sitl(161, speed=SPEED) as (vehicle, system, monitor, _):
+    async with sitl(161, speed=SPEED, param_overrides=RC_LOSS) as (vehicle, system, monitor, _):
         telemetry = TelemetryAsync(system)
         await take_off(system, 4.0)
         async with sticks_sent(system) as (sticks, task):
@@ -134,15 +144,16 @@ async def test_altctl_throttle_climbs_then_stick_loss_returns_after_com_rc_loss_
 
 
 async def test_stick_loss_lands_with_nav_rcl_act_3_and_is_ignored_where_excepted() -> None:
-    params = {"NAV_RCL_ACT": 3, "COM_RCL_EXCEPT": 2}  # land; no RC-loss failsafe in HOLD
+    params = {"NAV_RCL_ACT": 3, "COM_RCL_EXCEPT": 2, **RC_LOSS}  # land; none in HOLD
     async with sitl(162, speed=SPEED, param_overrides=params) as (vehicle, system, monitor, _):
         telemetry = TelemetryAsync(system)
         await take_off(system, 4.0)
         async with sticks_sent(system) as (_sticks, task):
             task.cancel()  # the sticks stop while the vehicle holds
-            await vehicle.sleep_sim(3.0, timeout_s=20)
+            await _wait_text(monitor, "Manual control lost")
+            await vehicle.sleep_sim(2.0, timeout_s=20)  # time for a failsafe, had there been one
         assert vehicle.snapshot is not None and vehicle.snapshot.mode == Px4Mode.HOLD
-        await _wait_text(monitor, "Manual control lost")
+        assert not any("Failsafe: manual control lost" in t for t in monitor.statustexts)
         async with sticks_sent(system) as (sticks, task):  # back, in POSCTL this time
             await sticks.manual.start_position_control()
             await first_match(
@@ -162,3 +173,22 @@ async def test_play_tune_from_a_ground_station_is_taken() -> None:
         await vehicle.sleep_sim(0.5, timeout_s=10)
         assert vehicle.pilot.tunes == ["MFT200L8CEG"]  # not the one for another system
         assert vehicle.handler_errors == 0
+
+
+def test_sticks_decode_as_px4_reads_manual_control_and_bad_ones_are_refused() -> None:
+    centred = sticks_from_message(0, 0, 500, 0)
+    assert centred == Sticks(0.0, 0.0, 0.0, 0.0)
+    full = sticks_from_message(1000, -1000, 1000, 1000)
+    assert (full.pitch, full.roll, full.throttle, full.yaw) == (1.0, -1.0, 1.0, 1.0)
+    assert sticks_from_message(0, 0, 0, 0).throttle == -1.0  # z 0: throttle all down
+    assert sticks_from_message(INT16_MAX, 0, INT16_MAX, 0) == centred  # axes unused
+    assert sticks_from_message(30000, 0, 500, 0).pitch == 1.0  # beyond full scale: clipped
+    with pytest.raises(ManualControlError):
+        sticks_from_message(0, 0, 500.5, 0)  # type: ignore[arg-type]
+    with pytest.raises(ManualControlError):
+        Sticks(math.nan, 0.0, 0.0, 0.0)
+    # PX4's shaping: nothing inside the deadzone, full stick still full, expo in between
+    assert expo_deadzone(0.1, 0.6, 0.1) == 0.0
+    assert expo_deadzone(1.0, 0.6, 0.1) == pytest.approx(1.0)
+    assert expo_deadzone(-0.5, 0.6, 0.1) == pytest.approx(-_expected_speed_mps(0.5, 1.0))
+    assert 0.0 < expo_deadzone(0.5, 0.6, 0.1) < (0.5 - 0.1) / 0.9
