@@ -143,7 +143,8 @@ def _value_noise(x: np.ndarray, y: np.ndarray, seed: int) -> np.ndarray:
 
 def _octave_weight(cell_m: float, footprint_m: np.ndarray) -> np.ndarray:
     """1 for an octave whose cell spans at least 3 pixels of surface, fading to 0 at 1.5."""
-    return np.clip(cell_m / footprint_m / 1.5 - 1.0, 0.0, 1.0)
+    weight: np.ndarray = np.clip(cell_m / footprint_m / 1.5 - 1.0, 0.0, 1.0)
+    return weight
 
 
 def _fbm(
@@ -157,7 +158,8 @@ def _fbm(
         total += amplitude * _octave_weight(cell, footprint_m) * (2.0 * n - 1.0)
         norm += amplitude
         amplitude *= 0.6
-    return total / norm
+    out: np.ndarray = total / norm
+    return out
 
 
 def _grain(
@@ -482,7 +484,8 @@ class RaycastRenderer:
         tone *= st.floor_tile_contrast * _octave_weight(st.floor_tile_m / 4.0, footprint)
         blotch = 0.7 * st.noise_contrast * _fbm(p[:, 0], p[:, 1], seed, st.noise_cell_m, footprint)
         grain = st.grain_contrast * _grain(p[:, 0], p[:, 1], seed, st.grain_cell_m, footprint)
-        return base * ((1.0 + tone) * (1.0 + blotch) * (1.0 + grain))[:, None]
+        shaded: np.ndarray = base * ((1.0 + tone) * (1.0 + blotch) * (1.0 + grain))[:, None]
+        return shaded
 
 
 def _intrinsics(cam: PinholeCamera) -> tuple[float, float, float, float]:

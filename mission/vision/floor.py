@@ -22,7 +22,8 @@ class FloorPlane:
     inlier_fraction: float
 
     def disparity(self, x: NDArray[np.floating], y: NDArray[np.floating]) -> NDArray[np.floating]:
-        return self.a * x + self.b * y + self.c
+        out: NDArray[np.floating] = self.a * x + self.b * y + self.c
+        return out
 
 
 def fit_floor(
