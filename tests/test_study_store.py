@@ -165,3 +165,19 @@ def test_a_sweep_killed_mid_way_resumes_without_loss_or_repeat(tmp_path: Path) -
     # a run stored before the kill is what an uninterrupted sweep stores
     r = next(iter(first.values()))
     assert _no_wall(r) == _no_wall(run_spec(r.spec))
+
+
+def test_the_code_version_counts_code_not_comments(tmp_path: Path) -> None:
+    from evaluation.study.version import REPO, code_of, source_files
+
+    files = {p.relative_to(REPO).as_posix() for p in source_files()}
+    # what a run executes, and not what it does not
+    assert {"mission/inprocess.py", "pfcbg/pfc_bg.py", "evaluation/study/worker.py"} <= files
+    assert not {"evaluation/study/report.py", "mission/fly.py", "aircraft/sitl/cli.py"} & files
+    a, b, c = (tmp_path / f"{name}.py" for name in "abc")
+    a.write_text('"""Doc."""\n\ndef f(x):\n    return x + 1\n', encoding="utf-8")
+    b.write_text(
+        '"""Other doc."""\n# a comment\n\n\ndef f(x):  # why\n    """F."""\n    return x + 1\n'
+    )
+    c.write_text('"""Doc."""\n\ndef f(x):\n    return x + 2\n', encoding="utf-8")
+    assert code_of(a) == code_of(b) != code_of(c)

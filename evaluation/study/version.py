@@ -4,10 +4,12 @@ It names the code that makes the numbers, not the checkout: the git short hash o
 plus ``+src.<hash>``, a SHA-1 over the sources a run executes: the project's modules that
 ``evaluation.study.worker`` imports, directly or not (found by reading their import
 statements, so every process finds the same set whatever it imported itself), with the
-packages' data files (the scenes, the JSBSim model). Two trees that fly the same code have
-the same version whatever else differs (docs, tests, the SITL, the report's modules); an
-edit to the flight, the vision or a learner, committed or not, makes another. Without git
-the first part is ``nogit``.
+packages' data files (the scenes, the JSBSim model). A module counts by its syntax tree
+without docstrings (``code_of``), so comments, docstrings and formatting do not change the
+version (its Python's ``ast`` does: a store belongs to one Python minor version). Two
+trees that fly the same code have the same version whatever else differs (docs, tests,
+the SITL's server side, the report's modules); an edit to the flight, the vision or a
+learner, committed or not, makes another. Without git the first part is ``nogit``.
 """
 
 import ast
@@ -49,11 +51,19 @@ def _module_file(module: str) -> Path | None:
     return None
 
 
+@functools.lru_cache(maxsize=512)
+def _tree(path: Path) -> ast.Module | None:
+    """A module's syntax tree (None if it does not parse), read once for both uses."""
+    try:
+        return ast.parse(path.read_bytes(), filename=str(path))
+    except (OSError, SyntaxError, ValueError):
+        return None
+
+
 def _imports(path: Path, module: str) -> set[str]:
     """The modules ``path`` imports (with their parent packages), absolute names."""
-    try:
-        tree = ast.parse(path.read_bytes(), filename=str(path))
-    except (OSError, SyntaxError, ValueError):
+    tree = _tree(path)
+    if tree is None:
         return set()
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     names: set[str] = set()
@@ -96,14 +106,40 @@ def source_files() -> list[Path]:
     return sorted(files, key=lambda p: p.relative_to(REPO).as_posix())
 
 
+def _strip_docstrings(tree: ast.AST) -> ast.AST:
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
+            body = node.body
+            first = body[0] if body else None
+            if (
+                isinstance(first, ast.Expr)
+                and isinstance(first.value, ast.Constant)
+                and isinstance(first.value.value, str)
+            ):
+                node.body = body[1:] or [ast.Pass()]
+    return tree
+
+
+def code_of(path: Path) -> bytes:
+    """What of a file counts: a module's syntax tree without docstrings (comments,
+    docstrings and formatting change no run), a data file's bytes."""
+    if path.suffix != ".py":
+        return path.read_bytes()
+    tree = _tree(path)
+    if tree is None:
+        return path.read_bytes()
+    # in place: the cached tree serves the import scan too, which docstrings do not touch
+    return ast.dump(_strip_docstrings(tree)).encode("utf-8")
+
+
 def sources_hash() -> str:
-    """12 hex digits of SHA-1 over the relative paths and contents of ``source_files``."""
+    """12 hex digits of SHA-1 over the relative paths and ``code_of`` of ``source_files``."""
     h = hashlib.sha1()
     for path in source_files():
         h.update(path.relative_to(REPO).as_posix().encode("utf-8"))
         h.update(b"\0")
         try:
-            h.update(path.read_bytes())
+            h.update(code_of(path))
         except OSError:
             h.update(b"<unreadable>")
         h.update(b"\0")
