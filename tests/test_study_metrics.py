@@ -8,7 +8,7 @@ import pytest
 
 from evaluation.study import bootstrap
 from evaluation.study.errors import StudyError
-from evaluation.study.metrics import GroupKey, compute_group, group_key, run_trials
+from evaluation.study.metrics import GroupKey, compute_group, group_key, per_state, run_trials
 from evaluation.study.records import (
     NOMINAL,
     DecisionRow,
@@ -225,6 +225,21 @@ def test_metrics_pool_over_the_runs_of_a_group() -> None:
     assert m.learned.within[2].estimate == pytest.approx(2.0 / 3.0)  # S4, S1 of S2, S4, S1
     # success by episode over both runs: 1/2, 2/2, 1/1, 2/2 -> stays from episode 2
     assert m.episodes_to_95.estimate == 2.0
+
+
+def test_per_state_rows_of_a_group() -> None:
+    rows = {r.state: r for r in per_state([run_a(), run_b()], 2, "states")}
+    assert list(rows) == ["S1", "S2", "S4", "S6"]  # by number; S13 has no correct action
+    s2 = rows["S2"]
+    assert (s2.runs, s2.trials, s2.correct) == (1, 5.0, ("left",))
+    assert s2.found.estimate == 2.0
+    assert s2.found_within.estimate == 1.0  # found at trial 2
+    assert s2.learned_within.estimate == 0.0  # learned after 3 > 2, seen over 5 trials
+    assert s2.not_learned == 0
+    s6 = rows["S6"]  # one wrong trial: neither found nor learned, undecided within 2
+    assert math.isinf(s6.found.estimate)
+    assert s6.found_within.empty and s6.learned_within.empty
+    assert s6.not_learned == 1
 
 
 def test_a_group_is_one_cell_of_the_plan() -> None:

@@ -10,7 +10,7 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
-from evaluation.study.bootstrap import Interval
+from evaluation.study.bootstrap import B_DEFAULT, Interval
 from evaluation.study.claims import (
     Match,
     Verdict,
@@ -31,7 +31,7 @@ from evaluation.study.records import (
     Setting,
     scene_seed,
 )
-from evaluation.study.report import REPORT_NAME, pct, write_report
+from evaluation.study.report import REPORT_NAME, build_report, pct, write_report
 from evaluation.study.store import ResultStore
 from evaluation.study.worker import run_spec
 
@@ -203,6 +203,14 @@ def test_the_tables_carry_what_metrics_computes_from_the_store(
         trials_row = f"| {key.learner} | {m.learned.pairs} | {m.found.median.fmt(0)} |"
         assert trials_row in _section(trials, f"### {key.variant}"), trials_row
         checked += 1
+    # PFC-BG state by state: each state's learned-within-k figure as per_state has it
+    k, states = build_report(store, b=B_DEFAULT).states["window"]
+    assert k == 3
+    window_trials = _section(trials, "### window")
+    assert "PFC-BG state by state (within 3 trials" in window_trials
+    for st in states:
+        assert f"| {st.state} | {', '.join(st.correct)} | {st.runs} |" in window_trials
+        assert pct(st.learned_within) in window_trials
     assert checked == 5  # the synthetic window's 4 learners, and the real door run
     # the real run: its outcomes are the store's
     real = metrics[next(k for k in metrics if k.variant == "door")]

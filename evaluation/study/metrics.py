@@ -47,7 +47,7 @@ from evaluation.study.bootstrap import (
 )
 from evaluation.study.errors import StudyError
 from evaluation.study.records import Condition, RunRecord, Setting
-from evaluation.trials import TrialsSummary, state_trials
+from evaluation.trials import StateTrials, TrialsSummary, state_trials
 
 CURVE_EPISODES = (1, 5, 20)  # the issue's "decisions per episode in episodes 1, 5 and 20"
 WITHIN = (2, 3, 6)  # the door's two trials, the window's three, the baselines' six
@@ -137,8 +137,82 @@ def run_trials(record: RunRecord) -> TrialsSummary:
     return state_trials(decision_dicts(record))
 
 
+def state_order(name: str) -> tuple[int, str]:
+    """S2 before S10; named states (LEFT, S8_TOP) by name after the numbered ones' digits."""
+    digits = "".join(ch for ch in name if ch.isdigit())
+    return (int(digits) if digits else 10_000, name)
+
+
 def _inf(v: int | None) -> float:
     return math.inf if v is None else float(v)
+
+
+def within(st: StateTrials, learned: bool, k: int) -> bool | None:
+    """Whether the state was found (``learned``: learned) within ``k`` trials; None if its
+    visits cannot tell (found: fewer than k trials, none correct; learned: at most k
+    trials, not learned)."""
+    v = st.learned_after if learned else st.found_at
+    if v is not None and v <= k:
+        return True
+    # found: k trials without a correct one; learned: a trial after the k-th whose greedy
+    # set (or a later one) held a wrong action
+    if (st.trials > k) if learned else (st.trials >= k or v is not None):
+        return False
+    return None
+
+
+@dataclass(frozen=True, slots=True)
+class StateRow:
+    """One state of a group, over the runs that decided in it."""
+
+    state: str
+    correct: tuple[str, ...]  # the correct actions seen (union over the runs)
+    runs: int  # runs with at least one trial in the state
+    trials: float  # median trials a run made in it
+    found: Interval  # median trial of the first correct choice (inf: never)
+    found_within: Interval  # fraction of the deciding runs, within k
+    learned_within: Interval
+    not_learned: int  # runs whose last trial's greedy set still held a wrong action
+
+
+def _fraction(sts: Sequence[StateTrials], learned: bool, k: int, label: str, b: int) -> Interval:
+    """The fraction of ``sts`` (one state, a run each) found / learned within k, over
+    the runs that decide it."""
+    marks = [within(st, learned, k) for st in sts]
+    return ratio_interval(
+        [float(bool(m)) for m in marks], [float(m is not None) for m in marks], label, b
+    )
+
+
+def per_state(
+    records: Sequence[RunRecord], k: int, label: str, b: int = B_DEFAULT
+) -> list[StateRow]:
+    """The trials of each scored state over ``records`` (one group's runs), within ``k``."""
+    by_state: dict[str, list[StateTrials]] = {}
+    for r in sorted(records, key=lambda r: r.spec.seed):
+        for st in run_trials(r).states:
+            by_state.setdefault(st.state, []).append(st)
+    rows = []
+    for state, sts in sorted(by_state.items(), key=lambda kv: state_order(kv[0])):
+        found_in, learned_in = (
+            _fraction(sts, learned, k, f"{label}/{state}/{'learned' if learned else 'found'}{k}", b)
+            for learned in (False, True)
+        )
+        rows.append(
+            StateRow(
+                state=state,
+                correct=tuple(sorted(set().union(*(st.correct for st in sts)))),
+                runs=len(sts),
+                trials=float(np.median([st.trials for st in sts])),
+                found=pooled_quantile_interval(
+                    [[_inf(st.found_at)] for st in sts], 0.5, f"{label}/{state}/found", b
+                ),
+                found_within=found_in,
+                learned_within=learned_in,
+                not_learned=sum(st.learned_after is None for st in sts),
+            )
+        )
+    return rows
 
 
 def _trial_measure(
@@ -155,15 +229,12 @@ def _trial_measure(
             v = st.learned_after if learned else st.found_at
             run_values.append(_inf(v))
             for k in WITHIN:
-                if v is not None and v <= k:
-                    yes[k] += 1
-                    decided[k] += 1
-                # found: k trials without a correct one; learned: a trial after the k-th
-                # whose greedy set (or a later one) was wrong
-                elif (st.trials > k) if learned else (st.trials >= k or v is not None):
-                    decided[k] += 1
-                else:
+                verdict = within(st, learned, k)
+                if verdict is None:
                     undecided[k] += 1
+                    continue
+                decided[k] += 1
+                yes[k] += verdict
         values.append(tuple(run_values))
         for k in WITHIN:
             nums[k].append(float(yes[k]))

@@ -45,10 +45,13 @@ from evaluation.study.metrics import (
     WITHIN,
     GroupKey,
     GroupMetrics,
+    StateRow,
     compute_group,
     group_records,
+    per_state,
 )
 from evaluation.study.records import PARTS, RunRecord
+from evaluation.trials import PAPER_TRIALS
 from mission.errors import MissionError
 from mission.flight_log import scene_record
 from mission.scenes import default_scene
@@ -78,6 +81,12 @@ class Report:
     critic: tuple[CriticRow, ...]
     grid: tuple[GridRow, ...]
     beaten: tuple[tuple[GroupMetrics, GroupMetrics], ...] | None
+    states: Mapping[str, tuple[int, tuple[StateRow, ...]]]  # variant -> (k, PFC-BG's states)
+
+
+def claimed_trials(variant: str) -> int:
+    """The paper's trials of a variant: two on the door, three elsewhere."""
+    return 2 if variant.startswith("door") else PAPER_TRIALS
 
 
 def build_report(store: ReportSource, b: int = B_DEFAULT) -> Report:
@@ -86,6 +95,16 @@ def build_report(store: ReportSource, b: int = B_DEFAULT) -> Report:
     groups = group_records(records)
     metrics = {key: compute_group(key, groups[key], b) for key in sorted(groups)}
     beaten = critic_free_beaten(metrics)
+    states = {}
+    for key in metrics:
+        if (key.part, key.learner, key.condition, key.setting) == (
+            "main",
+            PFCBG,
+            "nominal",
+            "default",
+        ):
+            k = claimed_trials(key.variant)
+            states[key.variant] = (k, tuple(per_state(groups[key], k, key.label(), b)))
     return Report(
         records,
         metrics,
@@ -94,6 +113,7 @@ def build_report(store: ReportSource, b: int = B_DEFAULT) -> Report:
         tuple(critic_rows(metrics)),
         tuple(grid_rows(metrics)),
         None if beaten is None else tuple(beaten),
+        states,
     )
 
 
@@ -346,6 +366,34 @@ def _trials(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
                 )
             )
         lines += table(header, rows)
+        if variant in report.states:
+            k, states = report.states[variant]
+            lines += [f"PFC-BG state by state (within {k} trials, the paper's figure here):", ""]
+            lines += table(
+                (
+                    "state",
+                    "correct",
+                    "runs in it",
+                    "trials a run (median)",
+                    "found at (median)",
+                    f"found within {k}",
+                    f"learned within {k}",
+                    "not learned by the end",
+                ),
+                (
+                    (
+                        st.state,
+                        ", ".join(st.correct),
+                        str(st.runs),
+                        f"{st.trials:g}",
+                        st.found.fmt(0),
+                        pct(st.found_within),
+                        pct(st.learned_within),
+                        f"{st.not_learned} of {st.runs}",
+                    )
+                    for st in states
+                ),
+            )
     groups = [
         m
         for k, m in report.metrics.items()
