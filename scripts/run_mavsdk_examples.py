@@ -1,0 +1,154 @@
+"""Run MAVSDK example programs against the SITL, a fresh SITL for each, and print which pass.
+
+The examples are the project's own programs under scripts/mavsdk_examples/, one per
+example of MAVSDK-Python's ``examples/`` folder (takeoff_and_land, offboard_velocity_body,
+offboard_position_ned, mission, geofence, goto, telemetry, param, failure_injection,
+manual_control, orbit, battery, info): what each does, written for MAVSDK 4
+(``mavsdk.asyncio``), each checking its own outcome (MAVSDK-Python's examples only print).
+The installed ``mavsdk`` wheel carries no examples, and they are not fetched.
+
+For each example: a new SitlVehicle in this process with its API link on a free loopback
+port (or its TCP or serial link, ``--link``), the example started as a separate program
+with the connection URL pointed at it, a wall timeout. Pass: exit status 0 within the
+timeout (the example's own checks held). Prints a table and the count; exit status 0 if
+all passed, 1 if not.
+
+    .venv/bin/python scripts/run_mavsdk_examples.py                     # all, over UDP
+    .venv/bin/python scripts/run_mavsdk_examples.py --only info param --link tcp
+"""
+
+import argparse
+import asyncio
+import contextlib
+import logging
+import sys
+import time
+from collections.abc import AsyncIterator
+from dataclasses import dataclass
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from aircraft.sitl.clients import free_udp_port
+from aircraft.sitl.serial_link import SerialLinkConfig
+from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
+
+EXAMPLES_DIR = Path(__file__).resolve().parent / "mavsdk_examples"
+EXAMPLES = (
+    "takeoff_and_land",
+    "offboard_velocity_body",
+    "offboard_position_ned",
+    "mission",
+    "geofence",
+    "goto",
+    "telemetry",
+    "param",
+    "failure_injection",
+    "manual_control",
+    "orbit",
+    "battery",
+    "info",
+)
+LINKS = ("udp", "tcp", "serial")
+
+
+@dataclass(frozen=True, slots=True)
+class ExampleResult:
+    name: str
+    passed: bool
+    verdict: str  # PASS, FAIL (exit N), TIMEOUT
+    wall_s: float
+    detail: str  # the example's FAIL line, or its last line
+
+
+@contextlib.asynccontextmanager
+async def fresh_sitl(link: str, speed_factor: float, instance: int) -> AsyncIterator[str]:
+    """A new vehicle; yields the URL the example connects by."""
+    api_port = free_udp_port() if link == "udp" else 0
+    config = SitlConfig(
+        instance=instance,
+        ports=SitlPorts(0, api_port, 0, 0),
+        speed_factor=speed_factor,
+        tcp_port=0 if link == "tcp" else None,
+        serial=SerialLinkConfig() if link == "serial" else None,
+    )
+    async with SitlVehicle(config) as vehicle:
+        if link == "udp":
+            yield f"udpin://127.0.0.1:{api_port}"
+        elif link == "tcp":
+            host, port = vehicle.tcp_address or ("", 0)
+            yield f"tcpout://{host}:{port}"
+        else:
+            yield f"serial://{vehicle.serial_path}:57600"
+
+
+async def run_example(
+    name: str, link: str, speed_factor: float, timeout_s: float, instance: int
+) -> ExampleResult:
+    start_s = time.monotonic()
+    async with fresh_sitl(link, speed_factor, instance) as url:
+        proc = await asyncio.create_subprocess_exec(
+            sys.executable,
+            str(EXAMPLES_DIR / f"{name}.py"),
+            url,
+            stdout=asyncio.subprocess.PIPE,
+            stderr=asyncio.subprocess.STDOUT,
+        )
+        try:
+            async with asyncio.timeout(timeout_s):
+                out, _ = await proc.communicate()
+        except TimeoutError:
+            proc.kill()  # the example's own process, started above
+            out, _ = await proc.communicate()
+            verdict, passed = "TIMEOUT", False
+        else:
+            passed = proc.returncode == 0
+            verdict = "PASS" if passed else f"FAIL (exit {proc.returncode})"
+    lines = [line for line in out.decode(errors="replace").splitlines() if line.strip()]
+    fails = [line for line in lines if line.startswith("FAIL:")]
+    steps = [line for line in lines if line.startswith("-- ")]
+    detail = fails[-1] if fails else (steps[-1] if steps else (lines[-1] if lines else ""))
+    return ExampleResult(name, passed, verdict, time.monotonic() - start_s, detail)
+
+
+def table(results: list[ExampleResult], link: str, speed_factor: float) -> str:
+    width = max(len(r.name) for r in results)
+    rows = [f"MAVSDK examples against the SITL over {link}, speed x{speed_factor:g}:"]
+    rows.append(f"{'example':<{width}}  {'result':<13} {'wall s':>7}  detail")
+    for r in results:
+        detail = r.detail if len(r.detail) <= 90 else r.detail[:87] + "..."
+        rows.append(f"{r.name:<{width}}  {r.verdict:<13} {r.wall_s:7.1f}  {detail}")
+    passed = sum(r.passed for r in results)
+    rows.append(f"{passed} of {len(results)} examples pass")
+    return "\n".join(rows)
+
+
+async def main_async(args: argparse.Namespace) -> int:
+    results = []
+    for i, name in enumerate(args.only or EXAMPLES):
+        result = await run_example(name, args.link, args.speed_factor, args.timeout_s, 120 + i)
+        print(f"{result.name}: {result.verdict} ({result.wall_s:.1f} s)", flush=True)
+        results.append(result)
+    print(table(results, args.link, args.speed_factor), flush=True)
+    return 0 if all(r.passed for r in results) else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--only", nargs="+", choices=EXAMPLES, help="these examples (default all)")
+    p.add_argument("--link", choices=LINKS, default="udp", help="the SITL link (default udp)")
+    p.add_argument("--speed-factor", type=float, default=2.0, help="SITL speed factor (default 2)")
+    p.add_argument(
+        "--timeout-s", type=float, default=150.0, help="wall s per example (default 150)"
+    )
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    return asyncio.run(main_async(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""scripts/run_mavsdk_examples.py on a few fast examples: each against a fresh SITL, the
+table and the count printed; an example cut off by its wall timeout is reported as such,
+never as a pass. Everything started here (SITLs, example programs) is stopped here."""
+
+import asyncio
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _script() -> ModuleType:
+    path = REPO / "scripts" / "run_mavsdk_examples.py"
+    spec = importlib.util.spec_from_file_location("run_mavsdk_examples", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+async def test_fast_examples_pass_and_the_table_counts_them(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    script = _script()
+    args = ["--only", "info", "param", "telemetry", "--speed-factor", "2", "--timeout-s", "60"]
+    async with asyncio.timeout(150):
+        status = await script.main_async(script.build_parser().parse_args(args))
+    out = capsys.readouterr().out
+    assert status == 0, out
+    for name in ("info", "param", "telemetry"):
+        assert any(line.startswith(name) and "PASS" in line for line in out.splitlines()), out
+    assert "3 of 3 examples pass" in out
+    assert "MAV_SYS_ID" in out  # the param example's own line, read from the vehicle
+
+
+async def test_an_example_over_tcp_and_one_cut_off_by_its_timeout(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    script = _script()
+    async with asyncio.timeout(120):
+        ok = await script.main_async(
+            script.build_parser().parse_args(["--only", "param", "--link", "tcp"])
+        )
+        out = capsys.readouterr().out
+        assert ok == 0 and "over tcp" in out and "1 of 1 examples pass" in out, out
+        # a takeoff and landing cannot finish in 3 wall seconds
+        cut_args = ["--only", "takeoff_and_land", "--timeout-s", "3"]
+        cut = await script.main_async(script.build_parser().parse_args(cut_args))
+    out = capsys.readouterr().out
+    assert cut == 1, out
+    assert "TIMEOUT" in out and "0 of 1 examples pass" in out, out
