@@ -307,3 +307,14 @@ def test_the_claims_hold_on_runs_built_to_hold_them_and_fail_on_the_others() -> 
     # the same on three seeds: too few to call it held
     few = _group("pfcbg", 1, "obstacle", seeds=3)
     assert _claim({few.key: few}, "avoid the obstacle") is Verdict.CAVEAT
+
+
+def test_the_same_store_gives_the_same_figures(written: tuple[Path, str, ResultStore]) -> None:
+    _, text, store = written
+    again = build_report(store)
+    # every interval of the claims and of the main tables, drawn afresh, as written
+    for claim in again.claims:
+        assert claim.figure.fmt(percent=claim.percent) in text
+    for key, m in again.metrics.items():
+        if key.part == "main":
+            assert f"| {key.learner} | {m.runs} | {pct(m.success)} |" in text
