@@ -163,9 +163,9 @@ def quick_plan() -> Plan:
 # The default plan (about 30 min on 2 quiet cores; scripts/bench_study.py prints the
 # projection): runs of 20 episodes throughout.
 DEFAULT_EPISODES = 20
-DEFAULT_PFCBG_SEEDS = 20  # PFC-BG on every variant (door-split included)
-DEFAULT_RIVAL_SEEDS = 4  # Q-learning and actor-critic on R_b (their runs cost 4x PFC-BG's)
-DEFAULT_OTHER_SEEDS = 3  # every other learner of MAIN_LEARNERS
+DEFAULT_PFCBG_SEEDS = 15  # PFC-BG on every variant (door-split included)
+DEFAULT_RIVAL_SEEDS = 3  # Q-learning and actor-critic on R_b (their runs cost 4x PFC-BG's)
+DEFAULT_OTHER_SEEDS = 2  # every other learner of MAIN_LEARNERS
 DEFAULT_SENS_SEEDS = 1
 DEFAULT_ROB_SEEDS = {"pfcbg": 3, "q-learning": 1, "actor-critic": 1}
 ROBUSTNESS_CONDITIONS = ("noise-1", "noise-2", "wind-1", "wind-2")
@@ -200,11 +200,11 @@ def default_sensitivity() -> dict[str, tuple[Setting, ...]]:
 def default_plan() -> Plan:
     """The default study, sized for about 30 minutes on this 2-core machine (quiet).
 
-    - main (20 episodes a run): PFC-BG on window, door, door-split and obstacle x 20
+    - main (20 episodes a run): PFC-BG on window, door, door-split and obstacle x 15
       seeds; Q-learning and actor-critic on R_b (the paper's rivals, whose episodes mostly
-      use the whole 60-decision budget, 4x the cost of PFC-BG's) on the three tasks x 4
+      use the whole 60-decision budget, 4x the cost of PFC-BG's) on the three tasks x 3
       seeds; PFC-BG without working memory, Q-learning and actor-critic on
-      r(t+1) - r(t), elimination, random and the oracle on the three tasks x 3 seeds.
+      r(t+1) - r(t), elimination, random and the oracle on the three tasks x 2 seeds.
     - sensitivity (window, 1 seed x 20 episodes a point): PFC-BG over alpha {1e-4, 1e-2,
       0.3} x beta {0.1, 0.5} x gamma {0.9, 1}, Q-learning on r(t+1) - r(t) over alpha
       {0.01, 0.1, 0.5} x gamma {0.9, 1}, actor-critic on r(t+1) - r(t) over the same at
@@ -212,8 +212,12 @@ def default_plan() -> Plan:
     - robustness (window, 20 episodes): noise-1, noise-2, wind-1, wind-2 for PFC-BG x 3
       seeds, Q-learning and actor-critic x 1 seed.
 
-    The issue's >= 30 seeds x 20 episodes for every (task, learner) is ``full_plan()``,
-    for the Ray backend or a longer run (scripts/bench_study.py prints its cost).
+    About 3,200 core-seconds on a quiet machine (27 min on 2 cores), from the measured
+    costs of an episode: 0.45-0.6 s when it succeeds in a few decisions, about 2 s when it
+    uses the 60 (twice that on the obstacle task, whose frames are stereo pairs). On a
+    loaded machine it is slower by the load (scripts/bench_study.py measures it). The
+    issue's >= 30 seeds x 20 episodes for every (task, learner) is ``full_plan()``, for
+    the Ray backend or a longer run (scripts/bench_study.py prints its cost).
     """
     n = DEFAULT_EPISODES
     rivals = ("q-learning", "actor-critic")
