@@ -19,6 +19,8 @@ from evaluation.study.claims import (
     better,
     claim_rows,
     compare,
+    critic_answer,
+    critic_rows,
 )
 from evaluation.study.metrics import GroupKey, GroupMetrics, compute_all, compute_group, group_key
 from evaluation.study.records import (
@@ -318,3 +320,24 @@ def test_the_same_store_gives_the_same_figures(written: tuple[Path, str, ResultS
     for key, m in again.metrics.items():
         if key.part == "main":
             assert f"| {key.learner} | {m.runs} | {pct(m.success)} |" in text
+
+
+def test_the_critic_question_is_not_decided_on_one_seed_a_point() -> None:
+    metrics = {}
+    for seeds in (1, 3):
+        for alpha, learns in ((0.0001, 1), (0.1, None)):
+            setting = Setting(alpha=alpha, beta=0.1, gamma=1.0, reward_scale=float(seeds))
+            runs = [
+                synthetic_run("window", "pfcbg", s, 6, learns, "sensitivity", setting=setting)
+                for s in range(seeds)
+            ]
+            metrics[group_key(runs[0])] = compute_group(group_key(runs[0]), runs, b=500)
+    rows = {r.setting: r for r in critic_rows(metrics)}
+    one, three = rows["b=0.1,g=1,s=1"], rows["b=0.1,g=1,s=3"]
+    assert not one.decided and not one.matters  # one shared seed: no interval
+    assert three.decided and three.matters and not three.helps
+    assert three.difference.hi < 0.0
+    answer = "\n".join(critic_answer(list(rows.values()), []))
+    assert "every time for the worse (1 more pairs have too few shared seeds" in answer
+    only_one = "\n".join(critic_answer([one], []))
+    assert "Whether the critic matters is not decided" in only_one

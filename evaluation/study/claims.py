@@ -30,6 +30,7 @@ GENERALLY = 0.75
 FAIL = 0.5
 OBSTACLE_SUCCESS = 0.9
 MIN_RUNS = 5  # fewer runs make too coarse a percentile interval to call a claim held
+MIN_PAIRED = 2  # a paired difference over fewer shared seeds has no interval at all
 
 PFCBG = "pfcbg"
 BASELINES = ("q-learning", "actor-critic")  # the paper's "traditional" learners
@@ -293,8 +294,10 @@ class CriticRow:
     alpha: float
     small: GroupMetrics
     other: GroupMetrics
-    matters: bool  # the success intervals are disjoint
-    helps: bool  # ... and the larger alpha does better
+    difference: Interval  # other's success minus small's, paired over their shared seeds
+    decided: bool  # at least MIN_PAIRED seeds shared: the difference has an interval
+    matters: bool  # decided, and the difference's interval excludes 0
+    helps: bool  # ... above 0: the larger alpha does better
 
 
 def tiny_alpha_group(metrics: Lookup, variant: str) -> GroupMetrics | None:
@@ -369,8 +372,9 @@ def critic_rows(metrics: Lookup) -> list[CriticRow]:
         group.sort(key=lambda m: m.setting.alpha or 0.0)
         small = group[0]
         for other in group[1:]:
-            a, b = small.success, other.success
-            matters = not a.empty and not b.empty and not overlap(a, b)
+            d = success_difference(other, small)
+            decided = not d.empty and d.n >= MIN_PAIRED
+            matters = decided and (d.lo > 0.0 or d.hi < 0.0)
             rows.append(
                 CriticRow(
                     variant,
@@ -380,8 +384,10 @@ def critic_rows(metrics: Lookup) -> list[CriticRow]:
                     other.setting.alpha or 0.0,
                     small,
                     other,
+                    d,
+                    decided,
                     matters,
-                    matters and b.estimate > a.estimate,
+                    matters and d.lo > 0.0,
                 )
             )
     return rows
@@ -442,7 +448,10 @@ def critic_free_beaten(metrics: Lookup) -> list[tuple[GroupMetrics, GroupMetrics
             continue
         for rival in CRITIC_FREE:
             o = main_group(metrics, k.variant, rival)
-            if o is not None and better_paired(m, o)[0] is Verdict.HOLDS:
+            if o is None:
+                continue
+            verdict, d = better_paired(m, o)
+            if verdict is Verdict.HOLDS and d.n >= MIN_PAIRED:
                 out.append((m, o))
     return out
 
@@ -489,26 +498,37 @@ def critic_answer(
             " whether the critic matters was not measured."
         )
         return lines
-    matters = [r for r in rows if r.matters]
+    decided = [r for r in rows if r.decided]
+    matters = [r for r in decided if r.matters]
     helps = [r for r in matters if r.helps]
+    if not decided:
+        lines.append(
+            f"- Whether the critic matters is not decided: none of the {len(rows)} pairs of"
+            f" PFC-BG settings that differ in alpha alone share {MIN_PAIRED} seeds (the map"
+            " has too few seeds a point); their success rates are in the table below."
+        )
+        return lines
+    apart = len(rows) - len(decided)
+    also = f" ({apart} more pairs have too few shared seeds to tell)" if apart else ""
     if not matters:
         lines.append(
-            f"- No setting makes the critic matter: in all {len(rows)} comparisons of PFC-BG"
-            " at a larger alpha (a critic that moves) with the same beta, gamma and reward"
-            " scale at the smallest alpha, the success intervals overlap."
+            f"- No setting makes the critic matter: in all {len(decided)} comparisons of"
+            " PFC-BG at a larger alpha (a critic that moves) with the same beta, gamma and"
+            " reward scale at the smallest alpha, the paired success difference's interval"
+            f" holds 0{also}."
         )
     elif not helps:
         lines.append(
             "- No setting makes the critic help: a larger alpha changes the success rate"
-            f" beyond the intervals in {len(matters)} of {len(rows)} comparisons, every time"
-            " for the worse."
+            f" beyond its interval in {len(matters)} of {len(decided)} comparisons, every"
+            f" time for the worse{also}."
         )
     else:
         listed = "; ".join(f"{r.variant} {r.setting} a={r.alpha:g}" for r in helps[:6])
         lines.append(
-            f"- The critic helps somewhere: a larger alpha changes the success rate beyond the"
-            f" intervals in {len(matters)} of {len(rows)} comparisons, for the better in"
+            "- The critic helps somewhere: a larger alpha changes the success rate beyond its"
+            f" interval in {len(matters)} of {len(decided)} comparisons, for the better in"
             f" {len(helps)} ({listed}{'; ...' if len(helps) > 6 else ''}), for the worse in"
-            f" {len(matters) - len(helps)}."
+            f" {len(matters) - len(helps)}{also}."
         )
     return lines

@@ -414,6 +414,14 @@ def _trials(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
     return lines
 
 
+def _matters(c: CriticRow) -> str:
+    if not c.decided:
+        return "not decided"
+    if c.matters:
+        return "yes, helps" if c.helps else "yes, hurts"
+    return "no"
+
+
 def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
     lines = ["## The critic question", ""]
     lines += [*critic_answer(report.critic, report.rivals, report.beaten), ""]
@@ -454,7 +462,8 @@ def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
     if report.critic:
         lines += [
             "PFC-BG's alpha (the critic's step, Eq. 9) against the smallest alpha of the map,"
-            " the rest of the setting the same ('matters': disjoint success intervals):",
+            " the rest of the setting the same; 'matters': the success difference, paired over"
+            " the seeds both flew, has an interval without 0:",
             "",
         ]
         critic_table = [
@@ -466,7 +475,10 @@ def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
                 pct(c.small.success),
                 f"{c.alpha:g}",
                 pct(c.other.success),
-                ("yes, helps" if c.helps else "yes, hurts") if c.matters else "no",
+                pct(c.difference)
+                if c.decided
+                else f"{c.difference.fmt(percent=True)} (too few seeds)",
+                _matters(c),
             )
             for c in report.critic
         ]
@@ -479,6 +491,7 @@ def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
                 "success",
                 "alpha",
                 "success",
+                "difference",
                 "critic matters",
             ),
             critic_table,
