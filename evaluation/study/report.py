@@ -435,6 +435,7 @@ def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
             (
                 r.variant,
                 r.rival,
+                f"{r.other.runs} / {r.pfcbg.runs}",
                 pct(r.other.success),
                 pct(r.pfcbg.success),
                 last_decisions(r.other).fmt(1),
@@ -449,6 +450,7 @@ def _critic(report: Report, out_dir: Path, pngs: list[str]) -> list[str]:
             (
                 "variant",
                 "rival",
+                "runs (rival / PFC-BG)",
                 "success",
                 "PFC-BG success",
                 "decisions, last ep.",
