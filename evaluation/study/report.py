@@ -249,7 +249,7 @@ def _claims(report: Report) -> list[str]:
     lines += [
         "In short: " + ", ".join(f"{n} {v.value}" for v, n in counts.items() if n) + ".",
         "",
-        "The rules, fixed before the figures:",
+        "The rules (evaluation/study/claims.py), the same whatever the store holds:",
         "",
     ]
     lines += [f"- {rule}" for rule in RULES] + [""]
