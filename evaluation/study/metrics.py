@@ -25,6 +25,11 @@ one cell of the plan. Within a group, the unit of resampling is the run (``boots
   above 95 % to the last episode; ``inf`` if it never does (bootstrap.first_stable_interval).
 - **crashes**: the crash rate over the counted episodes, the ``crash_reason`` counts, and
   each reason's rate over the counted episodes.
+
+``per_state`` gives the trials state by state (a run each), and ``success_difference`` the
+success rate of one group minus another's, paired over the seeds both flew: seed s flies
+the same scenes whatever the learner or setting (records.scene_seed), so the pairs share
+the scenes' difficulty and the difference is sharper than two separate intervals.
 """
 
 import math
