@@ -7,9 +7,14 @@ Rules (``RULES`` is what the report prints):
   hold** if the whole interval is below t.
 - a claim that a learner fails, i.e. a fraction stays at or under t (``at_most``): holds if
   the upper end is <= t; caveat if only the lower end is; does not hold otherwise.
-- a claim that A does better than B (``better``, higher is better): holds if A's interval
-  lies wholly above B's; caveat if only A's estimate is above B's (the intervals overlap);
-  does not hold otherwise.
+- a claim that A does better than B (``better_paired``): on A's success rate minus B's,
+  paired over the seeds both flew (the same scenes), holds if the difference's interval
+  lies above 0, caveat if only its estimate does, does not hold otherwise; without two
+  shared seeds, ``better`` on the two intervals (holds if A's lies wholly above B's).
+- a claim held on fewer than ``MIN_RUNS`` runs is held with caveat.
+- the critic *matters* at a setting when PFC-BG's success at a larger alpha minus at the
+  grid's smallest alpha (beta, gamma, reward scale the same), paired over at least
+  ``MIN_PAIRED`` shared seeds, has an interval without 0; with fewer it is not decided.
 - two learners *match* when their success intervals overlap and so do their intervals of
   decisions in the last episode of the run.
 The paper's "in every state" is taken as at least ``EVERY`` of the (run, state) pairs, its
@@ -51,6 +56,10 @@ RULES = (
     f"A claim that would hold on fewer than {MIN_RUNS} runs holds with caveat.",
     "Two learners match when their success intervals overlap and so do their intervals of"
     " decisions in the run's last episode.",
+    "The critic matters at a setting when PFC-BG's success at a larger alpha minus at the"
+    " map's smallest alpha (beta, gamma and reward scale the same), paired over the seeds"
+    f" both flew, has an interval without 0; on fewer than {MIN_PAIRED} shared seeds it is"
+    " not decided.",
     '"Learned" is the greedy choice correct at every later trial of the run'
     " (evaluation/trials.py); a (run, state) pair visited too few times to tell is left out"
     " of the fraction and counted as undecided.",
