@@ -2,6 +2,7 @@
 written from the store; the same command again flies nothing; bad input is one line and
 exit status 2."""
 
+import io
 import re
 import socket
 import sqlite3
@@ -11,6 +12,8 @@ import pytest
 
 from evaluation.study.cli import main
 from evaluation.study.plan import quick_plan
+from evaluation.study.progress import Progress
+from evaluation.study.records import RunRecord
 from evaluation.study.store import ResultStore
 
 
@@ -127,3 +130,20 @@ def test_an_unreachable_ray_cluster_is_one_line(
     argv = ["--grid", str(grid), "--store", str(store), "--ray", f"127.0.0.1:{port}"]
     assert main(argv) == 2
     assert "does not answer" in _one_error_line(capsys)
+
+
+def test_the_progress_bar_redraws_on_a_terminal_and_is_quiet_elsewhere() -> None:
+    spec = quick_plan().specs[0]
+    record = RunRecord(spec, (), (), 1.0, "v")
+    tty, log = io.StringIO(), io.StringIO()
+    with Progress(2, stream=tty, tty=True) as on_tty, Progress(2, stream=log, tty=False) as off:
+        for bar in (on_tty, off):
+            bar.update(record)
+        assert "ETA --:--" not in on_tty.line()  # an ETA once a run is done
+        assert log.getvalue() == ""
+    frames = tty.getvalue().split("\r")
+    assert "0/2 runs" in frames[1] and "ETA --:--" in frames[1]
+    assert "1/2 runs" in frames[2] and f"{spec.variant} {spec.learner}" in frames[2]
+    assert tty.getvalue().endswith("\n")
+    (line,) = log.getvalue().splitlines()  # one final line
+    assert "1/2 runs" in line and "ETA" in line

@@ -1,7 +1,7 @@
 """``pfcbg-study``: fly the study's missing runs into its store, then write the report.
 
     pfcbg-study [--quick | --full | --grid FILE] [--store PATH] [--report DIR]
-                [--processes N | --ray ADDRESS] [--allow-other-version] [--no-report]
+                [--processes N] [--ray ADDRESS] [--allow-other-version] [--no-report]
                 [--learners A,B] [--variants X,Y] [--parts P,Q]
 
 The plan is the default one (``evaluation.study.plan.default_plan``) unless ``--quick``,
@@ -60,9 +60,13 @@ def parser() -> argparse.ArgumentParser:
         "--report", type=Path, metavar="DIR", help="the report's folder (runs/study/<plan>-report)"
     )
     ap.add_argument("--no-report", action="store_true", help="fly the runs, write no report")
-    where = ap.add_mutually_exclusive_group()
-    where.add_argument("--processes", type=int, metavar="N", help="pool processes (all cores)")
-    where.add_argument(
+    ap.add_argument(
+        "--processes",
+        type=int,
+        metavar="N",
+        help="runs at once: the pool's processes, a local Ray's CPUs (all cores)",
+    )
+    ap.add_argument(
         "--ray", metavar="ADDRESS", help="run on Ray: 'local', host:port, ray://host:port, auto"
     )
     ap.add_argument(
