@@ -341,8 +341,11 @@ async def test_cli_runs_and_shuts_down_cleanly_on_sigterm(tmp_path: Path) -> Non
             env={**os.environ, "PYTHONPATH": str(REPO)},
         )
         try:
-            hb = await monitor.wait_for(lambda m: m.get_type() == "HEARTBEAT", 20)
-            assert hb.get_srcSystem() == 1 + instance
+            # Every instance's GCS link sends to 14550 (as PX4): a ground station there
+            # hears them all and tells its vehicle by the system id, as QGroundControl.
+            hb = await monitor.wait_for(
+                lambda m: m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1 + instance, 20
+            )
             assert hb.autopilot == mavlink.MAV_AUTOPILOT_PX4 and hb.type == 2
             proc.send_signal(signal.SIGTERM)
             async with asyncio.timeout(20):
