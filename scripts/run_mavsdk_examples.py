@@ -106,7 +106,9 @@ async def run_example(
             verdict = "PASS" if passed else f"FAIL (exit {proc.returncode})"
     lines = [line for line in out.decode(errors="replace").splitlines() if line.strip()]
     fails = [line for line in lines if line.startswith("FAIL:")]
+    # the last step that reports a figure (a radius, a distance, a version) says most
     steps = [line for line in lines if line.startswith("-- ")]
+    steps = [line for line in steps if any(c.isdigit() for c in line)] or steps
     detail = fails[-1] if fails else (steps[-1] if steps else (lines[-1] if lines else ""))
     return ExampleResult(name, passed, verdict, time.monotonic() - start_s, detail)
 

@@ -4,7 +4,7 @@ read it back, then fly out of it and see PX4's reaction (GF_ACTION 2, hold by de
 import contextlib
 from typing import Any
 
-from common import check, first, land, offset_deg, run, take_off
+from common import check, distance_m, first, land, offset_deg, run, take_off
 from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceAsync, GeofenceData
 from mavsdk.asyncio.plugins.geofence import Point as FencePoint
 from mavsdk.asyncio.plugins.geofence import Polygon as FencePolygon
@@ -40,7 +40,13 @@ async def body(system: Any) -> None:
         30,
         "a breach action (leaving OFFBOARD)",
     )
-    print(f"-- breach: mode {mode.name}", flush=True)
+    position = await anext(telemetry.subscribe_position())
+    away_m = distance_m(
+        home.latitude_deg, home.longitude_deg, position.latitude_deg, position.longitude_deg
+    )
+    print(f"-- breach: mode {mode.name}, {away_m:.1f} m from home", flush=True)
+    check(mode == FlightMode.HOLD, f"PX4's GF_ACTION 2 holds, but the mode is {mode.name}")
+    check(away_m < HALF_SIDE_M + 5.0, f"stopped {away_m:.1f} m from home, far past the fence")
     with contextlib.suppress(OffboardError):  # the breach action already left offboard
         await offboard.stop()
     await land(system)
