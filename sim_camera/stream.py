@@ -10,6 +10,7 @@ Endpoints (``http://127.0.0.1:PORT``):
   stamp in ``X-Sim-Time-S``. 504 on timeout, 410 when that frame has already left the
   history, 400 on a malformed query. Without ``at_or_after_s``: the newest frame.
 - ``GET /info``: JSON with the newest stamp, frame count and image size.
+- ``GET /PREFIX/NAME``: a file a ``serve_files`` lookup gives (the SITL's photos), else 404.
 
 Frames come from whoever steps the simulator: ``await stream.publish(t, image)`` from
 the event loop (JPEG encoding runs in a worker thread), ``stream.publish_threadsafe``
@@ -116,6 +117,7 @@ class CameraStream:
         self._clients: set[asyncio.Task[None]] = set()
         self._publish_lock = threading.Lock()
         self._closing = False
+        self._file_routes: dict[str, Callable[[str], bytes | None]] = {}
 
     # ------------------------------------------------------------- lifecycle
 
@@ -152,6 +154,13 @@ class CameraStream:
 
     async def __aexit__(self, *exc: object) -> None:
         await self.stop()
+
+    def serve_files(self, prefix: str, lookup: Callable[[str], bytes | None]) -> None:
+        """GET ``prefix`` + NAME (prefix like "/images/") answers ``lookup(NAME)`` as a JPEG,
+        404 when it gives None. ``lookup`` runs on the event loop: it must not block."""
+        if not (prefix.startswith("/") and prefix.endswith("/")) or prefix == "/":
+            raise StreamError(f"prefix: must be like '/name/', got {prefix!r}")
+        self._file_routes[prefix] = lookup
 
     @property
     def port(self) -> int:
@@ -301,6 +310,8 @@ class CameraStream:
                     INFO_STREAM_URL_KEY: self.url,
                 }
                 await self._respond(writer, 200, "application/json", json.dumps(info).encode())
+            elif (served := self._served_file(url.path)) is not None:
+                await self._respond(writer, 200, "image/jpeg", served)
             else:
                 await self._respond(writer, 404, "text/plain", b"not found\n")
         except (ConnectionError, asyncio.CancelledError):
@@ -312,6 +323,12 @@ class CameraStream:
             with contextlib.suppress(Exception):
                 async with asyncio.timeout(1.0):
                     await writer.wait_closed()
+
+    def _served_file(self, path: str) -> bytes | None:
+        for prefix, lookup in self._file_routes.items():
+            if path.startswith(prefix):
+                return lookup(path[len(prefix) :])
+        return None
 
     async def _respond(
         self,

@@ -6,6 +6,16 @@ REQUEST_CAMERA_INFORMATION (521) / REQUEST_VIDEO_STREAM_INFORMATION (2504) comma
 The stream itself is served elsewhere (sim_camera.stream); this component only tells
 clients its URI.
 
+With a scene camera the component also takes photos (aircraft.sitl.camera_capture):
+MAV_CMD_IMAGE_START_CAPTURE (2000) / IMAGE_STOP_CAPTURE (2001), CAMERA_IMAGE_CAPTURED
+(263, re-requested by REQUEST_MESSAGE param2 = its index, as MAVSDK asks for the ones it
+missed), CAMERA_CAPTURE_STATUS (262), STORAGE_INFORMATION (261) and
+MAV_CMD_STORAGE_FORMAT (526). MAV_CMD_SET_CAMERA_MODE (530) takes param2 CAMERA_MODE_IMAGE
+(0) or CAMERA_MODE_VIDEO (1), reported in CAMERA_SETTINGS (DENIED otherwise).
+MAV_CMD_VIDEO_START_CAPTURE / VIDEO_STOP_CAPTURE (2500/2501) are UNSUPPORTED: the camera
+records no video (CAMERA_CAP_FLAGS_CAPTURE_VIDEO is not set). Without a scene camera
+(an advertised stream only) the photo commands are UNSUPPORTED too.
+
 A stereo camera (``right_stream_uri`` set) advertises two streams of one component:
 VIDEO_STREAM_INFORMATION with count 2, stream_id 1 = "left" (``stream_uri``) and
 stream_id 2 = "right". MAV_CMD_REQUEST_MESSAGE(269) picks the stream by param2 (0: all
@@ -19,6 +29,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from aircraft.sitl.camera_capture import CameraCapture
 from aircraft.sitl.errors import SitlConfigError
 from aircraft.sitl.protocol import CMD_REQUEST_MESSAGE
 from sim_camera.protocol import LEFT_STREAM_NAME, RIGHT_STREAM_NAME
@@ -27,20 +38,29 @@ CAMERA_INFORMATION = 259
 CAMERA_SETTINGS = 260
 STORAGE_INFORMATION = 261
 CAMERA_CAPTURE_STATUS = 262
+CAMERA_IMAGE_CAPTURED = 263
 VIDEO_STREAM_INFORMATION = 269
 VIDEO_STREAM_STATUS = 270
 
 CMD_REQUEST_CAMERA_INFORMATION = 521
 CMD_REQUEST_CAMERA_SETTINGS = 522
 CMD_REQUEST_STORAGE_INFORMATION = 525
+CMD_STORAGE_FORMAT = 526
 CMD_REQUEST_CAMERA_CAPTURE_STATUS = 527
 CMD_SET_CAMERA_MODE = 530
+CMD_IMAGE_START_CAPTURE = 2000
+CMD_IMAGE_STOP_CAPTURE = 2001
+CMD_VIDEO_START_CAPTURE = 2500
+CMD_VIDEO_STOP_CAPTURE = 2501
 CMD_REQUEST_VIDEO_STREAM_INFORMATION = 2504
 CMD_REQUEST_VIDEO_STREAM_STATUS = 2505
 
 _CAMERA_MESSAGES = {
     CAMERA_INFORMATION,
     CAMERA_SETTINGS,
+    STORAGE_INFORMATION,
+    CAMERA_CAPTURE_STATUS,
+    CAMERA_IMAGE_CAPTURED,
     VIDEO_STREAM_INFORMATION,
     VIDEO_STREAM_STATUS,
 }
@@ -49,6 +69,14 @@ _CAMERA_COMMANDS = {
     CMD_REQUEST_CAMERA_SETTINGS,
     CMD_REQUEST_VIDEO_STREAM_INFORMATION,
     CMD_REQUEST_VIDEO_STREAM_STATUS,
+    CMD_REQUEST_STORAGE_INFORMATION,
+    CMD_REQUEST_CAMERA_CAPTURE_STATUS,
+    CMD_SET_CAMERA_MODE,
+    CMD_STORAGE_FORMAT,
+    CMD_IMAGE_START_CAPTURE,
+    CMD_IMAGE_STOP_CAPTURE,
+    CMD_VIDEO_START_CAPTURE,
+    CMD_VIDEO_STOP_CAPTURE,
 }
 
 # VIDEO_STREAM_TYPE by URI scheme.
@@ -115,8 +143,11 @@ def _bytes32(text: str) -> list[int]:
 class CameraComponent:
     """Builds the camera's messages; the vehicle routes commands to it and sends them."""
 
-    def __init__(self, config: CameraConfig) -> None:
+    def __init__(self, config: CameraConfig, capture: CameraCapture | None = None) -> None:
         self.config = config
+        self.capture = capture  # photos (a scene camera's); None: none taken
+        # CAMERA_MODE_IMAGE with photos, else the one thing it does: video (a stream)
+        self.mode = mavlink.CAMERA_MODE_VIDEO if capture is None else mavlink.CAMERA_MODE_IMAGE
 
     @staticmethod
     def handles(command: int, param1: float) -> bool:
@@ -140,12 +171,26 @@ class CameraComponent:
         )
 
     def answer(
-        self, command: int, param1: float, time_boot_ms: int, param2: float = 0.0
+        self,
+        command: int,
+        param1: float,
+        time_boot_ms: int,
+        param2: float = 0.0,
+        *,
+        params: tuple[float, ...] | None = None,
+        sender: object = None,
+        retransmitted: bool = False,
     ) -> tuple[int, list[mavlink.MAVLink_message]]:
         """(MAV_RESULT, messages to send after the ack) for a command addressed to the camera.
 
         ``param2`` of REQUEST_MESSAGE (``param1`` of the old per-message requests) is the
-        stream id for the video stream messages: 0 for all streams."""
+        stream id for the video stream messages: 0 for all streams. ``params`` (param1 to
+        param7, default: param1, param2 and NaN) feed the capture commands; ``sender`` and
+        ``retransmitted`` (confirmation > 0) tell a resent single capture from a new one."""
+        p = params if params is not None else (param1, param2) + (math.nan,) * 5
+        captured = self._answer_capture(command, p, time_boot_ms, sender, retransmitted)
+        if captured is not None:
+            return captured
         stream_param = param2
         if command == CMD_REQUEST_MESSAGE:
             if not math.isfinite(param1):
@@ -166,11 +211,18 @@ class CameraComponent:
         if wanted == CAMERA_SETTINGS:
             return mavlink.MAV_RESULT_ACCEPTED, [
                 mavlink.MAVLink_camera_settings_message(
-                    time_boot_ms, mavlink.CAMERA_MODE_VIDEO, math.nan, math.nan, 0
+                    time_boot_ms, self.mode, math.nan, math.nan, 0
                 )
             ]
-        if command == CMD_SET_CAMERA_MODE:
-            return mavlink.MAV_RESULT_ACCEPTED, []  # one mode (video) only: nothing to change
+        if wanted == STORAGE_INFORMATION and self.capture is not None:
+            return mavlink.MAV_RESULT_ACCEPTED, [self.capture.storage_information(time_boot_ms)]
+        if wanted == CAMERA_CAPTURE_STATUS and self.capture is not None:
+            return mavlink.MAV_RESULT_ACCEPTED, [self.capture.capture_status(time_boot_ms)]
+        if wanted == CAMERA_IMAGE_CAPTURED:
+            held = None if self.capture is None else self.capture.captured_messages(p[1], p[2])
+            if held is None:
+                return mavlink.MAV_RESULT_DENIED, []  # no such photo (none taken or dropped)
+            return mavlink.MAV_RESULT_ACCEPTED, list(held)
         if wanted == STORAGE_INFORMATION:
             return mavlink.MAV_RESULT_ACCEPTED, [
                 mavlink.MAVLink_storage_information_message(
@@ -206,6 +258,36 @@ class CameraComponent:
             return mavlink.MAV_RESULT_ACCEPTED, [self.video_stream_status(i) for i in ids] + infos
         return mavlink.MAV_RESULT_UNSUPPORTED, []
 
+    def _answer_capture(
+        self,
+        command: int,
+        p: tuple[float, ...],
+        time_boot_ms: int,
+        sender: object,
+        retransmitted: bool,
+    ) -> tuple[int, list[mavlink.MAVLink_message]] | None:
+        """The mode, photo, storage and video commands; None for the others."""
+        if command == CMD_SET_CAMERA_MODE:
+            if p[1] not in (mavlink.CAMERA_MODE_IMAGE, mavlink.CAMERA_MODE_VIDEO):
+                return mavlink.MAV_RESULT_DENIED, []  # NaN, survey mode or unknown
+            self.mode = int(p[1])
+            return mavlink.MAV_RESULT_ACCEPTED, []
+        if command in (CMD_VIDEO_START_CAPTURE, CMD_VIDEO_STOP_CAPTURE):
+            return mavlink.MAV_RESULT_UNSUPPORTED, []  # no video recording (docs/sitl.md)
+        if command not in (CMD_IMAGE_START_CAPTURE, CMD_IMAGE_STOP_CAPTURE, CMD_STORAGE_FORMAT):
+            return None
+        capture = self.capture
+        if capture is None:
+            return mavlink.MAV_RESULT_UNSUPPORTED, []
+        if command == CMD_IMAGE_START_CAPTURE:
+            now_s = time_boot_ms / 1000.0
+            result = capture.start(p, sender, retransmitted, now_s)
+        elif command == CMD_IMAGE_STOP_CAPTURE:
+            result = capture.stop()
+        else:
+            result = capture.format_storage(p)
+        return int(result), []
+
     def _stream_ids(self, stream_param: float) -> list[int]:
         """The stream ids (1-based) a request's stream parameter names; [] for none."""
         count = len(self.config.streams)
@@ -220,7 +302,9 @@ class CameraComponent:
 
     def camera_information(self, time_boot_ms: int) -> mavlink.MAVLink_camera_information_message:
         w, h = self.config.resolution_px
-        flags = mavlink.CAMERA_CAP_FLAGS_HAS_VIDEO_STREAM | mavlink.CAMERA_CAP_FLAGS_CAPTURE_VIDEO
+        flags = mavlink.CAMERA_CAP_FLAGS_HAS_VIDEO_STREAM | mavlink.CAMERA_CAP_FLAGS_HAS_MODES
+        if self.capture is not None:
+            flags |= mavlink.CAMERA_CAP_FLAGS_CAPTURE_IMAGE
         return mavlink.MAVLink_camera_information_message(
             time_boot_ms,
             _bytes32("pfcbg-uav"),

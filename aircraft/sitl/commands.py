@@ -148,7 +148,13 @@ class CommandHandler:
         ):
             snap = self.physics.snapshot
             result, replies = self.camera.answer(
-                cmd.command, p[0], 0 if snap is None else time_boot_ms(snap), p[1]
+                cmd.command,
+                p[0],
+                0 if snap is None else time_boot_ms(snap),
+                p[1],
+                params=p,
+                sender=cmd.sender,
+                retransmitted=getattr(cmd.msg, "confirmation", 0) > 0,
             )
             self._ack(cmd, result, camera=True)
             for reply in replies:

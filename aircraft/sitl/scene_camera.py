@@ -21,6 +21,7 @@ import collections
 import contextlib
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -34,7 +35,7 @@ if TYPE_CHECKING:  # sim_camera (and OpenCV) load when a scene camera is made
     import numpy as np
     from numpy.typing import NDArray
 
-    from sim_camera.stream import CameraStream
+    from sim_camera.stream import CameraStream, EncodedFrame
 
 log = logging.getLogger(__name__)
 
@@ -94,6 +95,9 @@ class SceneCamera:
         self._pending: collections.deque[Snapshot] = collections.deque(maxlen=MAX_PENDING_FRAMES)
         self._due_s: float | None = None  # the next frame-grid instant
         self._frame_taken: asyncio.Event | None = None
+        # called with (snapshot, frame) for each frame published (event loop; the photos
+        # of aircraft.sitl.camera_capture)
+        self.frame_listeners: list[Callable[[Snapshot, EncodedFrame], None]] = []
 
     @property
     def url(self) -> str:
@@ -109,6 +113,17 @@ class SceneCamera:
         if self._right_stream is None:
             raise SitlConfigError("scene camera not started")
         return self._right_stream.url
+
+    @property
+    def base_url(self) -> str:
+        """``http://127.0.0.1:PORT`` of the (left) stream's HTTP server."""
+        return self.url.rsplit("/", 1)[0]
+
+    def serve_files(self, prefix: str, lookup: Callable[[str], bytes | None]) -> None:
+        """GET ``prefix`` + name on the (left) stream's server answers ``lookup(name)``."""
+        if self._stream is None:
+            raise SitlConfigError("scene camera not started")
+        self._stream.serve_files(prefix, lookup)
 
     @property
     def fx_px(self) -> float:
@@ -184,10 +199,12 @@ class SceneCamera:
             try:
                 image, right = await asyncio.to_thread(self._render, snap)
                 # One stamp for both images of a pair: the moment they were taken.
-                await stream.publish(stamp_s, image)
+                frame = await stream.publish(stamp_s, image)
                 if right is not None and right_stream is not None:
                     await right_stream.publish(stamp_s, right)
                 self.frames_published += 1
+                for listener in self.frame_listeners:
+                    listener(snap, frame)
             except asyncio.CancelledError:
                 raise
             except Exception:

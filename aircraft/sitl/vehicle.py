@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, TypeVar
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.auto_mission import ItemReached, MissionCurrent, flight_plan
+from aircraft.sitl.camera_capture import IMAGES_PATH, CameraCapture
 from aircraft.sitl.camera_component import CameraComponent, CameraConfig
 from aircraft.sitl.commander import Event, Snapshot, StatusEvent, VehicleChanged
 from aircraft.sitl.commands import CommandHandler, PendingAck
@@ -152,6 +153,7 @@ class SitlVehicle:
         self._outbox = Outbox(self.sys_id, self._wake_heartbeat)
         self.camera = CameraComponent(self.config.camera) if self.config.camera else None
         self.scene_camera: SceneCamera | None = None
+        self.camera_capture: CameraCapture | None = None  # the scene camera's photos
         self.params = ParamStore(commander_param_specs(self.sys_id))
         cfg = self.config
         physics = PhysicsConfig(
@@ -291,6 +293,8 @@ class SitlVehicle:
         self._outbox.links.clear()
         if self.scene_camera is not None:
             await self.scene_camera.stop()
+        if self.camera_capture is not None:
+            await self.camera_capture.close()
         if self._outbox.tlog is not None:
             self._outbox.tlog.close()
 
@@ -306,6 +310,20 @@ class SitlVehicle:
         self.scene_camera = camera
         if self._physics.collision_checker is None:
             self._physics.collision_checker = camera.collision
+        # Photos of the rendered frames (aircraft.sitl.camera_capture), files in the log dir.
+        photo_dir = None
+        if cfg.log_dir is not None:
+            photo_dir = Path(cfg.log_dir) / f"camera-{self.sys_id}-{time.strftime('%Y%m%d-%H%M%S')}"
+        outbox = self._outbox
+        capture = CameraCapture(
+            self.local,
+            lambda msg: outbox.broadcast(msg, encoder=outbox.camera),
+            base_url=camera.base_url,
+            save_dir=photo_dir,
+        )
+        camera.frame_listeners.append(capture.on_frame)
+        camera.serve_files(IMAGES_PATH, capture.jpeg_for)
+        self.camera_capture = capture
         if self.camera is None:
             self.camera = CameraComponent(
                 CameraConfig(
@@ -314,8 +332,11 @@ class SitlVehicle:
                     framerate_hz=scfg.frame_rate_hz,
                     hfov_deg=scfg.hfov_deg,
                     right_stream_uri=camera.right_url,
-                )
+                ),
+                capture,
             )
+        else:
+            self.camera.capture = capture
         if camera.rig is not None:
             # Where a client reads the pair's baseline (the stream messages have no field
             # for it); the focal length follows from the streams' hfov and width.
@@ -339,6 +360,8 @@ class SitlVehicle:
             await self._main_task
         if self.scene_camera is not None:
             await self.scene_camera.stop()
+        if self.camera_capture is not None:
+            await self.camera_capture.close()
         self._param_protocol.cancel()
         self.mission.cancel()
         for link in self._outbox.links:
