@@ -25,7 +25,7 @@ from aircraft.sitl.errors import SitlConfigError
 from aircraft.sitl.links import DatagramDecoder
 from aircraft.sitl.serial_link import MAX_PENDING_BYTES, SerialLink, SerialLinkConfig
 from aircraft.sitl.stream_framing import MAX_PACKET_LEN, StreamFramer
-from aircraft.sitl.tcp_link import TcpLink
+from aircraft.sitl.tcp_link import MAX_CLIENT_BUFFER_BYTES, TcpLink
 from aircraft.sitl.vehicle import SitlConfig, SitlPorts, SitlVehicle
 
 SPEED = 5.0
@@ -92,12 +92,14 @@ def test_framer_keeps_signed_and_v1_packets_and_stays_bounded() -> None:
 
 
 @contextlib.asynccontextmanager
-async def field_vehicle(instance: int, **config: Any) -> AsyncIterator[SitlVehicle]:
+async def field_vehicle(
+    instance: int, speed: float = SPEED, **config: Any
+) -> AsyncIterator[SitlVehicle]:
     """A vehicle with no UDP peers, a TCP link on a free port and a serial line."""
     cfg = SitlConfig(
         instance=instance,
         ports=SitlPorts(0, 0, 0, 0),
-        speed_factor=SPEED,
+        speed_factor=speed,
         tcp_port=0,
         serial=SerialLinkConfig(),
         **config,
@@ -246,6 +248,36 @@ async def test_tcp_clients_at_once_garbage_and_disconnects_hurt_no_one() -> None
         assert _int_param((await again.next_message("PARAM_VALUE")).param_value) == sys_id
         await again.close()
         assert tcp.connections == 4 and vehicle.handler_errors == 0
+
+
+async def test_a_tcp_client_that_never_reads_loses_packets_not_the_others() -> None:
+    # x20: more stream in each wall second fills the stalled client's buffers sooner
+    async with asyncio.timeout(60), field_vehicle(84, speed=20.0) as vehicle:
+        tcp: TcpLink = _link(vehicle, TcpLink)
+        port = (vehicle.tcp_address or ("", 0))[1]
+        stalled = socket.socket()
+        stalled.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        stalled.setblocking(False)
+        try:
+            await asyncio.get_running_loop().sock_connect(stalled, ("127.0.0.1", port))
+            good = await _RawClient.connect(port)
+            await _until(lambda: tcp.dropped_packets > 0, 40.0)
+            # the stalled client's backlog is capped; the reading one is served as before
+            (client,) = [
+                c for c in tcp._server_transport.clients.values()
+                if c.addr[1] == stalled.getsockname()[1]
+            ]  # fmt: skip
+            assert client.transport is not None
+            assert client.transport.get_write_buffer_size() <= MAX_CLIENT_BUFFER_BYTES
+            good.send(
+                mavlink.MAVLink_param_request_read_message(vehicle.sys_id, 1, b"MAV_SYS_ID", -1)
+            )
+            assert (
+                _int_param((await good.next_message("PARAM_VALUE")).param_value) == vehicle.sys_id
+            )
+            await good.close()
+        finally:
+            stalled.close()
 
 
 async def test_serial_line_garbage_then_a_client_and_no_reader_stays_bounded() -> None:

@@ -15,7 +15,9 @@ at most MAX_CLIENTS at once (more are closed at once). Event loop only.
 """
 
 import asyncio
+import contextlib
 import logging
+import socket
 from typing import Any, cast
 
 from aircraft.sitl.errors import SitlConfigError
@@ -28,6 +30,7 @@ log = logging.getLogger(__name__)
 DEFAULT_TCP_PORT = 5760  # ArduPilot SITL's MAVLink TCP port (instance N: + 10 N)
 MAX_CLIENTS = 16
 MAX_CLIENT_BUFFER_BYTES = 256 * 1024
+KERNEL_SEND_BUFFER_BYTES = 64 * 1024  # SO_SNDBUF of each client's socket
 
 
 def default_tcp_port(instance: int) -> int:
@@ -43,6 +46,10 @@ class _Client(asyncio.Protocol):
 
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
         self.transport = cast(asyncio.Transport, transport)  # a stream server's
+        sock = transport.get_extra_info("socket")
+        if sock is not None:  # the kernel's share of a stalled client's backlog, bounded too
+            with contextlib.suppress(OSError):
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, KERNEL_SEND_BUFFER_BYTES)
         host, port = transport.get_extra_info("peername")[:2]
         self.addr = (str(host), int(port))
         self._server.client_connected(self)
