@@ -147,3 +147,23 @@ def test_the_progress_bar_redraws_on_a_terminal_and_is_quiet_elsewhere() -> None
     assert tty.getvalue().endswith("\n")
     (line,) = log.getvalue().splitlines()  # one final line
     assert "1/2 runs" in line and "ETA" in line
+
+
+def test_dry_run_and_report_only_fly_nothing(
+    quick: tuple[Path, Path, int], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    store_path, _, _ = quick
+    n = len(quick_plan().specs)
+    capsys.readouterr()
+    assert main(["--quick", "--store", str(store_path), "--dry-run"]) == 0
+    err = capsys.readouterr().err
+    assert "main: 18 runs, 18 in" in err and "0 to fly (0 episodes)" in err
+    assert main(["--store", str(tmp_path / "new.sqlite"), "--dry-run"]) == 0  # default plan
+    assert "0 in" in capsys.readouterr().err
+    assert not (tmp_path / "new.sqlite").exists()
+    report = tmp_path / "again"
+    assert main(["--store", str(store_path), "--report", str(report), "--report-only"]) == 0
+    assert f"{n} runs in {store_path}; flying none" in capsys.readouterr().err
+    assert (report / "README.md").is_file()
+    assert main(["--store", str(tmp_path / "none.sqlite"), "--report-only"]) == 2
+    assert "no results store" in _one_error_line(capsys)

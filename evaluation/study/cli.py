@@ -1,14 +1,17 @@
 """``pfcbg-study``: fly the study's missing runs into its store, then write the report.
 
     pfcbg-study [--quick | --full | --grid FILE] [--store PATH] [--report DIR]
-                [--processes N] [--ray ADDRESS] [--allow-other-version] [--no-report]
+                [--processes N] [--ray ADDRESS] [--allow-other-version]
+                [--no-report | --report-only | --dry-run]
                 [--learners A,B] [--variants X,Y] [--parts P,Q]
 
 The plan is the default one (``evaluation.study.plan.default_plan``) unless ``--quick``,
 ``--full`` or a grid file of one's own (``plan_from_toml``); ``--learners``, ``--variants``
 and ``--parts`` keep only those of its runs. Runs already in the store are not flown
 again, so an interrupted sweep is resumed by the same command. The report is made from the
-store alone (``evaluation.study.report.write_report``).
+store alone (``evaluation.study.report.write_report``); ``--report-only`` writes it from
+what the store holds without flying (a sweep stopped early), ``--dry-run`` says what the
+plan would fly.
 
 Exit status: 0 done; 1 some runs failed (the others are stored) or interrupted;
 2 bad input (a bad grid, an unknown learner, variant or condition, a store of another
@@ -59,7 +62,16 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--report", type=Path, metavar="DIR", help="the report's folder (runs/study/<plan>-report)"
     )
-    ap.add_argument("--no-report", action="store_true", help="fly the runs, write no report")
+    only = ap.add_mutually_exclusive_group()
+    only.add_argument("--no-report", action="store_true", help="fly the runs, write no report")
+    only.add_argument(
+        "--report-only",
+        action="store_true",
+        help="fly nothing: the report of what the store holds (of any code version)",
+    )
+    only.add_argument(
+        "--dry-run", action="store_true", help="fly nothing: say what the plan would fly"
+    )
     ap.add_argument(
         "--processes",
         type=int,
@@ -138,6 +150,24 @@ def fly(todo: Sequence[RunSpec], store: ResultStore, backend: Backend, code_vers
     return flown
 
 
+def dry_run(plan: Plan, store_path: Path) -> int:
+    """Say per part how many of the plan's runs the store holds and how many it would fly."""
+    have: set[str] = set()
+    if store_path.exists():
+        with ResultStore.open(store_path, None) as existing:
+            have = existing.keys()
+    _say(f"{plan.name} plan ({plan.covers})")
+    for part in PARTS:
+        specs = [s for s in plan.specs if s.part == part]
+        stored = sum(s.key in have for s in specs)
+        episodes = sum(s.episodes for s in specs if s.key not in have)
+        _say(
+            f"  {part}: {len(specs)} runs, {stored} in {store_path},"
+            f" {len(specs) - stored} to fly ({episodes} episodes)"
+        )
+    return 0
+
+
 def write_report(store: ResultStore, out_dir: Path, command: str) -> None:
     try:
         report = importlib.import_module("evaluation.study.report")
@@ -164,6 +194,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         plan = select_plan(args)
         store_path = args.store or DEFAULT_DIR / f"{plan.name}.sqlite"
         report_dir = args.report or DEFAULT_DIR / f"{plan.name}-report"
+        command = " ".join([COMMAND, *(sys.argv[1:] if argv is None else argv)])
+        if args.report_only:
+            with ResultStore.open(store_path, None) as existing:
+                _say(f"{len(existing)} runs in {existing.path}; flying none")
+                write_report(existing, report_dir, command)
+            return 0
+        if args.dry_run:
+            return dry_run(plan, store_path)
         code_version = study_code_version()
         backend = make_backend(args.processes, args.ray)
         store = ResultStore.open(
@@ -172,7 +210,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except StudyError as exc:
         _say(f"error: {exc}")
         return 2
-    command = " ".join([COMMAND, *(sys.argv[1:] if argv is None else argv)])
     status = 0
     with store:
         meta = store.meta()
