@@ -1,7 +1,8 @@
-"""The SITL camera's photos over real MAVSDK 4 (its camera plugin) and a pymavlink GCS:
+"""The SITL camera's photos and videos over real MAVSDK 4 (its camera plugin) and a pymavlink GCS:
 take_photo -> CAMERA_IMAGE_CAPTURED where telemetry puts the vehicle, the photo served
 over HTTP; interval capture (a count, and until stopped); the capture status and storage
-counts; the refusals PX4 SITL's camera gives (aircraft.sitl.camera_capture)."""
+counts; a video recorded into an MJPEG AVI; the refusals PX4 SITL's camera gives
+(aircraft.sitl.camera_capture)."""
 
 import asyncio
 import contextlib
@@ -224,13 +225,12 @@ async def test_refusals_are_clear() -> None:
             assert err.value.result == CameraResult.DENIED, bad_interval
         for params in ((0, 1.0, -1, 0), (0, 1.0, 2.5, 0), (9, 0, 1, 0), (0, 1.0, math.nan, 0)):
             assert await _gcs_command(monitor, sid, START, params) == denied, params
-        # no video recording: refused, not pretended
-        with pytest.raises(CameraError) as err:
-            await camera.start_video(CAM)
-        assert err.value.result == CameraResult.ACTION_UNSUPPORTED
+        # video: a stop with none recording, a bad stream or status rate
         with pytest.raises(CameraError) as err:
             await camera.stop_video(CAM)
-        assert err.value.result == CameraResult.ACTION_UNSUPPORTED
+        assert err.value.result == CameraResult.DENIED  # TEMPORARILY_REJECTED, as PX4 SITL
+        for params in ((3, 0), (0, -1.0), (0, math.inf)):
+            assert await _gcs_command(monitor, sid, 2500, params) == denied, params
         # a stop with nothing running is accepted, as PX4 SITL's camera does, and takes none
         await camera.stop_photo_interval(CAM)
         assert (await _capture_status(monitor, sid)).image_count == 0
@@ -262,6 +262,55 @@ async def test_refusals_are_clear() -> None:
         assert err.value.result == CameraResult.DENIED
 
 
+async def test_video_records_the_rendered_frames_into_an_avi(tmp_path: Path) -> None:
+    async with sitl(45, scene_path=OBSTACLE, log_dir=tmp_path) as (vehicle, system, monitor, _):
+        camera = await _camera(system)
+        capture = vehicle.camera_capture
+        assert capture is not None
+        await camera.set_mode(CAM, Mode.VIDEO)
+        t0_s = vehicle.snapshot.state.time_s
+        await camera.start_video(CAM)
+        storage = await first_match(camera.subscribe_storage(), lambda s: s.storage.video_on, 15)
+        assert storage.storage.video_on
+        with pytest.raises(CameraError) as err:
+            await camera.start_video(CAM)
+        assert err.value.result == CameraResult.DENIED  # already recording
+        await camera.take_photo(CAM)  # a photo while recording
+        await vehicle.sleep_sim(2.0, timeout_s=15)
+        status = await _capture_status(monitor, vehicle.sys_id)
+        assert status.video_status == 1 and status.recording_time_ms > 1000
+        saved = asyncio.ensure_future(
+            monitor.wait_for(
+                lambda m: m.get_type() == "STATUSTEXT" and "Video saved" in str(m.text), 10
+            )
+        )
+        await asyncio.sleep(0)
+        await camera.stop_video(CAM)
+        t1_s = vehicle.snapshot.state.time_s
+        assert "video-000.avi" in str((await saved).text)
+        assert (await _capture_status(monitor, vehicle.sys_id)).video_status == 0
+        await capture.close()  # the file is closed
+        [path] = capture.videos
+        assert path.parent.parent == tmp_path
+
+        def read(path: Path) -> tuple[int, set[tuple[int, ...]], float]:
+            video = cv2.VideoCapture(str(path), cv2.CAP_OPENCV_MJPEG)
+            shapes, n = set(), 0
+            while True:
+                ok, image = video.read()
+                if not ok:
+                    break
+                n += 1
+                shapes.add(image.shape)
+            return n, shapes, float(video.get(cv2.CAP_PROP_FPS))
+
+        frames, shapes, fps = await asyncio.to_thread(read, path)
+        assert shapes == {(480, 640, 3)} and fps == pytest.approx(15.0)
+        # every frame of the recording's span (the renderer may drop a few under load)
+        span_frames = (t1_s - t0_s) * 15.0
+        assert 0.8 * span_frames - 3 <= frames <= span_frames + 3, (frames, span_frames)
+
+
 async def test_the_store_is_bounded_oldest_dropped(tmp_path: Path) -> None:
     async with sitl(44, scene_path=OBSTACLE) as (vehicle, _, _, _):
         snap = vehicle.snapshot
@@ -288,6 +337,18 @@ async def test_the_store_is_bounded_oldest_dropped(tmp_path: Path) -> None:
         ]
         for bad in ("2", "2.png", "-1.jpg", "../2.jpg", "9" * 40 + ".jpg"):
             assert cap.jpeg_for(bad) is None
+        # a recording stops itself at its size cap, the file whole
+        rec = CameraCapture(
+            vehicle.local, sent.append, save_dir=tmp_path / "v", max_video_bytes=3 * len(jpeg)
+        )
+        assert rec.start_video((0, 0), t_s) == mavlink.MAV_RESULT_ACCEPTED
+        for k in range(6):
+            rec.on_frame(snap, EncodedFrame(k, t_s + k / 15.0, jpeg, 640, 480))
+        await rec.close()
+        assert "size limit" in str(sent[-1].text) and rec.videos[0].name == "video-000.avi"
+        video = cv2.VideoCapture(str(rec.videos[0]), cv2.CAP_OPENCV_MJPEG)
+        assert video.get(cv2.CAP_PROP_FRAME_COUNT) == 2  # 3 would pass the cap with headers
+        video.release()
         # a frame older than a second is no photo: a failed capture, no URL
         cap.start((0, 0, 1, 9), "gcs", False, t_s + 5.0)
         await asyncio.sleep(0.05)

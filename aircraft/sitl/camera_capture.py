@@ -25,15 +25,23 @@ memory (older ones drop off, their URLs answer 404) and, with the SITL's log_dir
 files ``<log_dir>/camera-<sys_id>-<stamp>/NNNNNN.jpg`` with the same cap (the oldest
 file deleted). STORAGE_INFORMATION reports that budget as the storage's capacity.
 
-Video capture (MAV_CMD_VIDEO_START_CAPTURE / STOP_CAPTURE) is refused UNSUPPORTED in
-aircraft.sitl.camera_component: the camera records no video (docs/sitl.md, "Camera").
-Event loop only.
+Video: MAV_CMD_VIDEO_START_CAPTURE (2500: param1 the stream, 0 or 1; param2 the rate of
+CAMERA_CAPTURE_STATUS while recording, 0 or NaN for none) records every rendered frame
+from then on, the JPEGs unchanged, into an MJPEG AVI (aircraft.sitl.mjpeg_avi)
+``video-NNN.avi`` in the photo directory (without a log_dir: a temporary directory,
+deleted when the SITL stops); MAV_CMD_VIDEO_STOP_CAPTURE (2501) closes it and says where
+in a STATUSTEXT. A start while recording, and a stop with none, are TEMPORARILY_REJECTED
+(as PX4 SITL's camera). Bounded: a recording stops itself at MAX_VIDEO_BYTES (with a
+STATUSTEXT), and the last MAX_VIDEOS files are kept (the oldest deleted). Photos may be
+taken while recording. Event loop only.
 """
 
 import asyncio
 import contextlib
 import logging
 import math
+import shutil
+import tempfile
 import time
 from collections import OrderedDict
 from collections.abc import Callable
@@ -45,8 +53,10 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.commander import Snapshot
 from aircraft.sitl.geo import LocalFrame
-from aircraft.sitl.protocol import MavResult
+from aircraft.sitl.mjpeg_avi import MjpegAviWriter
+from aircraft.sitl.protocol import MavResult, Severity
 from aircraft.sitl.telemetry import clamp_int, deg_e7, time_boot_ms
+from sim_camera.protocol import FRAME_RATE_HZ
 
 if TYPE_CHECKING:
     from sim_camera.stream import EncodedFrame
@@ -60,6 +70,9 @@ MAX_INTERVAL_S = 3600.0
 MAX_COUNT = 10_000  # photos one interval capture may ask for (0: until stopped)
 FRESH_FRAME_S = 1.0  # simulated s: an older newest frame is no photo (capture_result 0)
 STORAGE_ID = 1
+MAX_VIDEO_BYTES = 128 * 2**20  # a recording stops itself here (~50 s of 15 Hz 640x480)
+MAX_VIDEOS = 4  # video files kept, the oldest deleted
+MAX_STATUS_RATE_HZ = 50.0
 STORAGE_NAME = b"SITL camera memory"
 
 # CAMERA_CAPTURE_STATUS.image_status: 0 idle, 3 interval set (PX4 SITL's camera sends 3
@@ -82,6 +95,19 @@ class _Interval:
     next_due_s: float  # simulated s: the first frame taken at or after it is the next photo
 
 
+@dataclass(slots=True)
+class _Recording:
+    path: Path
+    fps: float  # the camera's frame rate: the AVI's
+    start_s: float  # simulated s of the command
+    status_hz: float  # CAMERA_CAPTURE_STATUS while recording (0: none)
+    next_status_s: float
+    last_frame_s: float
+    bytes: int = 0
+    frames: int = 0
+    writer: MjpegAviWriter | None = None  # opened (worker thread) at the first frame
+
+
 @dataclass(frozen=True, slots=True)
 class _LastSingle:
     sender: object  # who sent it (an address)
@@ -102,12 +128,16 @@ class CameraCapture:
         save_dir: Path | None = None,
         max_images: int = MAX_STORED_IMAGES,
         max_bytes: int = MAX_STORED_BYTES,
+        frame_rate_hz: float = FRAME_RATE_HZ,
+        max_video_bytes: int = MAX_VIDEO_BYTES,
     ) -> None:
         self.local = local
         self.base_url = base_url
         self.save_dir = save_dir
         self.max_images = max_images
         self.max_bytes = max_bytes
+        self.frame_rate_hz = frame_rate_hz
+        self.max_video_bytes = max_video_bytes
         self._send = send
         self._photos: OrderedDict[int, Photo] = OrderedDict()  # index -> photo, oldest first
         self._stored_bytes = 0
@@ -117,6 +147,10 @@ class CameraCapture:
         self._last_single: _LastSingle | None = None
         self._writes: set[asyncio.Task[None]] = set()
         self._io_tail: asyncio.Task[None] | None = None  # the last file I/O spawned
+        self._video: _Recording | None = None
+        self._videos: list[Path] = []  # finished recordings, oldest first
+        self._videos_started = 0
+        self._tmp_dir: Path | None = None  # videos without a save_dir
         self.write_errors = 0
 
     # ----- what the camera component asks ----------------------------------------------
@@ -128,6 +162,39 @@ class CameraCapture:
     @property
     def interval_running(self) -> bool:
         return self._interval is not None
+
+    @property
+    def videos(self) -> list[Path]:
+        """The finished recordings kept, oldest first (their files may still be closing:
+        ``await close()`` or wait for the STATUSTEXT)."""
+        return list(self._videos)
+
+    def start_video(self, params: tuple[float, ...], now_s: float) -> MavResult:
+        """MAV_CMD_VIDEO_START_CAPTURE at simulated time ``now_s``."""
+        stream, status_hz = params[0], params[1]
+        if not (math.isnan(stream) or stream in (0.0, 1.0)):
+            return MavResult.DENIED  # no such stream
+        if math.isnan(status_hz):
+            status_hz = 0.0
+        if not (math.isfinite(status_hz) and 0.0 <= status_hz <= MAX_STATUS_RATE_HZ):
+            return MavResult.DENIED
+        if self._video is not None:
+            return MavResult.TEMPORARILY_REJECTED  # already recording, as PX4 SITL's camera
+        if self.save_dir is None and self._tmp_dir is None:
+            self._tmp_dir = Path(tempfile.mkdtemp(prefix="sitl-camera-"))
+        folder = self.save_dir if self.save_dir is not None else self._tmp_dir
+        assert folder is not None
+        path = folder / f"video-{self._videos_started:03d}.avi"
+        self._videos_started += 1
+        self._video = _Recording(path, self.frame_rate_hz, now_s, status_hz, now_s, now_s)
+        return MavResult.ACCEPTED
+
+    def stop_video(self) -> MavResult:
+        """MAV_CMD_VIDEO_STOP_CAPTURE: closes the recording (TEMPORARILY_REJECTED: none)."""
+        if self._video is None:
+            return MavResult.TEMPORARILY_REJECTED
+        self._finish_video("Video saved")
+        return MavResult.ACCEPTED
 
     def start(
         self, params: tuple[float, ...], sender: object, retransmitted: bool, now_s: float
@@ -198,9 +265,9 @@ class CameraCapture:
         return mavlink.MAVLink_camera_capture_status_message(
             boot_ms,
             IMAGE_STATUS_INTERVAL if iv is not None else IMAGE_STATUS_IDLE,
-            0,  # video: idle (never recorded)
+            0 if self._video is None else 1,  # video: idle / capture in progress
             iv.interval_s if iv is not None else 0.0,
-            0,
+            self._recording_time_ms(),
             self._available_mib(),
             self._next_index,
             0,
@@ -260,8 +327,10 @@ class CameraCapture:
         """Every rendered frame as it is published (event loop): the newest is kept, and an
         interval capture that is due takes it."""
         self._latest = (snap, frame)
-        iv = self._interval
         t_s = frame.sim_time_s
+        if self._video is not None:
+            self._record(frame)
+        iv = self._interval
         if iv is None or t_s < iv.next_due_s - 1e-6:
             return
         # the next due time from the due time itself (a late frame does not shift the grid),
@@ -303,6 +372,64 @@ class CameraCapture:
             1 if ok else 0,
             url.encode("ascii")[:205],
         )
+
+    # ----- storage ----------------------------------------------------------------------
+
+    # ----- video ------------------------------------------------------------------------
+
+    def _recording_time_ms(self) -> int:
+        rec = self._video
+        return 0 if rec is None else max(round((rec.last_frame_s - rec.start_s) * 1000.0), 0)
+
+    def _record(self, frame: "EncodedFrame") -> None:
+        rec = self._video
+        assert rec is not None
+        if frame.sim_time_s < rec.start_s - 1e-6:
+            return  # taken before the command
+        if rec.bytes + len(frame.jpeg) + 16 > self.max_video_bytes:
+            self._finish_video("Video size limit: saved")
+            return
+        if rec.writer is None and rec.frames == 0:
+            self._spawn(self._open_video, rec, frame.width_px, frame.height_px)
+        self._spawn(self._video_add, rec, frame.jpeg)
+        rec.bytes += len(frame.jpeg) + 16
+        rec.frames += 1
+        rec.last_frame_s = frame.sim_time_s
+        if rec.status_hz > 0.0 and frame.sim_time_s >= rec.next_status_s - 1e-6:
+            rec.next_status_s = max(rec.next_status_s + 1.0 / rec.status_hz, frame.sim_time_s)
+            self._send(self.capture_status(round(frame.sim_time_s * 1000.0)))
+
+    def _finish_video(self, what: str) -> None:
+        rec, self._video = self._video, None
+        if rec is None:
+            return
+        self._spawn(self._close_video, rec)
+        self._videos.append(rec.path)
+        if len(self._videos) > MAX_VIDEOS:
+            old = self._videos.pop(0)
+            self._spawn(old.unlink, True)  # missing_ok
+        text = f"{what}: {rec.path.name}, {rec.frames} frames"  # (a STATUSTEXT: 50 chars)
+        self._send(
+            mavlink.MAVLink_statustext_message(
+                int(Severity.INFO), text.encode("ascii", errors="replace")[:50], 0, 0
+            )
+        )
+        log.info("%s (%s)", text, rec.path)
+
+    @staticmethod
+    def _open_video(rec: _Recording, width_px: int, height_px: int) -> None:
+        rec.path.parent.mkdir(parents=True, exist_ok=True)
+        rec.writer = MjpegAviWriter(rec.path, width_px, height_px, rec.fps)
+
+    @staticmethod
+    def _video_add(rec: _Recording, jpeg: bytes) -> None:
+        if rec.writer is not None:
+            rec.writer.add(jpeg)
+
+    @staticmethod
+    def _close_video(rec: _Recording) -> None:
+        if rec.writer is not None:
+            rec.writer.close()
 
     # ----- storage ----------------------------------------------------------------------
 
@@ -363,9 +490,15 @@ class CameraCapture:
         task.add_done_callback(self._writes.discard)
 
     async def close(self, timeout_s: float = 5.0) -> None:
-        """Waits for the files being written (at most ``timeout_s``); stops an interval."""
+        """Stops an interval and a recording (its file closed), waits for the files being
+        written (at most ``timeout_s``) and deletes the temporary video directory."""
         self._interval = None
+        if self._video is not None:
+            self._finish_video("Video saved")
         if self._writes:
             with contextlib.suppress(TimeoutError):
                 async with asyncio.timeout(timeout_s):
                     await asyncio.gather(*self._writes, return_exceptions=True)
+        tmp, self._tmp_dir = self._tmp_dir, None
+        if tmp is not None:
+            await asyncio.to_thread(shutil.rmtree, tmp, True)

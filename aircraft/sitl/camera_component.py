@@ -12,9 +12,9 @@ MAV_CMD_IMAGE_START_CAPTURE (2000) / IMAGE_STOP_CAPTURE (2001), CAMERA_IMAGE_CAP
 missed), CAMERA_CAPTURE_STATUS (262), STORAGE_INFORMATION (261) and
 MAV_CMD_STORAGE_FORMAT (526). MAV_CMD_SET_CAMERA_MODE (530) takes param2 CAMERA_MODE_IMAGE
 (0) or CAMERA_MODE_VIDEO (1), reported in CAMERA_SETTINGS (DENIED otherwise).
-MAV_CMD_VIDEO_START_CAPTURE / VIDEO_STOP_CAPTURE (2500/2501) are UNSUPPORTED: the camera
-records no video (CAMERA_CAP_FLAGS_CAPTURE_VIDEO is not set). Without a scene camera
-(an advertised stream only) the photo commands are UNSUPPORTED too.
+MAV_CMD_VIDEO_START_CAPTURE / VIDEO_STOP_CAPTURE (2500/2501) record the rendered frames
+into an MJPEG AVI file. Without a scene camera (an advertised stream only) the photo and
+video commands are UNSUPPORTED (and CAMERA_INFORMATION claims no capture).
 
 A stereo camera (``right_stream_uri`` set) advertises two streams of one component:
 VIDEO_STREAM_INFORMATION with count 2, stream_id 1 = "left" (``stream_uri``) and
@@ -77,6 +77,14 @@ _CAMERA_COMMANDS = {
     CMD_IMAGE_STOP_CAPTURE,
     CMD_VIDEO_START_CAPTURE,
     CMD_VIDEO_STOP_CAPTURE,
+}
+
+_CAPTURE_COMMANDS = {
+    CMD_IMAGE_START_CAPTURE,
+    CMD_IMAGE_STOP_CAPTURE,
+    CMD_VIDEO_START_CAPTURE,
+    CMD_VIDEO_STOP_CAPTURE,
+    CMD_STORAGE_FORMAT,
 }
 
 # VIDEO_STREAM_TYPE by URI scheme.
@@ -272,18 +280,20 @@ class CameraComponent:
                 return mavlink.MAV_RESULT_DENIED, []  # NaN, survey mode or unknown
             self.mode = int(p[1])
             return mavlink.MAV_RESULT_ACCEPTED, []
-        if command in (CMD_VIDEO_START_CAPTURE, CMD_VIDEO_STOP_CAPTURE):
-            return mavlink.MAV_RESULT_UNSUPPORTED, []  # no video recording (docs/sitl.md)
-        if command not in (CMD_IMAGE_START_CAPTURE, CMD_IMAGE_STOP_CAPTURE, CMD_STORAGE_FORMAT):
+        if command not in _CAPTURE_COMMANDS:
             return None
         capture = self.capture
         if capture is None:
             return mavlink.MAV_RESULT_UNSUPPORTED, []
+        now_s = time_boot_ms / 1000.0
         if command == CMD_IMAGE_START_CAPTURE:
-            now_s = time_boot_ms / 1000.0
             result = capture.start(p, sender, retransmitted, now_s)
         elif command == CMD_IMAGE_STOP_CAPTURE:
             result = capture.stop()
+        elif command == CMD_VIDEO_START_CAPTURE:
+            result = capture.start_video(p, now_s)
+        elif command == CMD_VIDEO_STOP_CAPTURE:
+            result = capture.stop_video()
         else:
             result = capture.format_storage(p)
         return int(result), []
@@ -304,7 +314,7 @@ class CameraComponent:
         w, h = self.config.resolution_px
         flags = mavlink.CAMERA_CAP_FLAGS_HAS_VIDEO_STREAM | mavlink.CAMERA_CAP_FLAGS_HAS_MODES
         if self.capture is not None:
-            flags |= mavlink.CAMERA_CAP_FLAGS_CAPTURE_IMAGE
+            flags |= mavlink.CAMERA_CAP_FLAGS_CAPTURE_IMAGE | mavlink.CAMERA_CAP_FLAGS_CAPTURE_VIDEO
         return mavlink.MAVLink_camera_information_message(
             time_boot_ms,
             _bytes32("pfcbg-uav"),

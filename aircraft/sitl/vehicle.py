@@ -320,6 +320,7 @@ class SitlVehicle:
             lambda msg: outbox.broadcast(msg, encoder=outbox.camera),
             base_url=camera.base_url,
             save_dir=photo_dir,
+            frame_rate_hz=scfg.frame_rate_hz,
         )
         camera.frame_listeners.append(capture.on_frame)
         camera.serve_files(IMAGES_PATH, capture.jpeg_for)
