@@ -1,8 +1,9 @@
 """The study's budgets: measured wall time per run kind, and each plan's projected time.
 
-    .venv/bin/python scripts/bench_study.py                 # fly a sample, ~2-3 min
+    .venv/bin/python scripts/bench_study.py                 # fly a sample, ~3 min quiet
     .venv/bin/python scripts/bench_study.py --episodes 2 --processes 2
     .venv/bin/python scripts/bench_study.py --from-store runs/study/default.sqlite
+    .venv/bin/python scripts/bench_study.py --save runs/study/bench.sqlite   # keep the sample
 
 A run kind is (variant, learner): its cost is the seconds of one episode, a run's wall
 time (the worker's own clock, one process) over its episodes. The sample flies one run of
@@ -24,7 +25,7 @@ from pathlib import Path
 from evaluation.study.backends import PoolBackend
 from evaluation.study.plan import PLANS, Plan
 from evaluation.study.progress import Progress, clock
-from evaluation.study.records import NOMINAL, RunRecord, RunSpec, Setting
+from evaluation.study.records import NOMINAL, PARTS, RunRecord, RunSpec, Setting
 from evaluation.study.store import ResultStore
 from evaluation.study.version import study_code_version
 
@@ -80,10 +81,11 @@ def project(plan: Plan, costs: dict[Kind, tuple[float, int, float]]) -> tuple[fl
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--episodes", type=int, default=3, help="episodes of a sampled run")
+    ap.add_argument("--episodes", type=int, default=2, help="episodes of a sampled run")
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--from-store", type=Path, help="the costs from a store's runs")
     ap.add_argument("--plans", default="quick,default,full", help="the plans to project")
+    ap.add_argument("--save", type=Path, help="keep the sampled runs in this store")
     args = ap.parse_args(argv)
     plans = [PLANS[name]() for name in args.plans.split(",")]
     load_before = os.getloadavg()
@@ -94,6 +96,12 @@ def main(argv: list[str] | None = None) -> int:
         source = f"{len(records)} runs of {args.from_store}"
     else:
         records = sample(kinds(plans), args.episodes, args.processes)
+        if args.save is not None:
+            with ResultStore.open(args.save, study_code_version()) as store:
+                have = store.keys()
+                for r in records:
+                    if r.spec.key not in have:
+                        store.add(r)
         source = (
             f"one run of {args.episodes} episodes a kind, {args.processes} processes,"
             f" {clock(time.monotonic() - t0)} of wall"
@@ -116,6 +124,16 @@ def main(argv: list[str] | None = None) -> int:
             f" {clock(core_s):>9s} {clock(core_s / 2):>9s}"
             f" {clock(core_s / args.processes):>9s}{note}"
         )
+        for part in PARTS:
+            sub = Plan(f"  {part}", plan.part(part), "")
+            if sub.specs:
+                part_s, _ = project(sub, costs)
+                n_part = sum(s.episodes for s in sub.specs)
+                print(
+                    f"{sub.name:8s} {len(sub.specs):5d} {n_part:8d} {part_s / 3600:7.2f}"
+                    f" {clock(part_s):>9s} {clock(part_s / 2):>9s}"
+                    f" {clock(part_s / args.processes):>9s}"
+                )
     return 0
 
 

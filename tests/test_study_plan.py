@@ -48,9 +48,11 @@ def test_every_plan_is_valid_with_unique_keys(make: Callable[[], Plan]) -> None:
     assert plan.covers
     for s in plan.specs:
         check_spec(s)
-    # the main comparison is started first
-    parts = [s.part for s in plan.specs]
-    assert parts.index("sensitivity") > max(i for i, p in enumerate(parts) if p == "main")
+    # the main comparison is started first, and first within each seed
+    assert plan.specs[0].part == "main"
+    for seed in {s.seed for s in plan.specs}:
+        parts = [s.part for s in plan.specs if s.seed == seed]
+        assert parts == sorted(parts, key=("main", "sensitivity", "robustness").index)
 
 
 def test_full_plan_is_the_issues_grid() -> None:
@@ -83,11 +85,14 @@ def test_default_plan_gives_the_main_three_learners_the_most_seeds() -> None:
     assert all(s.setting.beta is None for s in sens if s.learner == "q-learning-relative")
 
 
-def test_a_stopped_sweep_has_the_same_seeds_of_every_learner() -> None:
-    """Within a part the runs go seed by seed."""
-    main = default_plan().part("main")
-    seeds = [s.seed for s in main]
+def test_a_stopped_sweep_has_the_same_seeds_of_every_learner_and_every_part() -> None:
+    """The default plan goes seed by seed across its parts."""
+    specs = default_plan().specs
+    seeds = [s.seed for s in specs]
     assert seeds == sorted(seeds)
+    seed0 = [s for s in specs if s.seed == 0]
+    assert {s.part for s in seed0} == {"main", "sensitivity", "robustness"}
+    assert {s.learner for s in seed0 if s.part == "main"} == set(MAIN_LEARNERS)
 
 
 def test_scene_seeds_follow_the_seed_and_episode() -> None:

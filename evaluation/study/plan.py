@@ -6,7 +6,9 @@ conditions x settings) and checks it: an unknown variant, learner or condition, 
 a learner has no parameter for, bad seeds or episode counts raise ``StudyConfigError``.
 
 Within a part the runs are ordered seed by seed (every variant and learner of seed 0,
-then of seed 1, ...), so that a sweep stopped early has the same seeds of every learner.
+then of seed 1, ...), so that a sweep stopped early has the same seeds of every learner;
+the default plan goes seed by seed across its parts too (``in_rounds``: seed 0's main
+comparison first, then its sensitivity and robustness runs, then seed 1's...).
 """
 
 import tomllib
@@ -15,7 +17,7 @@ from dataclasses import dataclass, fields
 
 from evaluation.study.checks import check_plan, condition, is_int
 from evaluation.study.errors import StudyConfigError
-from evaluation.study.records import VARIANTS, RunSpec, Setting
+from evaluation.study.records import PARTS, VARIANTS, RunSpec, Setting
 from pfcbg.registry import available_learners, default_config
 
 MAIN_LEARNERS = (
@@ -124,6 +126,14 @@ def _sensitivity(
             grid("sensitivity", ("window",), (learner,), seeds, episodes, settings=list(mine))
         )
     return _by_seed(specs)
+
+
+def in_rounds(specs: Sequence[RunSpec]) -> tuple[RunSpec, ...]:
+    """Seed by seed across the parts, the main comparison first in each: seed 0's main
+    runs, its sensitivity and robustness runs, then seed 1's... A sweep stopped early
+    (the budget of a loaded machine) has every part, at its first seeds."""
+    order = {part: k for k, part in enumerate(PARTS)}
+    return tuple(sorted(specs, key=lambda s: (s.seed, order[s.part])))
 
 
 def _by_seed(specs: Sequence[RunSpec]) -> tuple[RunSpec, ...]:
@@ -253,7 +263,7 @@ def default_plan() -> Plan:
         f" (window): {', '.join(ROBUSTNESS_CONDITIONS)} x PFC-BG 3 seeds, Q-learning and"
         f" actor-critic 1 seed; {n} episodes a run"
     )
-    return Plan("default", main + sens + rob, covers)
+    return Plan("default", in_rounds(main + sens + rob), covers)
 
 
 FULL_SEEDS = 30
