@@ -9,6 +9,7 @@ ETA is the remaining runs at the mean pace of the finished ones (runs of one pla
 in length, and the plans interleave them, so the pace settles after a few runs).
 """
 
+import shutil
 import sys
 import time
 from types import TracebackType
@@ -63,7 +64,9 @@ class Progress:
         return "  ".join(parts)
 
     def _draw(self) -> None:
-        self.stream.write("\r\x1b[2K" + self.line())
+        # cut to the terminal's width: a wrapped line would not be redrawn in place
+        width = shutil.get_terminal_size((120, 24)).columns
+        self.stream.write("\r\x1b[2K" + self.line()[: max(20, width - 1)])
         self.stream.flush()
 
     def update(self, record: RunRecord) -> None:
