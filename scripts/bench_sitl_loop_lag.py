@@ -20,9 +20,17 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from aircraft.sitl.vehicle import SitlVehicle
 from tests.sitl_support import fly_up, gcs_vehicle
 
 NAP_S = 0.05
+
+
+def _sim_s(vehicle: SitlVehicle) -> float:
+    snap = vehicle.snapshot
+    if snap is None:
+        raise RuntimeError("the vehicle has not started")
+    return snap.state.time_s
 
 
 async def probe(speed: float, wall_s: float, instance: int) -> str:
@@ -30,12 +38,12 @@ async def probe(speed: float, wall_s: float, instance: int) -> str:
     async with gcs_vehicle(instance, speed=speed, param_overrides=overrides) as (vehicle, gcs):
         await fly_up(vehicle, gcs, 5.0)
         lags_s: list[float] = []
-        wall0_s, sim0_s = time.monotonic(), vehicle.snapshot.state.time_s
+        wall0_s, sim0_s = time.monotonic(), _sim_s(vehicle)
         while time.monotonic() - wall0_s < wall_s:
             t_s = time.monotonic()
             await asyncio.sleep(NAP_S)
             lags_s.append(time.monotonic() - t_s - NAP_S)
-        achieved = (vehicle.snapshot.state.time_s - sim0_s) / (time.monotonic() - wall0_s)
+        achieved = (_sim_s(vehicle) - sim0_s) / (time.monotonic() - wall0_s)
         gap_s = gcs.max_heartbeat_gap_s(since_s=wall0_s)
         reanchors = vehicle.runner.stats().reanchors
     lags_s.sort()
