@@ -268,7 +268,7 @@ async def test_video_records_the_rendered_frames_into_an_avi(tmp_path: Path) -> 
         capture = vehicle.camera_capture
         assert capture is not None
         await camera.set_mode(CAM, Mode.VIDEO)
-        t0_s = vehicle.snapshot.state.time_s
+        published0 = vehicle.scene_camera.frames_published  # type: ignore[union-attr]
         await camera.start_video(CAM)
         storage = await first_match(camera.subscribe_storage(), lambda s: s.storage.video_on, 15)
         assert storage.storage.video_on
@@ -286,10 +286,10 @@ async def test_video_records_the_rendered_frames_into_an_avi(tmp_path: Path) -> 
         )
         await asyncio.sleep(0)
         await camera.stop_video(CAM)
-        t1_s = vehicle.snapshot.state.time_s
+        published = vehicle.scene_camera.frames_published - published0  # type: ignore[union-attr]
         assert "video-000.avi" in str((await saved).text)
         assert (await _capture_status(monitor, vehicle.sys_id)).video_status == 0
-        await capture.close()  # the file is closed
+        await capture.flush()  # the file is closed
         [path] = capture.videos
         assert path.parent.parent == tmp_path
 
@@ -306,9 +306,9 @@ async def test_video_records_the_rendered_frames_into_an_avi(tmp_path: Path) -> 
 
         frames, shapes, fps = await asyncio.to_thread(read, path)
         assert shapes == {(480, 640, 3)} and fps == pytest.approx(15.0)
-        # every frame of the recording's span (the renderer may drop a few under load)
-        span_frames = (t1_s - t0_s) * 15.0
-        assert 0.8 * span_frames - 3 <= frames <= span_frames + 3, (frames, span_frames)
+        # the frames published while it recorded, less those taken before the command that
+        # were still queued for the renderer (MAX_PENDING_FRAMES, 8); 2 s at 15 Hz is 30
+        assert published - 9 <= frames <= published and frames >= 5, (frames, published)
 
 
 async def test_the_store_is_bounded_oldest_dropped(tmp_path: Path) -> None:

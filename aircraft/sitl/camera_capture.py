@@ -165,8 +165,8 @@ class CameraCapture:
 
     @property
     def videos(self) -> list[Path]:
-        """The finished recordings kept, oldest first (their files may still be closing:
-        ``await close()`` or wait for the STATUSTEXT)."""
+        """The finished recordings kept, oldest first (a file may still be closing:
+        ``await flush()``)."""
         return list(self._videos)
 
     def start_video(self, params: tuple[float, ...], now_s: float) -> MavResult:
@@ -489,16 +489,21 @@ class CameraCapture:
         self._writes.add(task)
         task.add_done_callback(self._writes.discard)
 
+    async def flush(self, timeout_s: float = 5.0) -> None:
+        """Waits (at most ``timeout_s``) for the file I/O spawned so far: a stopped
+        recording's file is whole after it."""
+        if self._writes:
+            with contextlib.suppress(TimeoutError):
+                async with asyncio.timeout(timeout_s):
+                    await asyncio.gather(*self._writes, return_exceptions=True)
+
     async def close(self, timeout_s: float = 5.0) -> None:
         """Stops an interval and a recording (its file closed), waits for the files being
         written (at most ``timeout_s``) and deletes the temporary video directory."""
         self._interval = None
         if self._video is not None:
             self._finish_video("Video saved")
-        if self._writes:
-            with contextlib.suppress(TimeoutError):
-                async with asyncio.timeout(timeout_s):
-                    await asyncio.gather(*self._writes, return_exceptions=True)
+        await self.flush(timeout_s)
         tmp, self._tmp_dir = self._tmp_dir, None
         if tmp is not None:
             await asyncio.to_thread(shutil.rmtree, tmp, True)
