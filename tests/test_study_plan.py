@@ -30,7 +30,7 @@ from evaluation.study.records import (
     spec_from_json,
     spec_to_json,
 )
-from evaluation.study.worker import learner_config, reward_config
+from evaluation.study.worker import learner_config, platform_config, reward_config, wind_of
 from pfcbg.baselines import QLearningConfig
 from pfcbg.pfc_bg import PfcbgConfig
 from pfcbg.registry import available_learners
@@ -264,3 +264,18 @@ def test_the_setting_reaches_the_learners_config_and_the_rewards() -> None:
     assert scaled.tau == base.tau  # a tolerance, not a reward value
     with pytest.raises(StudyConfigError):
         learner_config("oracle", Setting(gamma=0.9))
+
+
+@pytest.mark.parametrize("make", [quick_plan, default_plan, full_plan])
+def test_every_run_of_every_plan_builds_its_flight(make: Callable[[], Plan]) -> None:
+    """The learner's config, the rewards, the camera effects and the wind of every run."""
+    for s in make().specs:
+        cfg = learner_config(s.learner, s.setting)
+        for name in ("alpha", "beta", "gamma"):
+            if getattr(s.setting, name) is not None:
+                assert getattr(cfg, name) == getattr(s.setting, name)
+        reward_config(s.setting)
+        effects = platform_config(s.condition, s.seed)
+        assert (effects is None) == (s.condition.noise_sigma == s.condition.blur_sigma_px == 0)
+        wind = wind_of(s.condition)
+        assert (wind is None) == (s.condition.wind_mps == s.condition.turbulence_20ft_mps == 0)
