@@ -157,7 +157,8 @@ def test_dry_run_and_report_only_fly_nothing(
     capsys.readouterr()
     assert main(["--quick", "--store", str(store_path), "--dry-run"]) == 0
     err = capsys.readouterr().err
-    assert "main: 18 runs, 18 in" in err and "0 to fly (0 episodes)" in err
+    n_main = len(quick_plan().part("main"))
+    assert f"main: {n_main} runs, {n_main} in" in err and "0 to fly (0 episodes)" in err
     assert main(["--store", str(tmp_path / "new.sqlite"), "--dry-run"]) == 0  # default plan
     assert "0 in" in capsys.readouterr().err
     assert not (tmp_path / "new.sqlite").exists()

@@ -145,12 +145,15 @@ QUICK_MAX_DECISIONS = 15  # the quick plan's decision budget (the spec's is 60)
 
 def quick_plan() -> Plan:
     """Under 2 min with 2 processes on a quiet machine: three tasks x PFC-BG, Q-learning
-    and actor-critic x 2 seeds x 3 episodes, plus one sensitivity point and one robustness
-    condition, so that every section of the report has data. Its episodes have a budget
+    and actor-critic x 2 seeds x 3 episodes and PFC-BG on door-split, plus one sensitivity
+    point and one robustness condition, so that every section of the report has data. Its episodes have a budget
     of 15 decisions, not 60 (the failing learners use it all): a check of the machinery,
     not a measurement."""
     m = QUICK_MAX_DECISIONS
-    main = grid("main", TASKS, ROBUSTNESS_LEARNERS, 2, 3, max_decisions=m)
+    main = _by_seed(
+        grid("main", TASKS, ROBUSTNESS_LEARNERS, 2, 3, max_decisions=m)
+        + grid("main", ("door-split",), ("pfcbg",), 2, 3, max_decisions=m)
+    )
     sens = grid(
         "sensitivity",
         ("window",),
@@ -164,8 +167,9 @@ def quick_plan() -> Plan:
         "robustness", ("window",), ("pfcbg",), 1, 3, conditions=("noise-1",), max_decisions=m
     )
     covers = (
-        "window, door, obstacle x PFC-BG, Q-learning, actor-critic x 2 seeds x 3 episodes"
-        f" of at most {m} decisions; one sensitivity point; one robustness condition"
+        "window, door, obstacle x PFC-BG, Q-learning, actor-critic and door-split x PFC-BG"
+        f" x 2 seeds x 3 episodes of at most {m} decisions; one sensitivity point; one"
+        " robustness condition"
     )
     return Plan("quick", main + sens + rob, covers)
 
