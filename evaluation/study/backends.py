@@ -5,8 +5,9 @@
         store.add(record)                         # as each run completes, in any order
 
 A backend yields each ``RunRecord`` as its run completes. Every run is
-``evaluation.study.worker.run_spec`` in a process of its own, a function of its spec, so the
-records are the same whichever the backend (the wall time apart). A record of another
+``evaluation.study.worker.run_spec`` in a worker process (a fresh learner and platform a
+run), a function of its spec, so the records are the same whichever the backend (the wall
+time apart). A record of another
 code version than the sweep's (a Ray node with another checkout) is a ``BackendError``.
 A run that raises does not stop the others: the backend goes on and raises one
 ``BackendError`` naming the failed runs at the end. Stopping the iteration (or Ctrl-C)
@@ -16,7 +17,7 @@ Ray (the optional extra ``ray``): ``RayBackend("local")`` starts a Ray of its ow
 process (``processes`` CPUs; shut down at the end) unless one is running already, which it
 then uses; an address (``host:port`` of a cluster's GCS, ``ray://host:port``, ``auto``)
 connects to a running cluster, whose nodes must have this project installed at the same
-code version. An address that does not answer within ``connect_timeout_s`` is a
+code version (``ray://`` is Ray Client, which needs ``ray[client]``). An address that does not answer within ``connect_timeout_s`` is a
 ``BackendError``, not a hang.
 """
 
@@ -37,7 +38,7 @@ from evaluation.study.worker import run_spec
 
 class Backend(Protocol):
     name: str
-    processes: int  # how many runs fly at once (the progress bar's ETA uses it)
+    processes: int  # how many runs fly at once
 
     def run(self, specs: Sequence[RunSpec], code_version: str) -> Iterator[RunRecord]: ...
 
