@@ -180,7 +180,9 @@ DEFAULT_EPISODES = 20
 DEFAULT_PFCBG_SEEDS = 15  # PFC-BG on every variant (door-split included)
 DEFAULT_RIVAL_SEEDS = 3  # Q-learning and actor-critic on R_b (their runs cost 4x PFC-BG's)
 DEFAULT_OTHER_SEEDS = 2  # every other learner of MAIN_LEARNERS
-DEFAULT_SENS_SEEDS = 1
+DEFAULT_SENS_SEEDS = (
+    2  # two, so that a paired difference over alpha (the critic question) has an interval
+)
 DEFAULT_ROB_SEEDS = {"pfcbg": 3, "q-learning": 1, "actor-critic": 1}
 ROBUSTNESS_CONDITIONS = ("noise-1", "noise-2", "wind-1", "wind-2")
 
@@ -219,7 +221,7 @@ def default_plan() -> Plan:
       use the whole 60-decision budget, 4x the cost of PFC-BG's) on the three tasks x 3
       seeds; PFC-BG without working memory, Q-learning and actor-critic on
       r(t+1) - r(t), elimination, random and the oracle on the three tasks x 2 seeds.
-    - sensitivity (window, 1 seed x 20 episodes a point): PFC-BG over alpha {1e-4, 1e-2,
+    - sensitivity (window, 2 seeds x 20 episodes a point): PFC-BG over alpha {1e-4, 1e-2,
       0.3} x beta {0.1, 0.5} x gamma {0.9, 1}, Q-learning on r(t+1) - r(t) over alpha
       {0.01, 0.1, 0.5} x gamma {0.9, 1}, actor-critic on r(t+1) - r(t) over the same at
       beta 0.1; each also at reward scale 0.1 and 10.
@@ -263,7 +265,7 @@ def default_plan() -> Plan:
         f"main: PFC-BG x {len(VARIANTS)} variants x {DEFAULT_PFCBG_SEEDS} seeds, Q-learning"
         f" and actor-critic x 3 tasks x {DEFAULT_RIVAL_SEEDS} seeds, {', '.join(others)} x 3"
         f" tasks x {DEFAULT_OTHER_SEEDS} seeds; sensitivity (window): {len(sens)} points of"
-        f" {', '.join(default_sensitivity())} x {DEFAULT_SENS_SEEDS} seed; robustness"
+        f" {', '.join(default_sensitivity())} x {DEFAULT_SENS_SEEDS} seeds; robustness"
         f" (window): {', '.join(ROBUSTNESS_CONDITIONS)} x PFC-BG 3 seeds, Q-learning and"
         f" actor-critic 1 seed; {n} episodes a run"
     )
