@@ -15,6 +15,13 @@ all passed, 1 if not.
 
     .venv/bin/python scripts/run_mavsdk_examples.py                     # all, over UDP
     .venv/bin/python scripts/run_mavsdk_examples.py --only info param --link tcp
+
+MAVSDK-Python's own examples, unmodified, from a checkout of its repository (they take no
+URL and connect to PX4 SITL's API port, ``udpin://0.0.0.0:14540``, so each gets a fresh
+SITL whose API link is on that port; a program that never ends, such as a telemetry
+printer, is a TIMEOUT):
+
+    .venv/bin/python scripts/run_mavsdk_examples.py --examples-dir ~/MAVSDK-Python/examples
 """
 
 import argparse
@@ -82,15 +89,37 @@ async def fresh_sitl(link: str, speed_factor: float, instance: int) -> AsyncIter
             yield f"serial://{vehicle.serial_path}:57600"
 
 
+@contextlib.asynccontextmanager
+async def sitl_on_port(api_port: int, speed_factor: float) -> AsyncIterator[str]:
+    """A new vehicle whose API link sends to ``api_port`` (PX4 SITL's 14540 for instance 0),
+    for programs that carry their own URL; yields nothing they need."""
+    config = SitlConfig(ports=SitlPorts(0, api_port, 0, 0), speed_factor=speed_factor)
+    async with SitlVehicle(config):
+        yield ""
+
+
 async def run_example(
-    name: str, link: str, speed_factor: float, timeout_s: float, instance: int
+    name: str,
+    link: str,
+    speed_factor: float,
+    timeout_s: float,
+    instance: int,
+    program: Path | None = None,
+    api_port: int = 0,
 ) -> ExampleResult:
+    """One example against a fresh SITL: ours (``name``, given the URL) or, with
+    ``program``, a program that connects by itself to ``api_port`` over UDP."""
     start_s = time.monotonic()
-    async with fresh_sitl(link, speed_factor, instance) as url:
+    sitl = (
+        fresh_sitl(link, speed_factor, instance)
+        if program is None
+        else sitl_on_port(api_port, speed_factor)
+    )
+    async with sitl as url:
+        argv = [str(EXAMPLES_DIR / f"{name}.py"), url] if program is None else [str(program)]
         proc = await asyncio.create_subprocess_exec(
             sys.executable,
-            str(EXAMPLES_DIR / f"{name}.py"),
-            url,
+            *argv,
             stdout=asyncio.subprocess.PIPE,
             stderr=asyncio.subprocess.STDOUT,
         )
@@ -127,6 +156,25 @@ def table(results: list[ExampleResult], link: str, speed_factor: float) -> str:
 
 async def main_async(args: argparse.Namespace) -> int:
     results = []
+    if args.examples_dir is not None:
+        programs = sorted(args.examples_dir.glob("*.py"))
+        if not programs:
+            print(f"no *.py in {args.examples_dir}", file=sys.stderr)
+            return 2
+        for program in programs:
+            result = await run_example(
+                program.stem,
+                "udp",
+                args.speed_factor,
+                args.timeout_s,
+                0,
+                program=program,
+                api_port=args.examples_port,
+            )
+            print(f"{result.name}: {result.verdict} ({result.wall_s:.1f} s)", flush=True)
+            results.append(result)
+        print(table(results, f"udp port {args.examples_port}", args.speed_factor), flush=True)
+        return 0 if all(r.passed for r in results) else 1
     for i, name in enumerate(args.only or EXAMPLES):
         result = await run_example(name, args.link, args.speed_factor, args.timeout_s, 120 + i)
         print(f"{result.name}: {result.verdict} ({result.wall_s:.1f} s)", flush=True)
@@ -142,6 +190,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed-factor", type=float, default=2.0, help="SITL speed factor (default 2)")
     p.add_argument(
         "--timeout-s", type=float, default=150.0, help="wall s per example (default 150)"
+    )
+    p.add_argument(
+        "--examples-dir",
+        type=Path,
+        default=None,
+        help="run every *.py here unmodified instead (MAVSDK-Python's examples/ folder)",
+    )
+    p.add_argument(
+        "--examples-port",
+        type=int,
+        default=14540,
+        help="the UDP port those programs listen on (PX4 SITL's API port, default 14540)",
     )
     return p
 

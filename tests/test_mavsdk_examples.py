@@ -54,3 +54,62 @@ async def test_an_example_over_tcp_and_one_cut_off_by_its_timeout(
     out = capsys.readouterr().out
     assert cut == 1, out
     assert "TIMEOUT" in out and "0 of 1 examples pass" in out, out
+
+
+# A program in the shape of MAVSDK-Python's examples: its own URL, no argument; it exits 0
+# only once the vehicle's telemetry said it was armed and then in the air.
+_SELF_CONNECTING = """
+import asyncio
+import sys
+
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+
+async def run():
+    mav = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        await mav.add_any_connection("udpin://127.0.0.1:{port}")
+        system = await mav.first_autopilot(timeout_s=30.0)
+        telemetry, action = TelemetryAsync(system), ActionAsync(system)
+        async for health in telemetry.subscribe_health():
+            if health.is_global_position_ok and health.is_home_position_ok and health.is_armable:
+                break
+        await action.set_takeoff_altitude(2.0)
+        await action.arm()
+        await action.takeoff()
+        async for in_air in telemetry.subscribe_in_air():
+            if in_air:
+                break
+        await action.land()
+        async for in_air in telemetry.subscribe_in_air():
+            if not in_air:
+                return 0
+        return 1
+    finally:
+        mav.destroy()
+
+
+sys.exit(asyncio.run(run()))
+"""
+
+
+async def test_programs_of_a_folder_run_unmodified_on_their_own_port(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from aircraft.sitl.clients import free_udp_port
+
+    script = _script()
+    port = free_udp_port()
+    (tmp_path / "takeoff_and_land.py").write_text(_SELF_CONNECTING.format(port=port))
+    (tmp_path / "broken.py").write_text("raise SystemExit(3)\n")
+    args = ["--examples-dir", str(tmp_path), "--examples-port", str(port), "--timeout-s", "90"]
+    async with asyncio.timeout(200):
+        status = await script.main_async(script.build_parser().parse_args(args))
+    out = capsys.readouterr().out
+    assert status == 1, out  # broken.py fails
+    lines = out.splitlines()
+    assert any(line.startswith("takeoff_and_land") and "PASS" in line for line in lines), out
+    assert any(line.startswith("broken") and "FAIL (exit 3)" in line for line in lines), out
+    assert "1 of 2 examples pass" in out
