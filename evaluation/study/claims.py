@@ -103,7 +103,7 @@ def better_paired(a: GroupMetrics, b: GroupMetrics) -> tuple[Verdict, Interval]:
     caveat if only its estimate does, does not hold otherwise. Without two shared seeds,
     ``better`` on the two intervals."""
     d = success_difference(a, b)
-    if d.empty or d.n < 2:
+    if d.empty or d.n < MIN_PAIRED:
         return better(a.success, b.success), d
     if d.lo > 0.0:
         return Verdict.HOLDS, d
@@ -146,7 +146,8 @@ def _trials_note(m: GroupMetrics, k: int) -> str:
     return (
         f"found within {k}: {f.within[k].fmt(percent=True)}; learned: median"
         f" {num(ld.median.estimate)}, max {num(ld.max)}; found: median {num(f.median.estimate)},"
-        f" max {num(f.max)}; {ld.pairs} (run, state) pairs of {m.runs} runs,"
+        f" max {num(f.max)}; {ld.pairs} (run, state) pairs of {m.runs}"
+        f" run{'' if m.runs == 1 else 's'},"
         f" {ld.undecided[k]} undecided"
     )
 
@@ -195,8 +196,11 @@ def _better_claim(metrics: Lookup, variant: str, rival: str) -> ClaimRow:
         f" decisions in the last episode {last_decisions(a).fmt(1)} (PFC-BG) against"
         f" {last_decisions(b).fmt(1)}"
     )
-    if d.empty or d.n < 2:
-        note = "no shared seeds: the two intervals compared; " + note
+    if d.empty or d.n < MIN_PAIRED:
+        measured = (
+            f"{variant}: success rate of PFC-BG against {rival}'s (fewer than {MIN_PAIRED}"
+            " shared seeds: the two intervals compared)"
+        )
         return ClaimRow(claim, where, measured, a.success, True, verdict, note)
     return ClaimRow(claim, where, measured, d, True, verdict, note)
 
@@ -255,7 +259,8 @@ def _few_runs(row: ClaimRow) -> ClaimRow:
     if row.verdict is Verdict.NO_DATA or row.figure.n >= MIN_RUNS:
         return row
     verdict = Verdict.CAVEAT if row.verdict is Verdict.HOLDS else row.verdict
-    note = f"only {row.figure.n} runs; " + row.note
+    runs = "1 run" if row.figure.n == 1 else f"{row.figure.n} runs"
+    note = f"only {runs}; " + row.note
     return ClaimRow(row.claim, row.where, row.measured, row.figure, row.percent, verdict, note)
 
 
