@@ -90,6 +90,14 @@ def test_first_stable_episode() -> None:
     assert iv.estimate == 2.0
     never = bootstrap.first_stable_interval(np.zeros((2, 4)), np.ones((2, 4)), 0.95, 3, "none")
     assert math.isinf(never.estimate) and never.fmt(0).startswith("never")
+    # a lone success in the last episode is no window of three: still never
+    late = np.array([[0, 0, 0, 0, 1]], dtype=float)
+    assert math.isinf(
+        bootstrap.first_stable_interval(late, np.ones_like(late), 0.95, 3, "late").estimate
+    )
+    # the last window of three that fits starts at episode 3
+    end = np.array([[0, 0, 1, 1, 1]], dtype=float)
+    assert bootstrap.first_stable_interval(end, np.ones_like(end), 0.95, 3, "end").estimate == 3.0
 
 
 def test_bad_input_is_a_study_error() -> None:

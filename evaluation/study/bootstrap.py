@@ -189,8 +189,10 @@ def first_stable_interval(
     b: int = B_DEFAULT,
 ) -> Interval:
     """Episodes to ``threshold`` success: the first 1-based episode k from which the success
-    rate over runs, pooled over the episodes k .. k + window - 1 (fewer at the end), stays at
-    or above ``threshold`` to the last episode; ``inf`` if it never does.
+    rate over runs, pooled over each window of ``window`` episodes (k .. k + window - 1, and
+    every later window that fits in the run: a lone last episode is no window), stays at or
+    above ``threshold``; ``inf`` if it never does. A run shorter than ``window`` is one
+    window; a window without a counted episode vetoes nothing.
 
     ``success`` and ``valid`` are ``(runs, episodes)`` 0/1 matrices (``valid`` 0: an
     episode not counted, e.g. one that started in the goal)."""
@@ -214,11 +216,12 @@ def _first_stable(
 ) -> NDArray[np.float64]:
     """Per row of ``(rows, episodes)`` pooled wins and totals: see ``first_stable_interval``."""
     episodes = wins.shape[1]
+    width = min(window, episodes)
+    starts = np.arange(episodes - width + 1)  # the windows that fit
 
     def rolling(x: NDArray[np.float64]) -> NDArray[np.float64]:
         c = np.concatenate([np.zeros((x.shape[0], 1)), np.cumsum(x, axis=1)], axis=1)
-        ends = np.minimum(np.arange(episodes) + window, episodes)
-        out: NDArray[np.float64] = c[:, ends] - c[:, :episodes]
+        out: NDArray[np.float64] = c[:, starts + width] - c[:, starts]
         return out
 
     w, t = rolling(wins), rolling(totals)
@@ -229,4 +232,5 @@ def _first_stable(
     any_stays = stays.any(axis=1)
     first = np.argmax(stays, axis=1).astype(float) + 1.0
     result: NDArray[np.float64] = np.where(any_stays, first, math.inf)
+    result[totals.sum(axis=1) <= 0] = math.nan  # no counted episode at all: no figure
     return result

@@ -21,8 +21,8 @@ one cell of the plan. Within a group, the unit of resampling is the run (``boots
   trials and none correct; learned: at most k trials and not learned) is left out and
   counted in ``undecided``.
 - **episodes to 95 % success**: the first episode from which the success rate over runs,
-  pooled over a window of ``WINDOW_95`` episodes (fewer at the end of the run), stays at or
-  above 95 % to the last episode; ``inf`` if it never does (bootstrap.first_stable_interval).
+  pooled over a window of ``WINDOW_95`` episodes, stays at or above 95 % in every later
+  window that fits in the run; ``inf`` if it never does (bootstrap.first_stable_interval).
 - **crashes**: the crash rate over the counted episodes, the ``crash_reason`` counts, and
   each reason's rate over the counted episodes.
 

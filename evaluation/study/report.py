@@ -712,8 +712,10 @@ def _definitions() -> list[str]:
         f" (k = {', '.join(str(k) for k in CURVE_EPISODES)}), runs whose episode k started in"
         " the goal left out ('apart').",
         f"- Episodes to {100 * THRESHOLD_95:.0f} %: the first episode from which the success"
-        f" rate over runs, pooled over {WINDOW_95} episodes (fewer at the end), stays at or"
-        f" above {100 * THRESHOLD_95:.0f} % to the last episode; 'never' if it does not.",
+        f" rate over runs, pooled over {WINDOW_95} episodes at a time, stays at or above"
+        f" {100 * THRESHOLD_95:.0f} % in every later window of {WINDOW_95} that fits in the run"
+        f" (the last window starts {WINDOW_95 - 1} episodes before the end); 'never' if it"
+        " does not.",
         "- Trials per state: evaluation/trials.py over all the decisions of a run in the"
         " order flown; medians and maxima pooled over the (run, state) pairs, 'never' for a"
         " state never found / not learned.",
