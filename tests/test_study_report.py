@@ -304,6 +304,8 @@ def test_the_claims_hold_on_runs_built_to_hold_them_and_fail_on_the_others() -> 
     assert row.figure.lo > 0.0
     assert compare(fast, q_never) is Match.WORSE
     assert compare(fast, _group("elimination", 1)) is Match.MATCHES
+    lone = _group("elimination", 1, seeds=1)  # one seed shared: no paired interval
+    assert compare(fast, lone) is Match.UNDECIDED
     obstacle = _group("pfcbg", 1, "obstacle")
     assert _claim({obstacle.key: obstacle}, "avoid the obstacle") is Verdict.HOLDS
     # the same on three seeds: too few to call it held

@@ -15,8 +15,9 @@ Rules (``RULES`` is what the report prints):
 - the critic *matters* at a setting when PFC-BG's success at a larger alpha minus at the
   grid's smallest alpha (beta, gamma, reward scale the same), paired over at least
   ``MIN_PAIRED`` shared seeds, has an interval without 0; with fewer it is not decided.
-- two learners *match* when their success intervals overlap and so do their intervals of
-  decisions in the last episode of the run.
+- a rival *matches* PFC-BG when their success difference, paired over at least
+  ``MIN_PAIRED`` shared seeds, has an interval holding 0, and their intervals of decisions
+  in the last episode of the run overlap (``compare``).
 The paper's "in every state" is taken as at least ``EVERY`` of the (run, state) pairs, its
 "generally" as at least ``GENERALLY``, its "fail" as at most ``FAIL`` of them learned.
 """
@@ -54,8 +55,9 @@ RULES = (
     " its estimate does, does not hold otherwise (without shared seeds: holds if A's"
     " interval lies wholly above B's).",
     f"A claim that would hold on fewer than {MIN_RUNS} runs holds with caveat.",
-    "Two learners match when their success intervals overlap and so do their intervals of"
-    " decisions in the run's last episode.",
+    "A rival matches PFC-BG when their success difference, paired over the seeds both flew,"
+    " has an interval holding 0 and their intervals of decisions in the run's last episode"
+    f" overlap; on fewer than {MIN_PAIRED} shared seeds it is not decided.",
     "The critic matters at a setting when PFC-BG's success at a larger alpha minus at the"
     " map's smallest alpha (beta, gamma and reward scale the same), paired over the seeds"
     f" both flew, has an interval without 0; on fewer than {MIN_PAIRED} shared seeds it is"
@@ -271,16 +273,21 @@ class Match(Enum):
     BETTER = "does better than PFC-BG"
     MATCHES = "matches PFC-BG"
     WORSE = "does worse than PFC-BG"
+    UNDECIDED = "not decided (too few shared seeds)"
     NO_DATA = "not measured"
 
 
 def compare(pfcbg: GroupMetrics | None, other: GroupMetrics | None) -> Match:
-    """``other`` against PFC-BG: success first, then the decisions of the last episode."""
+    """``other`` against PFC-BG: on the success difference paired over the seeds both flew
+    (at least ``MIN_PAIRED``), then on the decisions of the last episode."""
     if pfcbg is None or other is None or pfcbg.success.empty or other.success.empty:
         return Match.NO_DATA
-    if other.success.lo > pfcbg.success.hi:
+    d = success_difference(other, pfcbg)
+    if d.empty or d.n < MIN_PAIRED:
+        return Match.UNDECIDED
+    if d.lo > 0.0:
         return Match.BETTER
-    if other.success.hi < pfcbg.success.lo:
+    if d.hi < 0.0:
         return Match.WORSE
     a, b = last_decisions(pfcbg), last_decisions(other)
     if a.empty or b.empty or overlap(a, b):
@@ -484,14 +491,22 @@ def critic_answer(
     if rivals:
         matched = [r for r in rivals if r.match is Match.MATCHES]
         beat = [r for r in rivals if r.match is Match.BETTER]
-        lines.append(
-            "- Rivals that match PFC-BG (success and last-episode decisions within each"
-            f" other's intervals): {where(matched)}."
-            if matched
-            else "- No rival matches PFC-BG on any variant measured."
-        )
+        told = [r for r in rivals if r.match in (Match.BETTER, Match.MATCHES, Match.WORSE)]
+        if matched:
+            lines.append(
+                "- Rivals that match PFC-BG (paired success difference holding 0, last-episode"
+                f" decisions within each other's intervals): {where(matched)}."
+            )
+        elif told:
+            lines.append("- No rival matches PFC-BG where the seeds tell.")
         if beat:
             lines.append(f"- Rivals that do better than PFC-BG: {where(beat)}.")
+        few = [r for r in rivals if r.match is Match.UNDECIDED]
+        if few:
+            lines.append(
+                f"- Too few seeds shared with PFC-BG to tell (fewer than {MIN_PAIRED}):"
+                f" {where(few)}."
+            )
     else:
         lines.append("- PFC-BG and its rivals were not both measured in the main part.")
     if beaten:
