@@ -86,6 +86,20 @@ def test_a_store_of_another_code_version_is_refused(tmp_path: Path, record: RunR
         ResultStore.open(path, "1111111+src.111111111111")
 
 
+def test_one_sweep_writes_to_a_store_at_a_time(tmp_path: Path, record: RunRecord) -> None:
+    # two sweeps on one store would fly the same runs; the second writer is refused at
+    # once, a reader (the report, --dry-run) is not, and the lock goes with the first
+    path = tmp_path / "s.sqlite"
+    with ResultStore.open(path, VERSION) as first:
+        with pytest.raises(StoreError, match=f"another sweep \\(pid {os.getpid()}\\)"):
+            ResultStore.open(path, VERSION)
+        with ResultStore.open(path, None) as reader:
+            assert len(reader) == 0
+        first.add(record)
+    with ResultStore.open(path, VERSION) as second:
+        assert len(second) == 1
+
+
 def test_what_is_not_a_store_is_refused(tmp_path: Path) -> None:
     with pytest.raises(StoreError, match="no results store"):
         ResultStore.open(tmp_path / "none.sqlite", VERSION, create=False)

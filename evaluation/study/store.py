@@ -17,7 +17,9 @@ it with another raises ``StoreError`` unless ``allow_other_version`` (the runs t
 their own versions, ``meta()["code_versions"]`` lists them all, and any of them opens it).
 """
 
+import fcntl
 import json
+import os
 import sqlite3
 from collections.abc import Iterator
 from datetime import UTC, datetime
@@ -90,6 +92,7 @@ class ResultStore:
         self.path = path
         self._conn: sqlite3.Connection | None = conn
         self.code_version = code_version  # None: opened to read, of whatever version
+        self._lock_fd: int | None = None  # the writer's lock (``_lock_for_writing``)
 
     # ---- opening ---------------------------------------------------------------------
     @classmethod
@@ -120,10 +123,35 @@ class ResultStore:
             raise StoreError(f"cannot open the results store {path}: {exc}") from exc
         try:
             store = cls._init(path, conn, code_version, exists, allow_other_version)
+            if code_version is not None:
+                store._lock_for_writing()
         except BaseException:
             conn.close()
             raise
         return store
+
+    def _lock_for_writing(self) -> None:
+        """One writer at a time: two sweeps on one store would fly the same runs and the
+        second to finish one would be refused (StoreError) mid-sweep. The lock is an
+        advisory ``flock`` on ``<store>.lock``, released by ``close`` (or the process's
+        end); readers (the report, --dry-run) take none."""
+        lock_path = self.path.with_name(self.path.name + ".lock")
+        try:
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise StoreError(f"cannot make the store's lock file {lock_path}: {exc}") from exc
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise StoreError(
+                f"another sweep (pid {holder}) is writing to the results store {self.path};"
+                " wait for it or stop it"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        self._lock_fd = fd
 
     @classmethod
     def _init(
@@ -336,6 +364,9 @@ class ResultStore:
         if self._conn is not None:
             self._conn.close()
             self._conn = None
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # releases the flock
+            self._lock_fd = None
 
     def __enter__(self) -> "ResultStore":
         return self
