@@ -456,14 +456,13 @@ CRITIC_FREE = ("elimination", "q-learning-relative")  # no critic, the same rela
 
 
 def critic_free_beaten(metrics: Lookup) -> list[tuple[GroupMetrics, GroupMetrics]] | None:
-    """(PFC-BG at a sensitivity setting, a critic-free rival of the main part) where PFC-BG's
-    success interval lies wholly above the rival's: a setting where the critic's machinery
-    earns something the relative reward alone does not. None: nothing to compare (no
-    PFC-BG map, or no critic-free rival on its variants)."""
-    variants = {k.variant for k in metrics if k.part == "sensitivity" and k.learner == PFCBG}
-    if not any(main_group(metrics, v, r) for v in variants for r in CRITIC_FREE):
-        return None
+    """(PFC-BG at a sensitivity setting, a critic-free rival of the main part) where PFC-BG
+    does better on the success difference paired over at least ``MIN_PAIRED`` shared
+    seeds: a setting where the critic's machinery earns something the relative reward
+    alone does not. None: nothing to compare (no PFC-BG map, no critic-free rival on its
+    variants, or no pair with enough shared seeds)."""
     out = []
+    comparable = 0
     for k, m in metrics.items():
         if k.part != "sensitivity" or k.learner != PFCBG or k.condition != "nominal":
             continue
@@ -472,9 +471,12 @@ def critic_free_beaten(metrics: Lookup) -> list[tuple[GroupMetrics, GroupMetrics
             if o is None:
                 continue
             verdict, d = better_paired(m, o)
-            if verdict is Verdict.HOLDS and d.n >= MIN_PAIRED:
+            if d.empty or d.n < MIN_PAIRED:
+                continue
+            comparable += 1
+            if verdict is Verdict.HOLDS:
                 out.append((m, o))
-    return out
+    return out if comparable else None
 
 
 def critic_answer(
@@ -519,7 +521,7 @@ def critic_answer(
     elif beaten is not None:
         lines.append(
             "- At no setting of the map does PFC-BG do better than elimination or Q-learning"
-            " on r(t+1) - r(t) (success intervals)."
+            " on r(t+1) - r(t) (paired success difference, where they share seeds)."
         )
     if not rows:
         lines.append(
