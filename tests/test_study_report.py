@@ -306,6 +306,10 @@ def test_the_claims_hold_on_runs_built_to_hold_them_and_fail_on_the_others() -> 
     assert compare(fast, _group("elimination", 1)) is Match.MATCHES
     lone = _group("elimination", 1, seeds=1)  # one seed shared: no paired interval
     assert compare(fast, lone) is Match.UNDECIDED
+    q_lone = _group("q-learning", None, seeds=1)
+    assert _claim({m.key: m for m in (fast, q_lone)}, "better than q-learning (window)") is (
+        Verdict.UNDECIDED
+    )
     obstacle = _group("pfcbg", 1, "obstacle")
     assert _claim({obstacle.key: obstacle}, "avoid the obstacle") is Verdict.HOLDS
     # the same on three seeds: too few to call it held

@@ -52,8 +52,8 @@ RULES = (
     " interval's upper end is <= t, caveat if only its lower end is, does not hold otherwise.",
     "A claimed to do better than B (success rate): on the difference A - B paired over the"
     " seeds both flew (the same scenes), holds if its interval lies above 0, caveat if only"
-    " its estimate does, does not hold otherwise (without shared seeds: holds if A's"
-    " interval lies wholly above B's).",
+    " its estimate does, does not hold otherwise (without 2 shared seeds: holds if A's"
+    " interval lies wholly above B's; not decided if either side has a single run).",
     f"A claim that would hold on fewer than {MIN_RUNS} runs holds with caveat.",
     "A rival matches PFC-BG when their success difference, paired over the seeds both flew,"
     " has an interval holding 0 and their intervals of decisions in the run's last episode"
@@ -72,6 +72,7 @@ class Verdict(Enum):
     HOLDS = "holds"
     CAVEAT = "holds with caveat"
     FAILS = "does not hold"
+    UNDECIDED = "not decided (too few runs)"
     NO_DATA = "not measured"
 
 
@@ -103,9 +104,11 @@ def better_paired(a: GroupMetrics, b: GroupMetrics) -> tuple[Verdict, Interval]:
     """A does better than B on success: on the paired difference over the seeds both flew
     (the same scenes; ``metrics.success_difference``): holds if its interval lies above 0,
     caveat if only its estimate does, does not hold otherwise. Without two shared seeds,
-    ``better`` on the two intervals."""
+    ``better`` on the two intervals, or not decided if either side has a single run."""
     d = success_difference(a, b)
     if d.empty or d.n < MIN_PAIRED:
+        if a.runs < MIN_PAIRED or b.runs < MIN_PAIRED:
+            return Verdict.UNDECIDED, d  # a single run's interval is a point
         return better(a.success, b.success), d
     if d.lo > 0.0:
         return Verdict.HOLDS, d
