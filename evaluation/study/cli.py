@@ -213,7 +213,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     status = 0
     with store:
         meta = store.meta()
-        if "plan" not in meta:
+        if meta.get("plan", plan.name) == plan.name:
+            # the plan as this invocation has it (a resumed sweep whose plan grew, e.g. a
+            # part given more seeds, says what it covers now, not what it was started with)
             store.set_meta("plan", plan.name)
             store.set_meta("covers", plan.covers)
             store.set_meta("command", command)

@@ -264,7 +264,7 @@ def default_plan() -> Plan:
     covers = (
         f"main: PFC-BG x {len(VARIANTS)} variants x {DEFAULT_PFCBG_SEEDS} seeds, Q-learning"
         f" and actor-critic x 3 tasks x {DEFAULT_RIVAL_SEEDS} seeds, {', '.join(others)} x 3"
-        f" tasks x {DEFAULT_OTHER_SEEDS} seeds; sensitivity (window): {len(sens)} points of"
+        f" tasks x {DEFAULT_OTHER_SEEDS} seeds; sensitivity (window): {len(sens) // DEFAULT_SENS_SEEDS} points of"
         f" {', '.join(default_sensitivity())} x {DEFAULT_SENS_SEEDS} seeds; robustness"
         f" (window): {', '.join(ROBUSTNESS_CONDITIONS)} x PFC-BG 3 seeds, Q-learning and"
         f" actor-critic 1 seed; {n} episodes a run"
