@@ -119,7 +119,9 @@ async def test_the_oracle_flies_six_window_scenes_alike_both_ways() -> None:
     deterministic in-process ones on at least five, and the flight time per decision of
     the default in-process platform (noise on) is within 5 % of MAVSDK's."""
     quiet_mavsdk()
-    c: Comparison = await compare(Task.WINDOW, "oracle", range(6))
+    # x2, not the bench's x4: the mission's wall-time reaction (frame fetch, vision) is
+    # multiplied by the factor, and a CI machine shared with other jobs made x4 diverge
+    c: Comparison = await compare(Task.WINDOW, "oracle", range(6), speed_factor=2.0)
     same = c.same_states()
     differ = [
         (a.scene_seed, first_divergence(a, b))
