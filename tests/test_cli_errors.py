@@ -99,13 +99,16 @@ _SITL_MAIN = (
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-@pytest.mark.parametrize("delay_s", [0.0, 0.3])
+# 0.02 s, not 0: a signal the instant "imported" is read lands in the harness's own print
+# and call, before main's first line (a KeyboardInterrupt of the harness, seen on a quiet
+# machine), not in the SITL's set-up that the test is about
+@pytest.mark.parametrize("delay_s", [0.02, 0.3])
 def test_a_signal_while_the_sitl_loads_its_scene_stops_it(
     tmp_path: Path, sig: signal.Signals, delay_s: float
 ) -> None:
     scene = tmp_path / "largest.toml"
     scene.write_text(largest_scene_text())  # the slowest valid scene (sim_camera's limits)
-    instance = str(62 + int(sig) % 2 + 2 * int(delay_s > 0))
+    instance = str(62 + int(sig) % 2 + 2 * int(delay_s > 0.1))
     proc = subprocess.Popen(
         [sys.executable, "-c", _SITL_MAIN, "--scene", str(scene), "-i", instance],
         cwd=REPO,
@@ -116,7 +119,7 @@ def test_a_signal_while_the_sitl_loads_its_scene_stops_it(
     try:
         assert proc.stdout is not None
         assert proc.stdout.readline().strip() == "imported"
-        time.sleep(delay_s)  # 0: in main's set-up; 0.3 s: building the vehicle, loading
+        time.sleep(delay_s)  # 0.02 s: in main's set-up; 0.3 s: building the vehicle, loading
         proc.send_signal(sig)
         out, err = proc.communicate(timeout=20.0)
     finally:
