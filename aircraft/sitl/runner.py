@@ -31,9 +31,6 @@ MIN_SPEED_FACTOR = 0.05
 MAX_SPEED_FACTOR = 100.0
 # Behind the wall-clock schedule by more than this, re-anchor instead of catching up (s).
 MAX_LAG_WALL_S = 0.25
-# The least wall time the thread waits after each chunk, so that the event loop runs
-# (scripts/bench_sitl_loop_lag.py: at x100 requested and x18 achieved it lagged up to 3 s).
-YIELD_WALL_S = 0.0001
 
 
 def check_speed_factor(speed_factor: float) -> float:
@@ -323,8 +320,4 @@ class PhysicsRunner:
                 anchor_wall_s, anchor_sim_s = now_s, sim_s
                 target_s = now_s
             self._progress.put(_Progress(start_wall_s, sim_s, chunks, reanchors, step_errors))
-            # Behind the schedule (a speed factor past what the machine gives) the thread
-            # would never wait and the event loop, which needs the GIL back after every
-            # packet's syscall, would starve for seconds (the ground station's heartbeats
-            # unread: a data link loss). Each chunk waits at least YIELD_WALL_S instead.
-            self._drain(max(target_s, time.monotonic() + YIELD_WALL_S))
+            self._drain(target_s)
