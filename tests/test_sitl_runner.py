@@ -1,5 +1,6 @@
 """The physics runner's pacing and request handling, with small real step functions."""
 
+import asyncio
 import subprocess
 import sys
 import textwrap
@@ -9,7 +10,7 @@ import time
 import pytest
 
 from aircraft.sitl.errors import SitlConfigError
-from aircraft.sitl.runner import PacingStats, PhysicsRunner
+from aircraft.sitl.runner import LoopWatch, PacingStats, PhysicsRunner
 
 
 def _world(step_cost_s: float = 0.0):
@@ -79,6 +80,51 @@ def test_a_slow_machine_slows_the_sim_instead_of_bursting() -> None:
     stats = _stats_after_running(PhysicsRunner(setup, chunk_s=0.02, speed_factor=20.0), 1.0)
     assert stats.sim_s / stats.wall_s < 2.5
     assert stats.reanchors > 0
+
+
+async def _sim_s_while_the_loop_is_held(watch: LoopWatch | None, hold_s: float) -> float:
+    """Simulated seconds a cheap world at x100 advances while this loop is blocked."""
+    _, setup = _world()
+    if watch is not None:
+        watch.start()
+    runner = PhysicsRunner(setup, chunk_s=0.02, speed_factor=100.0, watch=watch)
+    await asyncio.to_thread(runner.start)
+    try:
+        await asyncio.sleep(0.2)  # running, the loop free
+        before_s = runner.stats().sim_s
+        time.sleep(hold_s)  # noqa: ASYNC251 -- the loop held on purpose, as by a long callback
+        return runner.stats().sim_s - before_s
+    finally:
+        if watch is not None:
+            watch.stop()
+        runner.stop()
+        await asyncio.to_thread(runner.join)
+
+
+async def test_the_physics_waits_while_the_event_loop_it_serves_is_late() -> None:
+    free_sim_s = await _sim_s_while_the_loop_is_held(None, 0.5)
+    watch = LoopWatch()
+    waiting_sim_s = await _sim_s_while_the_loop_is_held(watch, 0.5)
+    assert free_sim_s > 30.0  # x100 for 0.5 s: about 50 s
+    # Late after 20 ms (2 s of sim at x100), then one 0.02 s chunk per 50 ms of waiting.
+    assert waiting_sim_s < 5.0
+
+
+async def test_a_watched_runner_keeps_its_speed_while_the_loop_keeps_up() -> None:
+    _, setup = _world()
+    watch = LoopWatch()
+    watch.start()
+    runner = PhysicsRunner(setup, chunk_s=0.02, speed_factor=4.0, watch=watch)
+    await asyncio.to_thread(runner.start)
+    try:
+        await asyncio.sleep(1.0)
+        stats = runner.stats()
+    finally:
+        watch.stop()
+        runner.stop()
+        await asyncio.to_thread(runner.join)
+    assert stats.sim_s / stats.wall_s == pytest.approx(4.0, rel=0.25)
+    assert stats.yielded_wall_s < 0.1
 
 
 def test_a_paused_runner_serves_requests_and_steps_only_once_resumed() -> None:

@@ -80,6 +80,29 @@ async def test_position_and_attitude_come_at_their_rate_per_simulated_second(
         assert vehicle.stream_drops() == {"api": {}, "gcs": {}}
 
 
+async def test_a_ground_station_in_the_same_process_hears_every_packet_at_the_highest_factor() -> (
+    None
+):
+    """The streams come in bursts (a chunk's messages at once): the vehicle's and the
+    ground station's sockets read every waiting datagram when readable, not one per loop
+    iteration (asyncio's datagram transport: about 1 in 10 arrived here at x50, the rest,
+    acknowledgements among them, overflowed the kernel's buffer)."""
+    gcs_port = free_udp_port()
+    cfg, _ = _config(83, HIGHEST_SPEED_FACTOR, gcs_port)
+    async with GcsMonitor(gcs_port) as monitor, SitlVehicle(cfg) as vehicle:
+        await monitor.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5.0)
+        (gcs_link,) = [link for link in vehicle.links if link.config.name == "gcs"]
+        sent0, heard0 = gcs_link.packets_sent, monitor.decoder.datagrams
+        await vehicle.sleep_sim(40.0, timeout_s=30)
+        sent = gcs_link.packets_sent - sent0
+        await asyncio.sleep(0.2)  # what is on its way
+        heard = monitor.decoder.datagrams - heard0
+        assert sent > 40 * 60  # the default streams: about 90 messages per simulated s
+        assert heard >= 0.99 * sent
+        ack = await monitor.command(400, (1,), target_system=vehicle.sys_id)
+        assert ack == 0  # MAV_RESULT_ACCEPTED, heard among the streams
+
+
 @pytest.mark.parametrize(("speed", "wall_s"), [(0.25, 3.0), (10.0, 1.0)])
 async def test_heartbeats_every_simulated_and_every_wall_second(
     speed: float, wall_s: float

@@ -23,6 +23,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from aircraft.sitl.links import DatagramDecoder
 from aircraft.sitl.modes import BASE_MODE_SAFETY_ARMED, Px4Mode
 from aircraft.sitl.protocol import AUTOPILOT_COMPONENT_ID
+from aircraft.sitl.udp_socket import DrainingUdpSocket
 
 T = TypeVar("T")
 # mavsdk.asyncio's System: mavsdk ships no types (pyproject [tool.mypy])
@@ -121,14 +122,6 @@ class HeartbeatSeen:
     system_id: int
 
 
-class _MonitorProtocol(asyncio.DatagramProtocol):
-    def __init__(self, monitor: "GcsMonitor") -> None:
-        self._monitor = monitor
-
-    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
-        self._monitor._on_datagram(data, addr)
-
-
 GCS_HEARTBEAT = mavlink.MAVLink_heartbeat_message(
     mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, mavlink.MAV_STATE_ACTIVE
 )
@@ -151,7 +144,7 @@ class GcsMonitor:
         self._beater: asyncio.Task[None] | None = None
         self._mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self._decoder = DatagramDecoder()
-        self._transport: asyncio.DatagramTransport | None = None
+        self._socket = DrainingUdpSocket(self._on_datagram)
         self.vehicle_address: tuple[str, int] | None = None
         self.heartbeats: list[HeartbeatSeen] = []
         self.statustexts: list[str] = []
@@ -165,11 +158,14 @@ class GcsMonitor:
             ]
         ] = []
 
+    @property
+    def decoder(self) -> DatagramDecoder:
+        """What was received (its datagram and message counts)."""
+        return self._decoder
+
     async def start(self) -> "GcsMonitor":
         loop = asyncio.get_running_loop()
-        self._transport, _ = await loop.create_datagram_endpoint(
-            lambda: _MonitorProtocol(self), local_addr=("127.0.0.1", self.port)
-        )
+        self._socket.open("127.0.0.1", self.port)
         if self.heartbeat_period_s is not None:
             self._beater = loop.create_task(self._beat(self.heartbeat_period_s))
         return self
@@ -188,9 +184,7 @@ class GcsMonitor:
 
     def close(self) -> None:
         self.silence()
-        if self._transport is not None:
-            self._transport.close()
-            self._transport = None
+        self._socket.close()
 
     async def __aenter__(self) -> "GcsMonitor":
         return await self.start()
@@ -265,15 +259,15 @@ class GcsMonitor:
         return max(b - a for a, b in itertools.pairwise(times))
 
     def send(self, msg: mavlink.MAVLink_message) -> None:
-        if self._transport is None or self.vehicle_address is None:
+        if not self._socket.is_open or self.vehicle_address is None:
             raise ConnectionError("no vehicle heard yet")
         packet = msg.pack(self._mav)
         self._mav.seq = (self._mav.seq + 1) % 256
-        self._transport.sendto(bytes(packet), self.vehicle_address)
+        self._socket.sendto(bytes(packet), self.vehicle_address)
 
     def send_raw(self, data: bytes) -> None:
-        if self._transport is not None and self.vehicle_address is not None:
-            self._transport.sendto(data, self.vehicle_address)
+        if self._socket.is_open and self.vehicle_address is not None:
+            self._socket.sendto(data, self.vehicle_address)
 
     def pack(self, msg: mavlink.MAVLink_message) -> bytes:
         packet = msg.pack(self._mav)

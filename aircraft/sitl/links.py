@@ -6,7 +6,6 @@ sends to the local port becomes a peer and receives the link's broadcasts too; r
 (acks, requested messages) go to the requesting peer only.
 """
 
-import asyncio
 import logging
 import time
 from collections.abc import Callable
@@ -16,10 +15,10 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.errors import SitlConfigError
 from aircraft.sitl.signing import LinkSigning
+from aircraft.sitl.udp_socket import Address as Address  # re-exported: the links' address type
+from aircraft.sitl.udp_socket import DrainingUdpSocket
 
 log = logging.getLogger(__name__)
-
-Address = tuple[str, int]
 
 # A peer silent this long stops receiving broadcasts (the default remote never does).
 PEER_TIMEOUT_S = 10.0
@@ -75,18 +74,6 @@ class DatagramDecoder:
 MessageHandler = Callable[["UdpLink", mavlink.MAVLink_message, Address], None]
 
 
-class _Protocol(asyncio.DatagramProtocol):
-    def __init__(self, link: "UdpLink") -> None:
-        self._link = link
-
-    def datagram_received(self, data: bytes, addr: Address) -> None:
-        self._link._on_datagram(data, addr)
-
-    def error_received(self, exc: Exception) -> None:
-        # ICMP port unreachable when no client listens yet: normal before connection.
-        log.debug("link %s: %s", self._link.config.name, exc)
-
-
 class UdpLink:
     """``signing`` (aircraft.sitl.signing): signs what the link sends and admits what it
     receives; a sender becomes a peer only once one of its messages is admitted."""
@@ -97,7 +84,7 @@ class UdpLink:
         self.config = config
         self._on_message = on_message
         self.signing = signing
-        self._transport: asyncio.DatagramTransport | None = None
+        self._socket = DrainingUdpSocket(self._on_datagram)
         self._decoder = DatagramDecoder()
         self._peers: dict[Address, float] = {}  # address -> wall time last heard (monotonic)
         self.packets_sent = 0
@@ -108,30 +95,22 @@ class UdpLink:
         return self._decoder
 
     async def start(self) -> None:
-        loop = asyncio.get_running_loop()
         try:
-            transport, _ = await loop.create_datagram_endpoint(
-                lambda: _Protocol(self),
-                local_addr=(self.config.bind_host, self.config.bind_port),
-            )
+            self._socket.open(self.config.bind_host, self.config.bind_port)
         except OSError as exc:
             raise SitlConfigError(
                 f"link {self.config.name}: cannot bind "
                 f"{self.config.bind_host}:{self.config.bind_port}: {exc}"
             ) from exc
-        self._transport = transport
 
     def close(self) -> None:
-        if self._transport is not None:
-            self._transport.close()
-            self._transport = None
+        self._socket.close()
 
     @property
     def local_address(self) -> Address:
-        if self._transport is None:
+        if not self._socket.is_open:
             raise SitlConfigError(f"link {self.config.name} is not started")
-        host, port = self._transport.get_extra_info("sockname")[:2]
-        return host, port
+        return self._socket.sockname()
 
     def peers(self) -> list[Address]:
         """Broadcast targets: the default remote and every peer heard recently."""
@@ -148,13 +127,13 @@ class UdpLink:
 
     def send(self, packet: bytes, addr: Address | None = None) -> None:
         """Send to ``addr``, or to every broadcast target."""
-        if self._transport is None:
+        if not self._socket.is_open:
             return
         if self.signing is not None:
             packet = self.signing.sign(packet)
         for target in [addr] if addr is not None else self.peers():
             try:
-                self._transport.sendto(packet, target)
+                self._socket.sendto(packet, target)
                 self.packets_sent += 1
             except OSError as exc:
                 self.send_errors += 1

@@ -48,7 +48,7 @@ from aircraft.sitl.params import (
     ParamValues,
     controller_param_specs,
 )
-from aircraft.sitl.runner import Latest, Mailbox, PhysicsRunner
+from aircraft.sitl.runner import Latest, LoopWatch, Mailbox, PhysicsRunner
 
 if TYPE_CHECKING:
     from aircraft.controller import ControllerConfig
@@ -120,6 +120,7 @@ class PhysicsHost:
         self.collision_checker = collision_checker  # the vehicle may set it until start()
         self._runner: PhysicsRunner | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
+        self._watch = LoopWatch()  # how late the loop runs: the physics waits for it
         self._ctrl_cfg: ControllerConfig | None = None  # as last sent to the simulator
         self._sim_waiters: list[tuple[float, asyncio.Future[None]]] = []  # (sim time s, fut)
         # physics thread
@@ -138,11 +139,13 @@ class PhysicsHost:
     async def start(self) -> None:
         """Start the physics thread and configure it (SitlConfigError if it cannot)."""
         self._loop = asyncio.get_running_loop()
+        self._watch.start()
         runner = PhysicsRunner(
             self._setup,
             chunk_s=self.config.chunk_s,
             speed_factor=self.config.speed_factor,
             teardown=self._teardown,
+            watch=self._watch,
         )
         self._runner = runner
         await asyncio.to_thread(runner.start, paused=True)
@@ -214,6 +217,7 @@ class PhysicsHost:
         return self._sim
 
     async def shutdown(self) -> None:
+        self._watch.stop()
         if self._runner is not None:
             self._runner.stop()
             await asyncio.to_thread(self._runner.join, 10.0)

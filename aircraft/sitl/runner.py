@@ -13,6 +13,7 @@ physics host's snapshots, for the streams) through a :class:`Mailbox`. Nothing e
 shared.
 """
 
+import asyncio
 import concurrent.futures
 import logging
 import math
@@ -31,6 +32,15 @@ MIN_SPEED_FACTOR = 0.05
 MAX_SPEED_FACTOR = 100.0
 # Behind the wall-clock schedule by more than this, re-anchor instead of catching up (s).
 MAX_LAG_WALL_S = 0.25
+# The event loop's watch: a callback every TICK_WALL_S; the loop is late when the last
+# one ran more than TICK_WALL_S + LATE_WALL_S ago. While it is, the physics thread waits
+# in naps of YIELD_WALL_S (releasing the GIL), at most MAX_YIELD_WALL_S after one chunk,
+# so the streams, the links and an in-process client keep up: the sim slows down instead
+# (as PX4's lockstep SITL waits for its autopilot).
+TICK_WALL_S = 0.005
+LATE_WALL_S = 0.015
+YIELD_WALL_S = 0.0005
+MAX_YIELD_WALL_S = 0.05
 
 
 def check_speed_factor(speed_factor: float) -> float:
@@ -126,6 +136,39 @@ class Mailbox(Generic[T]):
             return self._dropped
 
 
+class LoopWatch:
+    """How late an event loop runs, readable from any thread.
+
+    ``start`` (in the loop) schedules a callback every TICK_WALL_S that notes the time;
+    ``late()`` says whether the last one is overdue by more than LATE_WALL_S.
+    """
+
+    def __init__(self) -> None:
+        self._last_tick_wall_s = time.monotonic()  # a float: written by the loop only
+        self._handle: asyncio.TimerHandle | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+
+    def start(self) -> None:
+        self._loop = asyncio.get_running_loop()
+        self._tick()
+
+    def _tick(self) -> None:
+        self._last_tick_wall_s = time.monotonic()
+        if self._loop is not None:
+            self._handle = self._loop.call_later(TICK_WALL_S, self._tick)
+
+    def stop(self) -> None:
+        self._loop = None
+        if self._handle is not None:
+            self._handle.cancel()
+            self._handle = None
+
+    def late(self) -> bool:
+        if self._loop is None:
+            return False
+        return time.monotonic() - self._last_tick_wall_s > TICK_WALL_S + LATE_WALL_S
+
+
 @dataclass(frozen=True, slots=True)
 class _Progress:
     """What the physics thread publishes after each chunk, for stats()."""
@@ -135,6 +178,7 @@ class _Progress:
     chunks: int = 0
     reanchors: int = 0
     step_errors: int = 0
+    yielded_wall_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -144,6 +188,7 @@ class PacingStats:
     chunks: int
     reanchors: int  # times the sim fell behind and slowed down
     step_errors: int
+    yielded_wall_s: float  # wall time the physics waited for a late event loop
 
 
 class PhysicsRunner:
@@ -152,7 +197,9 @@ class PhysicsRunner:
     ``setup()`` runs in the thread and returns the per-chunk callable ``step(wall_s)``
     that advances the simulation by ``chunk_s`` of simulated time and returns the new
     simulated time. Requests are callables run in the thread between chunks. Started
-    ``paused``, the thread serves requests but steps only after ``resume()``.
+    ``paused``, the thread serves requests but steps only after ``resume()``. With a
+    ``watch`` on the event loop that serves the vehicle, the thread waits for that loop
+    whenever it is late (the sim then runs slower than its speed factor).
     """
 
     def __init__(
@@ -162,11 +209,13 @@ class PhysicsRunner:
         chunk_s: float,
         speed_factor: float,
         teardown: Callable[[], None] | None = None,
+        watch: LoopWatch | None = None,
     ) -> None:
         if not (math.isfinite(chunk_s) and 0.0 < chunk_s <= 0.1):
             raise SitlConfigError(f"chunk must be in (0, 0.1] s, got {chunk_s}")
         self._setup = setup
         self._teardown = teardown
+        self._watch = watch
         self.chunk_s = chunk_s
         # The caller's view of the speed factor; the thread paces by its own copy,
         # which set_speed_factor changes by a request.
@@ -242,7 +291,7 @@ class PhysicsRunner:
     def stats(self) -> PacingStats:
         p = self._progress.get()
         wall_s = time.monotonic() - p.start_wall_s if p.start_wall_s else 0.0
-        return PacingStats(p.sim_s, wall_s, p.chunks, p.reanchors, p.step_errors)
+        return PacingStats(p.sim_s, wall_s, p.chunks, p.reanchors, p.step_errors, p.yielded_wall_s)
 
     # ----- the thread ------------------------------------------------------------------
 
@@ -262,6 +311,21 @@ class PhysicsRunner:
             except queue.Empty:
                 return
             request.run()
+
+    def _wait_for_late_loop(self) -> float:
+        """While the watched loop is late, serve requests in short naps (at most
+        MAX_YIELD_WALL_S); the wall time waited."""
+        watch = self._watch
+        if watch is None or not watch.late():
+            return 0.0
+        start_s = time.monotonic()
+        until_s = start_s + MAX_YIELD_WALL_S
+        while not self._stop.is_set() and watch.late():
+            now_s = time.monotonic()
+            if now_s >= until_s:
+                break
+            self._drain(min(now_s + YIELD_WALL_S, until_s))
+        return time.monotonic() - start_s
 
     def _serve_until_resumed(self) -> None:
         """Paused: run requests as they come (resume() and stop() send a wake-up)."""
@@ -297,7 +361,7 @@ class PhysicsRunner:
 
     def _step_paced(self, step: Callable[[float], float]) -> None:
         start_wall_s = time.monotonic()
-        sim_s, chunks, reanchors, step_errors = 0.0, 0, 0, 0
+        sim_s, chunks, reanchors, step_errors, yielded_wall_s = 0.0, 0, 0, 0, 0.0
         self._progress.put(_Progress(start_wall_s))
         anchor_wall_s, anchor_sim_s = start_wall_s, sim_s
         while not self._stop.is_set():
@@ -310,6 +374,7 @@ class PhysicsRunner:
                     log.exception("physics step failed (%d)", step_errors)
                 sim_s += self.chunk_s
             chunks += 1
+            yielded_wall_s += self._wait_for_late_loop()
             now_s = time.monotonic()
             if self._reanchor_requested:
                 self._reanchor_requested = False
@@ -319,5 +384,7 @@ class PhysicsRunner:
                 reanchors += 1
                 anchor_wall_s, anchor_sim_s = now_s, sim_s
                 target_s = now_s
-            self._progress.put(_Progress(start_wall_s, sim_s, chunks, reanchors, step_errors))
+            self._progress.put(
+                _Progress(start_wall_s, sim_s, chunks, reanchors, step_errors, yielded_wall_s)
+            )
             self._drain(target_s)
