@@ -10,12 +10,13 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from aircraft.sitl.errors import SitlConfigError
 from aircraft.sitl.signing import LinkSigning
-from aircraft.sitl.udp_socket import Address as Address  # re-exported: the links' address type
+from aircraft.sitl.udp_socket import Address as Address  # re-exported: the links' address
 from aircraft.sitl.udp_socket import DrainingUdpSocket
 
 log = logging.getLogger(__name__)
@@ -74,6 +75,17 @@ class DatagramDecoder:
 MessageHandler = Callable[["UdpLink", mavlink.MAVLink_message, Address], None]
 
 
+class PacketTransport(Protocol):
+    """What a link sends through: asyncio's DatagramTransport's shape (a UDP socket, or
+    the TCP and serial links' own transports)."""
+
+    def sendto(self, data: bytes, addr: Address) -> None: ...
+
+    def get_extra_info(self, name: str, default: Any = None) -> Any: ...
+
+    def close(self) -> None: ...
+
+
 class UdpLink:
     """``signing`` (aircraft.sitl.signing): signs what the link sends and admits what it
     receives; a sender becomes a peer only once one of its messages is admitted."""
@@ -84,7 +96,7 @@ class UdpLink:
         self.config = config
         self._on_message = on_message
         self.signing = signing
-        self._socket = DrainingUdpSocket(self._on_datagram)
+        self._transport: PacketTransport | None = None
         self._decoder = DatagramDecoder()
         self._peers: dict[Address, float] = {}  # address -> wall time last heard (monotonic)
         self.packets_sent = 0
@@ -95,22 +107,27 @@ class UdpLink:
         return self._decoder
 
     async def start(self) -> None:
+        transport = DrainingUdpSocket(self._on_datagram)  # not asyncio's: see udp_socket
         try:
-            self._socket.open(self.config.bind_host, self.config.bind_port)
+            transport.open(self.config.bind_host, self.config.bind_port)
         except OSError as exc:
             raise SitlConfigError(
                 f"link {self.config.name}: cannot bind "
                 f"{self.config.bind_host}:{self.config.bind_port}: {exc}"
             ) from exc
+        self._transport = transport
 
     def close(self) -> None:
-        self._socket.close()
+        if self._transport is not None:
+            self._transport.close()
+            self._transport = None
 
     @property
     def local_address(self) -> Address:
-        if not self._socket.is_open:
+        if self._transport is None:
             raise SitlConfigError(f"link {self.config.name} is not started")
-        return self._socket.sockname()
+        host, port = self._transport.get_extra_info("sockname")[:2]
+        return host, port
 
     def peers(self) -> list[Address]:
         """Broadcast targets: the default remote and every peer heard recently."""
@@ -127,13 +144,13 @@ class UdpLink:
 
     def send(self, packet: bytes, addr: Address | None = None) -> None:
         """Send to ``addr``, or to every broadcast target."""
-        if not self._socket.is_open:
+        if self._transport is None:
             return
         if self.signing is not None:
             packet = self.signing.sign(packet)
         for target in [addr] if addr is not None else self.peers():
             try:
-                self._socket.sendto(packet, target)
+                self._transport.sendto(packet, target)
                 self.packets_sent += 1
             except OSError as exc:
                 self.send_errors += 1

@@ -12,6 +12,7 @@ the kernel cannot take now is an OSError for the sender to count, as UDP's loss 
 import asyncio
 import socket
 from collections.abc import Callable
+from typing import Any
 
 Address = tuple[str, int]
 DatagramHandler = Callable[[bytes, Address], None]
@@ -57,6 +58,12 @@ class DrainingUdpSocket:
         if self._sock is None:
             raise OSError("socket is closed")
         self._sock.sendto(data, addr)
+
+    def get_extra_info(self, name: str, default: Any = None) -> Any:
+        """As asyncio's transports: "sockname" is the bound address."""
+        if name == "sockname" and self._sock is not None:
+            return self.sockname()
+        return default
 
     def close(self) -> None:
         sock, self._sock = self._sock, None
