@@ -403,7 +403,10 @@ async def test_scene_camera_streams_frames_and_walls_crash() -> None:
             while vehicle.snapshot.armed:
                 monitor.send(setpoint)
                 await asyncio.sleep(0.05)
-        assert any("Crash detected: collision:" in t for t in monitor.statustexts)
+        # The disarm is in the snapshot before the loop has sent the crash's STATUSTEXT.
+        async with asyncio.timeout(2):
+            while not any("Crash detected: collision:" in t for t in monitor.statustexts):
+                await asyncio.sleep(0.02)
         assert 2.5 < vehicle.snapshot.state.pos_ned_m.north < 3.5
 
 
