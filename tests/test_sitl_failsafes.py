@@ -404,9 +404,11 @@ async def test_scene_camera_streams_frames_and_walls_crash() -> None:
                 monitor.send(setpoint)
                 await asyncio.sleep(0.05)
         # The disarm is in the snapshot before the loop has sent the crash's STATUSTEXT.
-        async with asyncio.timeout(2):
-            while not any("Crash detected: collision:" in t for t in monitor.statustexts):
-                await asyncio.sleep(0.02)
+        if not any("Crash detected: collision:" in t for t in monitor.statustexts):
+            await monitor.wait_for(
+                lambda m: m.get_type() == "STATUSTEXT" and "Crash detected: collision:" in m.text,
+                2.0,
+            )
         assert 2.5 < vehicle.snapshot.state.pos_ned_m.north < 3.5
 
 
