@@ -14,6 +14,17 @@ terminal. The choice is greedy on P (epsilon = 0, Eq. 10), ties broken by the
 seeded rule of ``pfcbg.learner``. Without working memory (``working_memory=False``)
 the actor learns from delta_v instead: the traditional actor-critic update of
 Eqs. 3-4 with a greedy choice.
+
+``RelativeCriticPfcbgLearner`` (issue 11's stretch, not the paper) trains the critic on
+the same signal as the actor, so that Eq. 7 is one TD error of one reward:
+
+    delta_v = delta_p = r(t+1) - r(t) + gamma V(s') - V(s)
+
+In the paper's model V is the return of r (Eq. 6), hundreds of units a step, while the
+actor's signal r(t+1) - r(t) is a few: a critic that moves swamps it (docs/study/). The
+return of r(t+1) - r(t) telescopes (gamma = 1) to r at the episode's end minus r(t), so
+this critic stays within the reward's range and delta_p becomes an advantage: how much
+more the step improved r than the state's steps usually do.
 """
 
 from collections.abc import Hashable
@@ -21,6 +32,7 @@ from dataclasses import dataclass
 
 from pfcbg.actions import Action
 from pfcbg.critic_actor import CriticActorLearner
+from pfcbg.errors import LearnerConfigError
 from pfcbg.learner import (
     Measures,
     Transition,
@@ -84,4 +96,32 @@ class PfcbgLearner(CriticActorLearner[PfcbgConfig]):
             "v_next": v_next,  # V(s'), 0 when s' is terminal
             "delta_v": delta_v,
             "delta_p": delta_p,
+        }
+
+
+class RelativeCriticPfcbgLearner(PfcbgLearner):
+    """PFC-BG with its critic on r(t+1) - r(t) (the module's docstring); needs the
+    working memory, which holds r(t)."""
+
+    def __init__(self, name: str, task: Task | None, seed: int, config: PfcbgConfig) -> None:
+        if not config.working_memory:
+            raise LearnerConfigError(
+                f"{name}: the critic learns from r(t+1) - r(t), which needs working_memory"
+            )
+        super().__init__(name, task, seed, config)
+
+    def _update(self, t: Transition, prev: Reward) -> UpdateTerms:
+        c = self.config
+        r_next, dr = self.signal_pair(t, prev, c.signal)
+        v_s, v_next = self.values(t)
+        delta = dr + c.gamma * v_next - v_s  # Eq. 7, and the critic's TD error too
+        self.write(t, c.beta * delta, c.alpha * delta)  # Eqs. 8 and 9 on one delta
+        self.last_delta_v = self.last_delta_p = delta
+        return {
+            "r_next": r_next,
+            "r_prev": prev.signal(c.signal),
+            "v_s": v_s,
+            "v_next": v_next,
+            "delta_v": delta,
+            "delta_p": delta,
         }

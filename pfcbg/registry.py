@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pfcbg.baselines import ActorCriticConfig, ActorCriticLearner, QLearner, QLearningConfig
 from pfcbg.errors import LearnerConfigError
 from pfcbg.learner import Learner
-from pfcbg.pfc_bg import PfcbgConfig, PfcbgLearner
+from pfcbg.pfc_bg import PfcbgConfig, PfcbgLearner, RelativeCriticPfcbgLearner
 from pfcbg.policies import (
     EliminationConfig,
     EliminationPolicy,
@@ -45,6 +45,11 @@ _REGISTRY: dict[str, _Entry] = {
     "pfcbg": _Entry(PfcbgLearner, PfcbgConfig(), "PFC-BG, Eqs. 5-10 (greedy, working memory)"),
     "pfcbg-no-wm": _Entry(
         PfcbgLearner, PfcbgConfig(working_memory=False), "PFC-BG without working memory"
+    ),
+    "pfcbg-relative-critic": _Entry(
+        RelativeCriticPfcbgLearner,
+        PfcbgConfig(alpha=0.1),
+        "PFC-BG with its critic on r(t+1) - r(t) (not the paper's: issue 11's stretch)",
     ),
     "q-learning": _Entry(QLearner, QLearningConfig(), "Q-learning (Eq. 16) on R_b"),
     "q-learning-continuous": _Entry(

@@ -205,6 +205,39 @@ def test_bad_inputs_are_refused():
     assert make_learner("pfcbg").choose(S11, allowed=(R,)) is R
 
 
+def test_pfcbg_relative_critic_updates_by_hand():
+    # The critic on r(t+1) - r(t) (issue 11's stretch): one delta for Eqs. 8 and 9.
+    # alpha = 0.5, beta = 0.25, gamma = 1.0, continuous reward; V, P start at 0.
+    pl = make_learner(
+        "pfcbg-relative-critic", Task.DOOR, seed=0, config=PfcbgConfig(alpha=0.5, beta=0.25)
+    )
+    pl.reset_episode(Reward(-300.0, -310.0))  # r(0) = -310
+    # Step 1, s11 -LEFT-> s11, r(1) = -305: delta = 5 + 0 - 0 = 5
+    #   P(s11, L) = 0.25 * 5 = 1.25; V(s11) = 0.5 * 5 = 2.5 (Eq. 6's V would be -152.5)
+    pl.learn(Transition(S11, L, Reward(-300.0, -305.0), S11))
+    assert (pl.last_delta_v, pl.last_delta_p) == (5.0, 5.0)
+    assert pl.P[S11] == {L: 1.25}
+    assert pl.V[S11] == 2.5
+    # Step 2, s11 -RIGHT-> s11, r(2) = -307: delta = -2 + 2.5 - 2.5 = -2
+    #   P(s11, R) = -0.5; V(s11) = 2.5 - 1 = 1.5
+    pl.learn(Transition(S11, R, Reward(-300.0, -307.0), S11))
+    assert pl.last_delta_p == -2.0
+    assert pl.P[S11] == {L: 1.25, R: -0.5}
+    assert pl.V[S11] == 1.5
+    # Step 3, s11 -LEFT-> s0 (terminal), r(3) = 1100: delta = 1407 + 0 - 1.5 = 1405.5
+    #   P(s11, L) = 1.25 + 351.375 = 352.625; V(s11) = 1.5 + 702.75 = 704.25: the return
+    #   of r(t+1) - r(t) from s11, r at the goal minus r now, bounded by the reward's range
+    pl.learn(Transition(S11, L, Reward(1000.0, 1100.0), S0, done=True))
+    assert pl.P[S11] == {L: 352.625, R: -0.5}
+    assert pl.V[S11] == 704.25
+    assert pl.choose(S11) is L
+
+
+def test_pfcbg_relative_critic_needs_working_memory():
+    with pytest.raises(LearnerConfigError, match="working_memory"):
+        make_learner("pfcbg-relative-critic", Task.WINDOW, config=PfcbgConfig(working_memory=False))
+
+
 @pytest.mark.parametrize(
     ("name", "config"),
     [
@@ -327,7 +360,7 @@ transition_strategy = st.tuples(
 def test_tables_stay_finite_for_any_finite_rewards(name, gamma, steps):
     cfg = None
     if name.startswith("pfcbg"):
-        cfg = PfcbgConfig(alpha=1.0, beta=1.0, gamma=gamma, working_memory=name == "pfcbg")
+        cfg = PfcbgConfig(alpha=1.0, beta=1.0, gamma=gamma, working_memory=name != "pfcbg-no-wm")
     lr = make_learner(name, Task.DOOR, seed=0, config=cfg)
     lr.reset_episode(Reward(0.0, 0.0))
     for s, a, rb, rc, s2 in steps:
