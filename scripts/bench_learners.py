@@ -4,7 +4,8 @@ Prints, per task (DOOR: 1-D, WINDOW: 2-D) and learner, over several seeds: the
 success rate in the first and last block of episodes, the mean decisions per
 episode in the last block, the states whose greedy action became correct and
 stayed so, and the visits per state that took (the paper claims 'within three
-trials'). Then a sweep of PFC-BG's alpha and gamma. Decisions per second are
+trials'). Then a sweep of alpha and gamma for PFC-BG and for PFC-BG with its critic on
+r(t+1) - r(t) (``--sweep-only``: the sweeps alone). Decisions per second are
 printed for the mission layer's budget (informative only).
 
     .venv/bin/python scripts/bench_learners.py [--episodes N] [--seeds K]
@@ -22,6 +23,7 @@ from pfcbg.states import Task, correct_actions
 from pfcbg.toy import BoxToy, ToyConfig, train
 
 ALL = (Action.LEFT, Action.UP, Action.RIGHT, Action.DOWN)
+SWEPT = ("pfcbg", "pfcbg-relative-critic")
 
 
 def scored_states(rec, task):
@@ -114,17 +116,22 @@ def main() -> None:
     ap.add_argument(
         "--long", type=int, default=0, help="also run default PFC-BG this many episodes"
     )
+    ap.add_argument("--sweep-only", action="store_true", help="only the alpha x gamma sweeps")
     args = ap.parse_args()
     if args.long:
         long_run(args.long, args.seeds)
         return
-    cost()
+    if not args.sweep_only:
+        cost()
     print(f"episodes per run: {args.episodes}, seeds: {args.seeds}")
     header = (
         f"{'learner':24s} {'succ first':>10s} {'succ last':>9s} {'dec last':>8s} "
         f"{'learned':>8s} {'visits med':>10s} {'max':>5s} {'<=3':>5s} {'dec/s':>8s}"
     )
     for task in (Task.DOOR, Task.WINDOW):
+        if args.sweep_only:
+            sweep(task, args.seeds, args.episodes, header)
+            continue
         print(f"\n== {task.value} toy ({'1-D' if task is Task.DOOR else '2-D'})")
         print(header)
         for name in available_learners():
@@ -134,12 +141,18 @@ def main() -> None:
                 f"{name:24s} {f:10.2f} {last:9.2f} {dec:8.1f} {learned:>3d}/{total:<4d} "
                 f"{med:10.1f} {mx:5.0f} {w3:5d} {rate:8.0f}"
             )
-        print(f"\n-- PFC-BG sweep on the {task.value} toy (signal continuous, beta 0.1)")
+        sweep(task, args.seeds, args.episodes, header)
+
+
+def sweep(task: Task, seeds: int, episodes: int, header: str) -> None:
+    """alpha x gamma for PFC-BG (V on r, Eq. 6) and for its critic on r(t+1) - r(t)."""
+    for name in SWEPT:
+        print(f"\n-- {name} sweep on the {task.value} toy (signal continuous, beta 0.1)")
         print(header)
-        for alpha in (0.1, 0.01, 0.001, 0.0001):
+        for alpha in (0.3, 0.1, 0.01, 0.001, 0.0001):
             for gamma in (1.0, 0.9, 0.5):
                 cfg = PfcbgConfig(alpha=alpha, gamma=gamma)
-                rows, rate = run("pfcbg", task, args.seeds, args.episodes, cfg)
+                rows, rate = run(name, task, seeds, episodes, cfg)
                 f, last, dec, learned, total, med, mx, w3 = summary(rows)
                 label = f"alpha={alpha:g} gamma={gamma:g}"
                 print(

@@ -150,3 +150,19 @@ def test_fast_critic_reinforces_a_wrong_self_loop_step():
     outcomes = [run_episode(lr, toy) for _ in range(100)]
     print(f"\nwindow toy, alpha 0.1, gamma 0.9: {outcomes.count('success')}/100 successes")
     assert outcomes.count("success") < 50
+
+
+def test_a_critic_on_the_actors_signal_survives_a_step_that_breaks_the_papers():
+    # Issue 11's stretch (docs/learners.md): at alpha 0.1 the paper's critic (V on r,
+    # Eq. 6) swamps r(t+1) - r(t) and PFC-BG mostly fails the window toy; the same alpha
+    # with V trained on r(t+1) - r(t) keeps every seed succeeding.
+    cfg = PfcbgConfig(alpha=0.1, gamma=1.0)
+    last = {}
+    for name in ("pfcbg", "pfcbg-relative-critic"):
+        rates = []
+        for seed in range(3):
+            _, rec = trained(name, seed, Task.WINDOW, episodes=200, config=cfg)
+            rates.append(rec.outcomes[-40:].count("success") / 40)
+        last[name] = rates
+    assert min(last["pfcbg-relative-critic"]) >= 0.9, last
+    assert statistics.mean(last["pfcbg"]) <= 0.6, last

@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 import pytest
 
@@ -217,6 +218,19 @@ def test_a_grid_of_ones_own_from_toml() -> None:
         Setting(reward_scale=10.0),
     ]
     assert {(s.seed, s.episodes, s.max_decisions) for s in sens} == {(7, 4, 30)}
+
+
+def test_the_critic_stretch_grid_gives_both_critics_the_same_alphas() -> None:
+    path = Path(__file__).resolve().parents[1] / "evaluation/study/grids/critic-stretch.toml"
+    plan = plan_from_toml(path.read_text(), name="critic-stretch")
+    points = collections.Counter((s.learner, s.setting.alpha) for s in plan.specs)
+    alphas = {1e-4, 0.01, 0.1, 0.3}
+    assert set(points) == {(lrn, a) for lrn in ("pfcbg", "pfcbg-relative-critic") for a in alphas}
+    assert set(points.values()) == {4}  # four seeds a point
+    for s in plan.specs:  # each run's config takes the point's alpha, gamma stays 1
+        cfg = learner_config(s.learner, s.setting)
+        assert isinstance(cfg, PfcbgConfig)
+        assert (cfg.alpha, cfg.gamma) == (s.setting.alpha, 1.0)
 
 
 @pytest.mark.parametrize(
