@@ -178,12 +178,12 @@ def quick_plan() -> Plan:
 # projection): runs of 20 episodes throughout.
 DEFAULT_EPISODES = 20
 DEFAULT_PFCBG_SEEDS = 15  # PFC-BG on every variant (door-split included)
-DEFAULT_RIVAL_SEEDS = 3  # Q-learning and actor-critic on R_b (their runs cost 4x PFC-BG's)
+DEFAULT_RIVAL_SEEDS = 10  # Q-learning and actor-critic on R_b (their runs cost 3x PFC-BG's)
 DEFAULT_OTHER_SEEDS = 2  # every other learner of MAIN_LEARNERS
 DEFAULT_SENS_SEEDS = (
     2  # two, so that a paired difference over alpha (the critic question) has an interval
 )
-DEFAULT_ROB_SEEDS = {"pfcbg": 3, "q-learning": 1, "actor-critic": 1}
+DEFAULT_ROB_SEEDS = {"pfcbg": 3, "q-learning": 3, "actor-critic": 3}
 ROBUSTNESS_CONDITIONS = ("noise-1", "noise-2", "wind-1", "wind-2")
 
 
@@ -218,19 +218,19 @@ def default_plan() -> Plan:
 
     - main (20 episodes a run): PFC-BG on window, door, door-split and obstacle x 15
       seeds; Q-learning and actor-critic on R_b (the paper's rivals, whose episodes mostly
-      use the whole 60-decision budget, 4x the cost of PFC-BG's) on the three tasks x 3
+      use the whole 60-decision budget, 3x the cost of PFC-BG's) on the three tasks x 10
       seeds; PFC-BG without working memory, Q-learning and actor-critic on
       r(t+1) - r(t), elimination, random and the oracle on the three tasks x 2 seeds.
     - sensitivity (window, 2 seeds x 20 episodes a point): PFC-BG over alpha {1e-4, 1e-2,
       0.3} x beta {0.1, 0.5} x gamma {0.9, 1}, Q-learning on r(t+1) - r(t) over alpha
       {0.01, 0.1, 0.5} x gamma {0.9, 1}, actor-critic on r(t+1) - r(t) over the same at
       beta 0.1; each also at reward scale 0.1 and 10.
-    - robustness (window, 20 episodes): noise-1, noise-2, wind-1, wind-2 for PFC-BG x 3
-      seeds, Q-learning and actor-critic x 1 seed.
+    - robustness (window, 20 episodes): noise-1, noise-2, wind-1, wind-2 for PFC-BG,
+      Q-learning and actor-critic x 3 seeds.
 
-    About 3,200 core-seconds on a quiet machine (27 min on 2 cores), from the measured
-    costs of an episode: 0.45-0.6 s when it succeeds in a few decisions, about 2 s when it
-    uses the 60 (twice that on the obstacle task, whose frames are stereo pairs). On a
+    Projected from the measured costs of an episode on the quiet machine (0.25-0.6 s when
+    it succeeds in a few decisions, 1-1.5 s when it uses the 60): about 3,700
+    core-seconds, about 30 min on 2 cores (scripts/bench_study.py). On a
     loaded machine it is slower by the load (scripts/bench_study.py measures it). The
     issue's >= 30 seeds x 20 episodes for every (task, learner) is ``full_plan()``, for
     the Ray backend or a longer run (scripts/bench_study.py prints its cost).
@@ -266,8 +266,8 @@ def default_plan() -> Plan:
         f" and actor-critic x 3 tasks x {DEFAULT_RIVAL_SEEDS} seeds, {', '.join(others)} x 3"
         f" tasks x {DEFAULT_OTHER_SEEDS} seeds; sensitivity (window): {len(sens) // DEFAULT_SENS_SEEDS} points of"
         f" {', '.join(default_sensitivity())} x {DEFAULT_SENS_SEEDS} seeds; robustness"
-        f" (window): {', '.join(ROBUSTNESS_CONDITIONS)} x PFC-BG 3 seeds, Q-learning and"
-        f" actor-critic 1 seed; {n} episodes a run"
+        f" (window): {', '.join(ROBUSTNESS_CONDITIONS)} x PFC-BG, Q-learning and actor-critic"
+        f" x {max(DEFAULT_ROB_SEEDS.values())} seeds; {n} episodes a run"
     )
     return Plan("default", in_rounds(main + sens + rob), covers)
 
