@@ -75,8 +75,17 @@ async def test_position_and_attitude_come_at_their_rate_per_simulated_second(
         duration_s = t1_s - t0_s
         attitude_hz = sum(t0_s < t <= t1_s for t in attitude_stamps_s) / duration_s
         position_hz = sum(t0_s < t <= t1_s for t in position_arrivals_s) / duration_s
-        assert attitude_hz == pytest.approx(DEFAULT_RATES_HZ[30], rel=0.1)  # ATTITUDE
-        assert position_hz == pytest.approx(DEFAULT_RATES_HZ[33], rel=0.1)  # GLOBAL_POSITION_INT
+        # The SITL sends every sample (no wall-cap drops, below). Above x20 the MAVSDK
+        # client in this process is short of some: MAVSDK's callback queue drops what its
+        # Python subscriber, sharing the cores with the vehicle, does not take in time
+        # ("Dropping subscription callbacks"; 17-18.6 of 20 Hz measured at x50). On wall
+        # time, as before issue 10, x50 would give 0.4 Hz.
+        short = 0.1 if speed <= 20.0 else 0.2
+        for got_hz, rate_hz in (
+            (attitude_hz, DEFAULT_RATES_HZ[30]),  # ATTITUDE
+            (position_hz, DEFAULT_RATES_HZ[33]),  # GLOBAL_POSITION_INT
+        ):
+            assert (1.0 - short) * rate_hz <= got_hz <= 1.1 * rate_hz, (got_hz, rate_hz)
         assert vehicle.stream_drops() == {"api": {}, "gcs": {}}
 
 
