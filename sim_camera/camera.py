@@ -209,7 +209,7 @@ class PinholeCamera:
         pose = self.pose(pos_ned_m, euler_rad)
         rvec, _ = cv2.Rodrigues(pose.r_cw)
         # Rodrigues keeps the input's float64; OpenCV's stubs say "some numeric array"
-        return cast(NDArray[np.float64], rvec.reshape(3)), pose.t_cw.copy()
+        return cast("NDArray[np.float64]", rvec.reshape(3)), pose.t_cw.copy()
 
     def with_mount_offset(self, offset_cam_m: ArrayLike) -> "PinholeCamera":
         """The same camera moved by ``offset_cam_m`` along its own axes (x right, y down, z fwd)."""

@@ -131,7 +131,7 @@ def profile_of(name: "str | CameraProfile") -> CameraProfile:
 
 
 def _u8(mat: object) -> NDArray[np.uint8]:
-    return cast(NDArray[np.uint8], mat)
+    return cast("NDArray[np.uint8]", mat)
 
 
 class CameraModel:
@@ -185,7 +185,7 @@ class CameraModel:
         if p.vignetting > 0.0:
             out *= self._vignette_map(h, w)
         if p.blur_sigma_px > 0.0:
-            out = cast(NDArray[np.float32], cv2.GaussianBlur(out, (0, 0), p.blur_sigma_px))
+            out = cast("NDArray[np.float32]", cv2.GaussianBlur(out, (0, 0), p.blur_sigma_px))
         if p.read_noise_grey > 0.0 or p.shot_noise_gain > 0.0:
             var = p.read_noise_grey**2 + p.shot_noise_gain * np.maximum(out, 0.0)
             out += np.sqrt(var) * self._rng.standard_normal(out.shape, dtype=np.float32)

@@ -36,9 +36,9 @@ def apply_effects(img: NDArray[np.uint8], fx: SensorEffects, noise_index: int) -
     # makes uint8 and GaussianBlur keeps the dtype
     out = img
     if fx.exposure_gain != 1.0:
-        out = cast(NDArray[np.uint8], cv2.convertScaleAbs(out, alpha=fx.exposure_gain))
+        out = cast("NDArray[np.uint8]", cv2.convertScaleAbs(out, alpha=fx.exposure_gain))
     if fx.blur_sigma_px > 0.0:
-        out = cast(NDArray[np.uint8], cv2.GaussianBlur(out, (0, 0), fx.blur_sigma_px))
+        out = cast("NDArray[np.uint8]", cv2.GaussianBlur(out, (0, 0), fx.blur_sigma_px))
     if fx.noise_sigma > 0.0:
         rng = np.random.default_rng([fx.seed, noise_index])
         noise = rng.normal(0.0, fx.noise_sigma, size=out.shape).astype(np.float32)

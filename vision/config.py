@@ -96,6 +96,8 @@ class FrameTargetConfig:
     bar_overlap_min: float = 0.7
     # the sizes above are for an image this wide; others are scaled to the image's width
     reference_width_px: int = 640
+    # the search runs on the image averaged down to no less than this width (docs/vision.md)
+    search_width_min_px: int = 320
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
@@ -113,6 +115,7 @@ class FrameTargetConfig:
             refine_stride=self.refine_stride,
             max_edges=self.max_edges,
             reference_width_px=self.reference_width_px,
+            search_width_min_px=self.search_width_min_px,
             border_band_px=self.border_band_px,
             max_candidates=self.max_candidates,
             bar_width_max_px=self.bar_width_max_px,
@@ -206,6 +209,9 @@ class ObstacleConfig:
     floor_iterations: int = 48
     floor_inliers_min: float = 0.15
     floor_roll_max_deg: float = 25.0
+    # the plane's horizon (its disparity 0) at the centre column is at most this far from
+    # the principal row: the hovering camera pitches 4 deg at most (see evidence_rows_fraction)
+    floor_horizon_max_deg: float = 10.0
     floor_seed: int = 0
     blob_min_px: int = 300
     # the near mask is opened by a rectangle this many rows of the downscaled grid tall
@@ -219,6 +225,11 @@ class ObstacleConfig:
     # disparities (a high one, not the maximum: a few pixels of a disparity map are wrong)
     near_disparity_percentile: float = 85.0
     vehicle_half_width_m: float = 0.5  # the spec's 1.0 m collision box
+    # rows too high to hold anything in the vehicle's path are not matched (matched_top_px):
+    # the box's top above the camera (the spec's 0.35 m tall box) and the camera's pitch
+    # down at most (the hovering camera's, as evidence_rows_fraction assumes)
+    vehicle_half_height_m: float = 0.175
+    match_pitch_max_deg: float = 4.0
     # pieces of one object: near components whose mean disparity is within this share of
     # the largest's and whose rows overlap it are merged with it, when the gap between them
     # is under what an object ``merge_width_max_m`` wide spans at that disparity (a pole
@@ -253,7 +264,7 @@ class ObstacleConfig:
             merge_disparity_share=self.merge_disparity_share,
             evidence_rows_fraction=self.evidence_rows_fraction,
         )
-        for name in ("evidence_margin_px", "evidence_margin_m"):
+        for name in ("evidence_margin_px", "evidence_margin_m", "match_pitch_max_deg"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise VisionError(f"{owner}.{name} must be >= 0, got {v}")
@@ -267,8 +278,10 @@ class ObstacleConfig:
             floor_band_px=self.floor_band_px,
             floor_iterations=self.floor_iterations,
             floor_roll_max_deg=self.floor_roll_max_deg,
+            floor_horizon_max_deg=self.floor_horizon_max_deg,
             blob_min_px=self.blob_min_px,
             vehicle_half_width_m=self.vehicle_half_width_m,
+            vehicle_half_height_m=self.vehicle_half_height_m,
             reference_width_px=self.reference_width_px,
         )
         if self.num_disparities % 16:

@@ -36,13 +36,16 @@ def fit_floor(
     tilt_max: float,
     slope_min: float,
     rng: np.random.Generator,
+    horizon: tuple[float, float, float] | None = None,
 ) -> FloorPlane | None:
     """RANSAC plane d = a x + b y + c over samples (x, y, d); None when no floor-like plane fits.
 
     Floor-like: b >= slope_min > 0 (nearer, so larger disparity, lower in the
     image; a level camera at height h has b = B / h, so slope_min = B / h_max
-    bounds the camera height) and |a| <= tilt_max * b. Returns the
-    least-squares refit on the best inliers.
+    bounds the camera height) and |a| <= tilt_max * b; with ``horizon`` (x, y_min, y_max)
+    also the plane's horizon, the row where its disparity is 0, at column x within
+    [y_min, y_max] (a floor's horizon is the principal row, moved by the camera's pitch).
+    Returns the least-squares refit on the best inliers.
     """
     n = len(d)
     if n < 3:
@@ -58,6 +61,10 @@ def fit_floor(
     coef = np.linalg.solve(mats[ok], pd[ok][..., None])[..., 0]  # k x 3
     a, b = coef[:, 0], coef[:, 1]
     floorlike = (b >= slope_min) & (np.abs(a) <= tilt_max * b)
+    if horizon is not None:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            row = -(a * horizon[0] + coef[:, 2]) / b
+        floorlike &= (row >= horizon[1]) & (row <= horizon[2])
     if not np.any(floorlike):
         return None
     coef = coef[floorlike]
@@ -70,6 +77,9 @@ def fit_floor(
     inl = resid[best] <= band
     A = np.stack([x[inl], y[inl], np.ones(int(counts[best]))], axis=1)
     (a1, b1, c1), *_ = np.linalg.lstsq(A, d[inl], rcond=None)
-    if not (b1 >= slope_min and abs(a1) <= tilt_max * b1):
+    refit_ok = b1 >= slope_min and abs(a1) <= tilt_max * b1
+    if refit_ok and horizon is not None:
+        refit_ok = horizon[1] <= -(a1 * horizon[0] + c1) / b1 <= horizon[2]
+    if not refit_ok:
         a1, b1, c1 = coef[best]
     return FloorPlane(float(a1), float(b1), float(c1), float(counts[best]) / n)

@@ -65,59 +65,6 @@ def colour_mask(
     return as_uint8(cv2.dilate(cv2.erode(_in_colour(image_bgr, colour), k), k))
 
 
-_SPARSE_AREA_MAX = 0.6  # above this share of the image, the whole image is thresholded at once
-
-
-def sparse_colour_mask(image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig) -> NDArray[np.uint8]:
-    """``colour_mask(image_bgr, ...)``, pixel for pixel, thresholding only where colour can be.
-
-    See _sparse_colour_mask.
-    """
-    return _sparse_colour_mask(image_bgr, cfg)[0]
-
-
-def _sparse_colour_mask(
-    image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig
-) -> tuple[NDArray[np.uint8], list[tuple[int, int, int, int]] | None]:
-    """The colour mask, and the boxes (x0, y0, x1, y1) outside which it is zero (None: anywhere).
-
-    Every pixel that survives the opening by an r x r square (r = 2 h + 1 >= 3)
-    lies within h px of a square of colour pixels (clipped to the image), and every
-    such square holds a pixel of even column and row. So the threshold of every 2nd
-    pixel of every 2nd row finds all the colour there can be: the opened mask is
-    zero further than 2 h px from those samples. The blocks (``block_px``) with a
-    sample of colour, each connected group's box grown by one block (at least 2 h
-    px), are thresholded and opened at full resolution (widened by 2 h px where
-    the image goes on, so that the opening there is the full image's); the rest
-    is zero. Falls back to the whole image when the boxes cover most of it, or when
-    the argument does not hold (an even square, odd image sizes, tiny blocks).
-    """
-    h_px, w_px = image_bgr.shape[:2]
-    size = cfg.morph_kernel_px
-    reach = 2 * (size // 2)  # the opening's reach: erosion then dilation, size // 2 px each
-    if size < 3 or size % 2 == 0 or h_px % 2 or w_px % 2 or cfg.block_px < reach:
-        return colour_mask(image_bgr, cfg.colour, size), None
-    # nearest neighbour at exactly half size: pixel (2 i, 2 j), as image_bgr[::2, ::2]
-    half = as_uint8(cv2.resize(image_bgr, (w_px // 2, h_px // 2), interpolation=cv2.INTER_NEAREST))
-    gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
-    blocks = cv2.resize(_in_colour(half, cfg.colour), (gw, gh), interpolation=cv2.INTER_AREA)
-    n, _, stats, _ = cv2.connectedComponentsWithStats((blocks > 0).astype(np.uint8), connectivity=8)
-    boxes = [_grown_box(stats[i], (w_px, h_px), (gw, gh)) for i in range(1, n)]
-    if sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in boxes) > _SPARSE_AREA_MAX * w_px * h_px:
-        return colour_mask(image_bgr, cfg.colour, size), None
-    mask = np.zeros((h_px, w_px), np.uint8)
-    k = _kernel(size)
-    for x0, y0, x1, y1 in boxes:
-        px0, py0 = max(0, x0 - reach), max(0, y0 - reach)
-        px1, py1 = min(w_px, x1 + reach), min(h_px, y1 + reach)
-        opened = as_uint8(
-            cv2.dilate(cv2.erode(_in_colour(image_bgr[py0:py1, px0:px1], cfg.colour), k), k)
-        )
-        # boxes may overlap: each is exact inside, so uniting them keeps it exact
-        mask[y0:y1, x0:x1] |= opened[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
-    return mask, boxes
-
-
 def _grown_box(
     stat: NDArray[np.int32], image_wh: tuple[int, int], grid_wh: tuple[int, int]
 ) -> tuple[int, int, int, int]:
@@ -132,34 +79,8 @@ def _grown_box(
     return x0, y0, x1, y1
 
 
-def _block_fill(
-    mask: NDArray[np.uint8],
-    grid_wh: tuple[int, int],
-    boxes: list[tuple[int, int, int, int]] | None,
-) -> NDArray[np.uint8]:
-    """Each block's mean of ``mask`` (0..255), a ``grid_wh`` image.
-
-    With whole blocks (the image a whole number of blocks wide and tall, so the
-    boxes from _grown_box are whole blocks too), only the boxes outside which the
-    mask is zero are averaged: area averaging by a whole factor is per block.
-    """
-    h_px, w_px = mask.shape
-    gw, gh = grid_wh
-    if boxes is None or w_px % gw or h_px % gh or w_px // gw != h_px // gh:
-        return as_uint8(cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA))
-    b = w_px // gw
-    fill = np.zeros((gh, gw), np.uint8)
-    for x0, y0, x1, y1 in boxes:
-        fill[y0 // b : y1 // b, x0 // b : x1 // b] = cv2.resize(
-            mask[y0:y1, x0:x1], ((x1 - x0) // b, (y1 - y0) // b), interpolation=cv2.INTER_AREA
-        )
-    return fill
-
-
 def _coarse_regions(
-    mask: NDArray[np.uint8],
-    cfg: FrameTargetConfig,
-    boxes: list[tuple[int, int, int, int]] | None = None,
+    mask: NDArray[np.uint8], cfg: FrameTargetConfig
 ) -> list[tuple[int, int, int, int]]:
     """Full-resolution ROIs (x0, y0, x1, y1) of the largest connected regions of the block image.
 
@@ -168,7 +89,7 @@ def _coarse_regions(
     """
     h_px, w_px = mask.shape
     gw, gh = math.ceil(w_px / cfg.block_px), math.ceil(h_px / cfg.block_px)
-    coarse = _block_fill(mask, (gw, gh), boxes)
+    coarse = as_uint8(cv2.resize(mask, (gw, gh), interpolation=cv2.INTER_AREA))
     lit = (coarse >= cfg.block_fill_min * 255.0).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(lit, connectivity=8)
     if n <= 1:
@@ -292,14 +213,130 @@ def scaled_config(cfg: FrameTargetConfig, image_w_px: int) -> FrameTargetConfig:
     )
 
 
+def search_downscale(w_px: int, h_px: int, cfg: FrameTargetConfig) -> int:
+    """The factor by which the search image is smaller: the largest whole k that divides
+    both sides and leaves the search at least ``search_width_min_px`` wide (1: none)."""
+    k = max(1, w_px // cfg.search_width_min_px)
+    while k > 1 and (w_px % k or h_px % k):
+        k -= 1
+    return k
+
+
 def find_frame_target(image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig) -> FrameTarget | None:
-    """The target frame in ``image_bgr`` (already checked), or None when there is none."""
+    """The target frame in ``image_bgr`` (already checked), or None when there is none.
+
+    The search runs on the image area-averaged down by k (search_downscale), its sizes
+    scaled alike; the found box's sides are then refined at full resolution
+    (_refined_box), so the box is the full-resolution mask's where the search found it.
+    """
     h_px, w_px = image_bgr.shape[:2]
+    k = search_downscale(w_px, h_px, cfg)
+    if k == 1:
+        return _search(colour_mask(image_bgr, cfg.colour, cfg.morph_kernel_px), cfg)
+    small = cv2.resize(image_bgr, (w_px // k, h_px // k), interpolation=cv2.INTER_AREA)
+    small_cfg = scaled_config(cfg, w_px // k)
+    found = _search(colour_mask(as_uint8(small), cfg.colour, cfg.morph_kernel_px), small_cfg)
+    if found is None:
+        return None
+    # search pixel i covers full-resolution pixels k i .. k i + k - 1: its centre is k i + (k - 1) / 2
+    c = (k - 1) / 2
+    edges = tuple(
+        EdgeSegment(e.x0_px * k + c, e.y0_px * k + c, e.x1_px * k + c, e.y1_px * k + c)
+        for e in found.edges
+    )
+    bbox = _refined_box(image_bgr, found.bbox, k, cfg)
+    return FrameTarget(bbox, edges, found.colour_px * k * k, found.hull_fill)
+
+
+def _refined_box(
+    image_bgr: NDArray[np.uint8], coarse: BoundingBox, k: int, cfg: FrameTargetConfig
+) -> BoundingBox:
+    """The box of the full-resolution colour mask along each side of ``coarse`` (search px).
+
+    Each side is looked for in a strip ``2 k`` px either side of the coarse side (the
+    search's area averaging and opening move a side by about k px), along the whole
+    side: the first (last) lit column or row of the full-resolution mask there. Where
+    colour reaches the strip's outer end, the strip moves on outwards (a bar too thin
+    for the search's opening, on the border, may reach further). A side whose strip
+    holds no colour at full resolution keeps the coarse value.
+    """
+    h_px, w_px = image_bgr.shape[:2]
+    x0, y0 = int(coarse.x_min_px) * k, int(coarse.y_min_px) * k
+    x1, y1 = int(coarse.x_max_px) * k, int(coarse.y_max_px) * k
+    m = 2 * k
+    rows = (max(0, y0 - m), min(h_px, y1 + m))
+    cols = (max(0, x0 - m), min(w_px, x1 + m))
+    return BoundingBox(
+        float(_side_px(image_bgr, cfg, x0, rows, 0, -1, m)),
+        float(_side_px(image_bgr, cfg, y0, cols, 1, -1, m)),
+        float(_side_px(image_bgr, cfg, x1, rows, 0, +1, m)),
+        float(_side_px(image_bgr, cfg, y1, cols, 1, +1, m)),
+    )
+
+
+def _side_px(
+    image_bgr: NDArray[np.uint8],
+    cfg: FrameTargetConfig,
+    coarse_px: int,
+    across: tuple[int, int],
+    axis: int,
+    outward: int,
+    m: int,
+) -> int:
+    """One side of the box: ``axis`` 0 a column (x), 1 a row (y); ``outward`` -1 the
+    box's minimum side, +1 its maximum; ``across`` the strip's extent along the side."""
+    size = image_bgr.shape[1 - axis]
+    lo, hi = max(0, coarse_px - m), min(size, coarse_px + m)
+    side = coarse_px
+    while True:
+        rect = (lo, across[0], hi, across[1]) if axis == 0 else (across[0], lo, across[1], hi)
+        lit = _lit_rect(image_bgr, cfg, rect)
+        if lit is None:
+            return side
+        if outward < 0:
+            side = lit[axis]
+            if side > lo or lo == 0:
+                return side
+            lo, hi = max(0, lo - m), lo
+        else:
+            side = lit[axis + 2]
+            if side < hi or hi == size:
+                return side
+            lo, hi = hi, min(size, hi + m)
+
+
+def _lit_rect(
+    image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig, region: tuple[int, int, int, int]
+) -> tuple[int, int, int, int] | None:
+    """(x0, y0, x1, y1) of the colour mask's lit pixels inside ``region`` (x0, y0, x1, y1),
+    or None when none is lit.
+
+    The mask is the full image's there: the region is thresholded and opened with a halo
+    of the opening's reach (2 (size // 2) px) where the image goes on, and the crop's
+    own border is the image's where it does not (OpenCV's erosion border is "lit").
+    """
+    h_px, w_px = image_bgr.shape[:2]
+    x0, y0, x1, y1 = region
+    if x1 <= x0 or y1 <= y0:
+        return None
+    reach = 2 * (cfg.morph_kernel_px // 2)
+    px0, py0 = max(0, x0 - reach), max(0, y0 - reach)
+    px1, py1 = min(w_px, x1 + reach), min(h_px, y1 + reach)
+    opened = colour_mask(image_bgr[py0:py1, px0:px1], cfg.colour, cfg.morph_kernel_px)
+    inside = opened[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
+    bx, by, bw, bh = cv2.boundingRect(inside)
+    if bw == 0:
+        return None
+    return x0 + bx, y0 + by, x0 + bx + bw, y0 + by + bh
+
+
+def _search(mask: NDArray[np.uint8], cfg: FrameTargetConfig) -> FrameTarget | None:
+    """The target frame in a colour mask, in its own pixels; ``cfg`` scaled to its width."""
+    h_px, w_px = mask.shape
     cfg = scaled_config(cfg, w_px)
-    mask, boxes = _sparse_colour_mask(image_bgr, cfg)
     candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
     seen: set[tuple[float, float, float, float]] = set()
-    for roi in _coarse_regions(mask, cfg, boxes):
+    for roi in _coarse_regions(mask, cfg):
         x0, y0, x1, y1 = roi
         sub = mask[y0:y1, x0:x1]
         contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)

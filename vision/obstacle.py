@@ -15,6 +15,7 @@ left / right / clear follows pfcbg.states.classify_obstacle.
 """
 
 import dataclasses
+import math
 from functools import lru_cache
 from typing import cast
 
@@ -70,33 +71,70 @@ def _matcher(config: ObstacleConfig) -> cv2.StereoSGBM:
     )
 
 
+def matched_top_px(h_px: int, calibration: StereoCalibration, config: ObstacleConfig) -> int:
+    """The first full-resolution row the stereo matcher looks at: a multiple of ``downscale``.
+
+    Rows above it hold nothing the vehicle could hit that the rows below do not show as
+    well. The search's nearest depth is Z_min = fx B / (downscale num_disparities) (2.6 m
+    by default); the top of the vehicle's box is ``vehicle_half_height_m`` above the
+    camera, and the vehicle holds its altitude while it steps sideways. So at any depth
+    the search spans, a point the vehicle could hit is seen at most atan(half height /
+    Z_min) above the optical axis (3.9 deg), or that plus ``match_pitch_max_deg`` with the
+    camera pitched nose-down: row H / 2 - fx tan(7.9 deg), 164 of 480 (square pixels, the
+    principal point at mid-height). An object reaching down into the path from above
+    (hanging) shows there and in the rows above it; ``evidence_rows_min`` of those are
+    matched too, so the safety rule still sees it: the first matched row is 122.
+    ``match_pitch_max_deg`` 90 matches every row.
+    """
+    s = config.downscale
+    z_min_m = calibration.fx_px * calibration.baseline_m / (s * config.num_disparities)
+    up_rad = math.atan(config.vehicle_half_height_m / z_min_m)
+    up_rad += math.radians(config.match_pitch_max_deg)
+    if up_rad >= math.pi / 2:
+        return 0
+    path_top_px = h_px / 2 - calibration.fx_px * math.tan(up_rad)
+    return max(0, math.floor(path_top_px / s - config.evidence_rows_min) * s)
+
+
 def disparity_px(
-    left_grey: NDArray[np.uint8], right_grey: NDArray[np.uint8], config: ObstacleConfig
+    left_grey: NDArray[np.uint8],
+    right_grey: NDArray[np.uint8],
+    config: ObstacleConfig,
+    top_px: int = 0,
 ) -> NDArray[np.float32]:
     """Disparity in full-resolution pixels on the downscaled grid (float32).
 
-    NaN where the matcher found none or the left image has no texture to match.
+    NaN where the matcher found none, where the left image has no texture to match, and
+    above row ``top_px`` (full resolution, a multiple of ``downscale``), which is not matched.
     """
     s = config.downscale
     if s > 1:
         size = (left_grey.shape[1] // s, left_grey.shape[0] // s)
         left_grey = as_uint8(cv2.resize(left_grey, size, interpolation=cv2.INTER_AREA))
         right_grey = as_uint8(cv2.resize(right_grey, size, interpolation=cv2.INTER_AREA))
+    r0 = top_px // s
+    disp = np.full(left_grey.shape, np.nan, np.float32)
+    left_grey, right_grey = left_grey[r0:], right_grey[r0:]  # row views: no copy
     raw = _matcher(config).compute(left_grey, right_grey)  # fixed point, 4 fractional bits
-    disp = raw.astype(np.float32) * np.float32(s / 16.0)
+    matched = disp[r0:]
+    np.multiply(raw, np.float32(s / 16.0), out=matched, casting="unsafe")
     grad = cv2.convertScaleAbs(cv2.Sobel(left_grey, cv2.CV_16S, 1, 0, ksize=3))
     k = config.texture_window_px
     texture = cv2.blur(grad, (k, k))
-    disp[(raw <= 0) | (texture < config.texture_min)] = np.nan
+    matched[(raw <= 0) | (texture < config.texture_min)] = np.nan
     return disp
 
 
 def _floor(
-    disp: NDArray[np.float32], baseline_m: float, config: ObstacleConfig
+    disp: NDArray[np.float32], calibration: StereoCalibration, config: ObstacleConfig
 ) -> FloorPlane | None:
     """The floor plane over the lower rows, in full-resolution pixel coordinates."""
     s = config.downscale
-    hs = disp.shape[0]
+    hs, ws = disp.shape
+    baseline_m = calibration.baseline_m
+    # the floor's horizon: the principal row (mid-height), moved by the pitch
+    reach_px = calibration.fx_px * math.tan(math.radians(config.floor_horizon_max_deg))
+    horizon = (ws * s / 2, hs * s / 2 - reach_px, hs * s / 2 + reach_px)
     row0 = int(hs * (1.0 - config.floor_rows_fraction))
     sub = disp[row0::2, ::2]
     rows, cols = np.nonzero(np.isfinite(sub))
@@ -116,6 +154,7 @@ def _floor(
         tilt_max=float(np.tan(np.radians(config.floor_roll_max_deg))),
         # a floor seen from higher than depth_max_m has no pixel nearer than that
         slope_min=baseline_m / config.depth_max_m,
+        horizon=horizon,
         rng=rng,
     )
 
@@ -210,11 +249,12 @@ def recognise_obstacle(
         return unusable_result(w_px, h_px, fault, calibration, config)
     left_grey = as_uint8(cv2.cvtColor(left_bgr, cv2.COLOR_BGR2GRAY))
     right_grey = as_uint8(cv2.cvtColor(right_bgr, cv2.COLOR_BGR2GRAY))
-    disp = disparity_px(left_grey, right_grey, config)
+    top_px = matched_top_px(h_px, calibration, config)
+    disp = disparity_px(left_grey, right_grey, config, top_px)
     fx_baseline_px_m = calibration.fx_px * calibration.baseline_m
     with np.errstate(invalid="ignore"):
         near = disp > fx_baseline_px_m / config.depth_max_m
-    plane = _floor(disp, calibration.baseline_m, config) if config.floor_rejection else None
+    plane = _floor(disp, calibration, config) if config.floor_rejection else None
     if plane is not None:
         hs, ws = disp.shape
         yy = ((np.arange(hs, dtype=np.float32) + 0.5) * s)[:, None]
@@ -233,9 +273,11 @@ def recognise_obstacle(
         if areas_px[k] * s * s >= config.blob_min_px:
             # connectedComponents labels are CV_32S
             blob = _merge_pieces(
-                cast(NDArray[np.int32], labels), areas_px, k, disp, calibration, config
+                cast("NDArray[np.int32]", labels), areas_px, k, disp, calibration, config
             )
-            measures = _blob_measures(disp, blob, _box(blob), left_grey, plane, calibration, config)
+            measures = _blob_measures(
+                disp, blob, _box(blob), left_grey, plane, calibration, config, top_px
+            )
     measures = _guard_corridor(measures, near, disp, plane, calibration, config)
     state = classify_obstacle(measures)
     return VisionResult(
@@ -475,12 +517,22 @@ def _blob_measures(
     plane: FloorPlane | None,
     calibration: StereoCalibration,
     config: ObstacleConfig,
+    top_px: int = 0,
 ) -> ObstacleMeasures:
+    """The blob's box, refined to the left image's edges, and its depth and corridor.
+
+    A blob that reaches the first matched row ``top_px`` goes on above it, as one that
+    reaches the image's top goes on out of view: its box starts at the image's top, and
+    its straight side lines are taken up to there (a rolled vehicle sees a pole tilted:
+    its top is where it reaches farthest to one side).
+    """
     h_px, w_px = left_grey.shape
     s = config.downscale
     bx, by, bw, bh = stat
     x0, x1 = float(bx * s), float(min(w_px, (bx + bw) * s))
     y0, y1 = float(by * s), float(min(h_px, (by + bh) * s))
+    if y0 <= top_px:
+        y0 = 0.0
     # the median places the edge and foot searches; the corridor is at the obstacle's
     # NEAREST depth (the spec's, as the ground truth's): a high percentile of its
     # disparities, which a visible side face (farther) does not push back as it does the median

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from evaluation.vision_agreement import Harness, Pose
+from evaluation.vision_agreement import DEFAULT_SPREADS, Harness, Pose, sample_poses
 from pfcbg.measures import BoundingBox, ImageMeasures
 from pfcbg.rewards import door_reward, obstacle_reward, task_reward, window_reward
 from pfcbg.states import Category, ObstacleState, Task, WindowState
@@ -24,12 +24,7 @@ from vision.config import (
 )
 from vision.door import recognise_door
 from vision.errors import VisionError
-from vision.frame_target import (
-    _block_fill,
-    _sparse_colour_mask,
-    colour_mask,
-    sparse_colour_mask,
-)
+from vision.frame_target import find_frame_target
 from vision.obstacle import recognise_obstacle
 from vision.window import recognise_window
 
@@ -226,23 +221,41 @@ def test_any_image_gives_a_valid_result_never_a_crash() -> None:
                 assert 0.0 <= m.w_px <= 640.0 and 0.0 <= m.h_px <= 480.0
 
 
-def test_sparse_colour_mask_is_the_full_images_mask() -> None:
-    """Thresholding only near the sampled colour pixels gives the full image's mask exactly."""
-    rng = np.random.default_rng(7)
-    images = [_random_scene_image(rng) for _ in range(30)]
+def test_the_half_resolution_search_finds_the_full_resolution_box() -> None:
+    """Searching the image averaged down to half size, then refining each side at full
+    resolution, gives the box a full-resolution search gives, to the pixel: on rendered
+    frames, on drawn frames at odd and even pixels, and on slivers too thin for the
+    half-size search's opening."""
     slivers = np.empty((480, 640, 3), np.uint8)
     slivers[:] = WALL_BGR
     for x in (0, 3, 7, 12):  # 1..4 px wide lines at odd and even columns, and on the border
         slivers[:, x : x + 1 + x % 4] = GREEN_BGR
     slivers[479, :] = GREEN_BGR  # a one-row line on the bottom border
     slivers[200:203, 300:640] = GREEN_BGR  # a 3-row bar reaching the right border
-    images.append(slivers)
-    images.append(drawn_frame(150, 100, 451, 371, 24))
-    for cfg in (WindowConfig().target, DoorConfig().target):
-        for img in images:
-            full = colour_mask(img, cfg.colour, cfg.morph_kernel_px)
-            assert np.array_equal(sparse_colour_mask(img, cfg), full)
-            # and the coarse search's block shares, averaged over those boxes only
-            mask, boxes = _sparse_colour_mask(img, cfg)
-            blocks = cv2.resize(full, (32, 24), interpolation=cv2.INTER_AREA)
-            assert np.array_equal(_block_fill(mask, (32, 24), boxes), blocks)
+    # a bar on the left border whose upper part is 2 px wide: gone from the half-size
+    # search's mask, so the top side is found by moving its strip up 60 px
+    taper = np.empty((480, 640, 3), np.uint8)
+    taper[:] = WALL_BGR
+    taper[100:300, 0:5] = GREEN_BGR
+    taper[40:100, 0:2] = GREEN_BGR
+    drawn = [
+        drawn_frame(x0, y0, x0 + w, y0 + h, bar)
+        for x0, y0, w, h, bar in (
+            (150, 100, 301, 271, 24),
+            (151, 101, 300, 270, 23),
+            (0, 33, 97, 200, 11),
+        )
+    ]
+    for task, cfg in ((Task.WINDOW, WindowConfig().target), (Task.DOOR, DoorConfig().target)):
+        harness = Harness(task, scene_seeds=range(4))
+        poses = sample_poses(harness.scenes, 24, 5, DEFAULT_SPREADS[task])
+        rendered = [harness.images(p)[0] for p in poses]
+        full = dataclasses.replace(cfg, search_width_min_px=640)  # no downscaled search
+        found = 0
+        for img in [*rendered, *drawn, slivers, taper]:
+            half, exact = find_frame_target(img, cfg), find_frame_target(img, full)
+            assert (half is None) == (exact is None)
+            if half is not None and exact is not None:
+                found += 1
+                assert half.bbox == exact.bbox
+        assert found >= 15
