@@ -3,7 +3,9 @@
 The stages follow the paper's window recognition (Sec. "The UAV Flying Through
 Window Task"): colour threshold in HSV and binarisation, erosion then dilation,
 a coarse image of ``block_px`` x ``block_px`` blocks to search in, the target's
-edges by the Hough transform, refined at full resolution. See FrameTargetConfig
+edges by the Hough transform. They run on the image area-averaged to half size
+(``search_width_min_px``), and the found box's sides are refined at full
+resolution, so that the box is the full-resolution mask's. See FrameTargetConfig
 for the parameters.
 
 Pixel convention (as pfcbg.measures): pixel (col, row) covers [col, col + 1) x
@@ -226,32 +228,204 @@ def find_frame_target(image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig) -> F
     """The target frame in ``image_bgr`` (already checked), or None when there is none.
 
     The search runs on the image area-averaged down by k (search_downscale), its sizes
-    scaled alike; the found box's sides are then refined at full resolution
-    (_refined_box), so the box is the full-resolution mask's where the search found it.
+    scaled alike. A hollow candidate (the frame seen whole) is judged there; a solid one
+    (the remnant of a frame cut by the border: bars and corners, whose shape figures the
+    averaging blurs) is judged again at full resolution in its region; bars on the
+    border too thin for the search's opening are taken from a full-resolution strip
+    along the border (_border_slivers). The winner's box sides are then refined at full
+    resolution (_refined_box), so the box is the full-resolution mask's.
     """
     h_px, w_px = image_bgr.shape[:2]
     k = search_downscale(w_px, h_px, cfg)
     if k == 1:
         return _search(colour_mask(image_bgr, cfg.colour, cfg.morph_kernel_px), cfg)
-    small = cv2.resize(image_bgr, (w_px // k, h_px // k), interpolation=cv2.INTER_AREA)
-    small_cfg = scaled_config(cfg, w_px // k)
-    found = _search(colour_mask(as_uint8(small), cfg.colour, cfg.morph_kernel_px), small_cfg)
+    small = as_uint8(cv2.resize(image_bgr, (w_px // k, h_px // k), interpolation=cv2.INTER_AREA))
+    mask = colour_mask(small, cfg.colour, cfg.morph_kernel_px)
+    small_cfg, full = scaled_config(cfg, w_px // k), _FullResolution(image_bgr, cfg, k)
+    found = _search(mask, small_cfg, full)
+    # a sliver on the border matters where nothing was found, or as a door's far jamb
+    # beside a cut frame (merge_bars); it is searched for only then
+    cut = (
+        cfg.merge_bars
+        and found is not None
+        and bool(_borders(found.bbox, (w_px, h_px)) - {"bottom"})
+    )
+    if (found is None or cut) and _border_slivers(mask, image_bgr, cfg, k):
+        found = _search(mask, small_cfg, full)
     if found is None:
         return None
-    # search pixel i covers full-resolution pixels k i .. k i + k - 1: its centre is k i + (k - 1) / 2
+    return dataclasses.replace(found, bbox=_refined_box(image_bgr, found.bbox, k, cfg))
+
+
+@dataclass(frozen=True, slots=True)
+class _FullResolution:
+    """The full-resolution image behind a search at 1 / ``k`` size."""
+
+    image_bgr: NDArray[np.uint8]
+    cfg: FrameTargetConfig  # unscaled: scaled to the image's width where used
+    k: int
+
+
+def _search(
+    mask: NDArray[np.uint8], cfg: FrameTargetConfig, full: _FullResolution | None = None
+) -> FrameTarget | None:
+    """The target frame in a colour mask; ``cfg`` scaled to its width.
+
+    Without ``full`` the result is in the mask's pixels; with it, in the full image's.
+    """
+    h_px, w_px = mask.shape
+    cfg = scaled_config(cfg, w_px)
+    candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
+    seen: set[tuple[float, float, float, float]] = set()  # boxes, in the mask's pixels
+    seen_full: set[tuple[float, float, float, float]] = set()  # and in the full image's
+    for roi in _coarse_regions(mask, cfg):
+        x0, y0, x1, y1 = roi
+        target = _candidate(mask[y0:y1, x0:x1], roi, (w_px, h_px), cfg, seen, full is None)
+        if target is not None and full is not None:
+            target = _scaled_up(target, full.k)
+            if target.hull_fill > cfg.frame_fill_max:  # solid: judged again at full resolution
+                target = _full_resolution_candidate(full, roi, seen_full, target.edges)
+        if target is None:
+            continue
+        frame_like = target.hull_fill <= cfg.frame_fill_max
+        candidates.append(((frame_like, bool(target.edges), target.colour_px), target))
+    if not candidates:
+        return None
+    best = max(candidates, key=lambda c: c[0])[1]
+    if cfg.merge_bars:
+        bars = [t for _, t in candidates if t.hull_fill > cfg.frame_fill_max]  # all border bars
+        image_wh = (w_px, h_px) if full is None else (w_px * full.k, h_px * full.k)
+        best = _merge_bars(best, bars, cfg.bar_overlap_min, image_wh)
+    return best
+
+
+def _candidate(
+    sub: NDArray[np.uint8],
+    roi: tuple[int, int, int, int],
+    image_wh: tuple[int, int],
+    cfg: FrameTargetConfig,
+    seen: set[tuple[float, float, float, float]],
+    judge_solid: bool = True,
+    edges: tuple[EdgeSegment, ...] | None = None,
+) -> FrameTarget | None:
+    """The largest outline in the mask ``sub`` of the region ``roi`` (x0, y0, x1, y1) of an
+    image ``image_wh`` in size, if it can be the frame (see FrameTargetConfig), in the
+    image's pixels; None when it cannot or its box is in ``seen`` (which it joins).
+
+    With ``judge_solid`` False a solid outline is returned unjudged (the caller judges it
+    again at full resolution), and its box is not added to ``seen``. ``edges``, when
+    given, are the outline's straight edges instead of its own Hough transform's.
+    """
+    x0, y0 = roi[0], roi[1]
+    contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return None
+    outline = max(contours, key=cv2.contourArea)
+    rx, ry, rw, rh = cv2.boundingRect(outline)
+    key = (float(x0 + rx), float(y0 + ry), float(x0 + rx + rw), float(y0 + ry + rh))
+    if key in seen:
+        return None
+    colour_px = int(cv2.countNonZero(sub[ry : ry + rh, rx : rx + rw]))
+    hull_area = max(float(cv2.contourArea(cv2.convexHull(outline))), 1.0)
+    hull_fill = colour_px / hull_area
+    frame_like = hull_fill <= cfg.frame_fill_max
+    outline_xy = outline.reshape(-1, 2) + np.array([x0, y0])
+    if not (frame_like or judge_solid):
+        found = _hough_edges(outline_xy, roi, image_wh, cfg)
+        return FrameTarget(BoundingBox(*key), found, colour_px, hull_fill)
+    seen.add(key)
+    if colour_px < cfg.min_area_px:
+        return None
+    w_px, h_px = image_wh
+    on_border = key[0] <= 0.0 or key[1] <= 0.0 or key[2] >= w_px or key[3] >= h_px
+    # mean thickness 2 A / P: a bar's width, also for an L-shaped corner of bars
+    thickness_px = 2.0 * colour_px / max(cv2.arcLength(outline, True), 1.0)
+    # a solid rectangle must be thin or long itself; an L of two bars may span more
+    short, long_ = sorted((key[2] - key[0], key[3] - key[1]))
+    thin = short <= cfg.bar_width_max_px or long_ >= cfg.bar_elongation_min * short
+    bar = thickness_px <= cfg.bar_width_max_px and (thin or hull_fill <= cfg.corner_fill_max)
+    if not (frame_like or (on_border and bar)):
+        return None  # a solid object that is no bar cut by the border cannot be the frame
+    if edges is None:
+        edges = _hough_edges(outline_xy, roi, image_wh, cfg)
+    return FrameTarget(BoundingBox(*key), edges, colour_px, hull_fill)
+
+
+def _scaled_up(t: FrameTarget, k: int) -> FrameTarget:
+    """A candidate found at 1 / ``k`` size in full-resolution pixels: its box's sides k times
+    (refined later), its edges through the pixel centres (search pixel i covers
+    full-resolution pixels k i .. k i + k - 1, centre k i + (k - 1) / 2), its area k^2 times."""
     c = (k - 1) / 2
+    b = t.bbox
     edges = tuple(
         EdgeSegment(e.x0_px * k + c, e.y0_px * k + c, e.x1_px * k + c, e.y1_px * k + c)
-        for e in found.edges
+        for e in t.edges
     )
-    bbox = _refined_box(image_bgr, found.bbox, k, cfg)
-    return FrameTarget(bbox, edges, found.colour_px * k * k, found.hull_fill)
+    box = BoundingBox(b.x_min_px * k, b.y_min_px * k, b.x_max_px * k, b.y_max_px * k)
+    return FrameTarget(box, edges, t.colour_px * k * k, t.hull_fill)
+
+
+def _full_resolution_candidate(
+    full: _FullResolution,
+    roi: tuple[int, int, int, int],
+    seen: set[tuple[float, float, float, float]],
+    edges: tuple[EdgeSegment, ...],
+) -> FrameTarget | None:
+    """The candidate of a search region ``roi`` (search pixels) judged at full resolution;
+    its straight edges are ``edges``, the search's (they rank candidates and are drawn)."""
+    h_px, w_px = full.image_bgr.shape[:2]
+    k = full.k
+    rect = (roi[0] * k, roi[1] * k, min(w_px, roi[2] * k), min(h_px, roi[3] * k))
+    sub = _opened_region(full.image_bgr, full.cfg, rect)
+    return _candidate(sub, rect, (w_px, h_px), scaled_config(full.cfg, w_px), seen, edges=edges)
+
+
+def _border_slivers(
+    mask: NDArray[np.uint8], image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig, k: int
+) -> bool:
+    """Light in the search mask (1 / ``k`` size, in place) every search pixel along the
+    image's border that holds colour of the full-resolution mask where the search's mask
+    has none of that piece; True if it lit any.
+
+    A bar on the border under about 2 k px wide (a door's far jamb at the edge of the
+    view) is gone from the search's own mask (its opening keeps a bar on the border from
+    2 search px up) but is a frame's remnant at full resolution. The full-resolution mask
+    of a strip 3 k px wide along each side is pooled: a lit pixel lights its search pixel.
+    """
+    h_px, w_px = image_bgr.shape[:2]
+    b = 3 * k
+    if h_px < 2 * b or w_px < 2 * b:
+        return False
+    added = False
+    strips = (
+        (0, 0, b, h_px),
+        (w_px - b, 0, w_px, h_px),
+        (0, 0, w_px, b),
+        (0, h_px - b, w_px, h_px),
+    )
+    for x0, y0, x1, y1 in strips:
+        strip = _opened_region(image_bgr, cfg, (x0, y0, x1, y1))
+        pooled = cv2.resize(strip, ((x1 - x0) // k, (y1 - y0) // k), interpolation=cv2.INTER_AREA)
+        lit = pooled > 0
+        view = mask[y0 // k : y1 // k, x0 // k : x1 // k]
+        # pooling widens the search's own bars by a pixel at most: nothing new then
+        if not np.any(lit & (cv2.dilate(view, _kernel(3)) == 0)):
+            continue
+        n, labels = cv2.connectedComponents(lit.view(np.uint8), connectivity=8)
+        # only pieces the search's mask has nothing of: the rest would merely widen its bars
+        known = np.unique(labels[view > 0])
+        new = np.setdiff1d(np.arange(1, n), known)
+        if len(new):
+            view[np.isin(labels, new)] = 255
+            added = True
+    return added
 
 
 def _refined_box(
     image_bgr: NDArray[np.uint8], coarse: BoundingBox, k: int, cfg: FrameTargetConfig
 ) -> BoundingBox:
-    """The box of the full-resolution colour mask along each side of ``coarse`` (search px).
+    """The box of the full-resolution colour mask along each side of ``coarse`` (whole
+    full-resolution px, from a search at 1 / ``k`` size).
 
     Each side is looked for in a strip ``2 k`` px either side of the coarse side (the
     search's area averaging and opening move a side by about k px), along the whole
@@ -261,8 +435,8 @@ def _refined_box(
     holds no colour at full resolution keeps the coarse value.
     """
     h_px, w_px = image_bgr.shape[:2]
-    x0, y0 = int(coarse.x_min_px) * k, int(coarse.y_min_px) * k
-    x1, y1 = int(coarse.x_max_px) * k, int(coarse.y_max_px) * k
+    x0, y0 = int(coarse.x_min_px), int(coarse.y_min_px)
+    x1, y1 = int(coarse.x_max_px), int(coarse.y_max_px)
     m = 2 * k
     rows = (max(0, y0 - m), min(h_px, y1 + m))
     cols = (max(0, x0 - m), min(w_px, x1 + m))
@@ -305,75 +479,45 @@ def _side_px(
             lo, hi = hi, min(size, hi + m)
 
 
-def _lit_rect(
+def _opened_region(
     image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig, region: tuple[int, int, int, int]
-) -> tuple[int, int, int, int] | None:
-    """(x0, y0, x1, y1) of the colour mask's lit pixels inside ``region`` (x0, y0, x1, y1),
-    or None when none is lit.
+) -> NDArray[np.uint8]:
+    """The colour mask (0/255) of ``region`` (x0, y0, x1, y1, not empty), the full image's.
 
-    The mask is the full image's there: the region is thresholded and opened with a halo
-    of the opening's reach (2 (size // 2) px) where the image goes on, and the crop's
-    own border is the image's where it does not (OpenCV's erosion border is "lit").
+    The region is thresholded and opened with a halo of the opening's reach (2 (size //
+    2) px) where the image goes on, and the crop's own border is the image's where it
+    does not (OpenCV's erosion border is "lit"), so each pixel is the one the whole
+    image's mask has. OpenCV pays per row: the threshold (per pixel) runs on the crop as
+    one row, and a tall crop is opened transposed (the opening's square is symmetric).
     """
     h_px, w_px = image_bgr.shape[:2]
     x0, y0, x1, y1 = region
-    if x1 <= x0 or y1 <= y0:
-        return None
     reach = 2 * (cfg.morph_kernel_px // 2)
     px0, py0 = max(0, x0 - reach), max(0, y0 - reach)
     px1, py1 = min(w_px, x1 + reach), min(h_px, y1 + reach)
-    opened = colour_mask(image_bgr[py0:py1, px0:px1], cfg.colour, cfg.morph_kernel_px)
-    inside = opened[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
-    bx, by, bw, bh = cv2.boundingRect(inside)
+    crop = np.ascontiguousarray(image_bgr[py0:py1, px0:px1])
+    ch, cw = crop.shape[:2]
+    binary = _in_colour(crop.reshape(1, ch * cw, 3), cfg.colour).reshape(ch, cw)
+    k = _kernel(cfg.morph_kernel_px)
+    if ch > cw:
+        opened = as_uint8(cv2.transpose(cv2.dilate(cv2.erode(cv2.transpose(binary), k), k)))
+    else:
+        opened = as_uint8(cv2.dilate(cv2.erode(binary, k), k))
+    return opened[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
+
+
+def _lit_rect(
+    image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig, region: tuple[int, int, int, int]
+) -> tuple[int, int, int, int] | None:
+    """(x0, y0, x1, y1) of the full image's colour mask's lit pixels inside ``region``
+    (x0, y0, x1, y1), or None when none is lit."""
+    x0, y0, x1, y1 = region
+    if x1 <= x0 or y1 <= y0:
+        return None
+    bx, by, bw, bh = cv2.boundingRect(_opened_region(image_bgr, cfg, region))
     if bw == 0:
         return None
     return x0 + bx, y0 + by, x0 + bx + bw, y0 + by + bh
-
-
-def _search(mask: NDArray[np.uint8], cfg: FrameTargetConfig) -> FrameTarget | None:
-    """The target frame in a colour mask, in its own pixels; ``cfg`` scaled to its width."""
-    h_px, w_px = mask.shape
-    cfg = scaled_config(cfg, w_px)
-    candidates: list[tuple[tuple[bool, bool, int], FrameTarget]] = []
-    seen: set[tuple[float, float, float, float]] = set()
-    for roi in _coarse_regions(mask, cfg):
-        x0, y0, x1, y1 = roi
-        sub = mask[y0:y1, x0:x1]
-        contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        if not contours:
-            continue
-        outline = max(contours, key=cv2.contourArea)
-        rx, ry, rw, rh = cv2.boundingRect(outline)
-        key = (float(x0 + rx), float(y0 + ry), float(x0 + rx + rw), float(y0 + ry + rh))
-        if key in seen:
-            continue
-        seen.add(key)
-        colour_px = int(cv2.countNonZero(sub[ry : ry + rh, rx : rx + rw]))
-        if colour_px < cfg.min_area_px:
-            continue
-        hull_area = max(float(cv2.contourArea(cv2.convexHull(outline))), 1.0)
-        hull_fill = colour_px / hull_area
-        frame_like = hull_fill <= cfg.frame_fill_max
-        on_border = key[0] <= 0.0 or key[1] <= 0.0 or key[2] >= w_px or key[3] >= h_px
-        # mean thickness 2 A / P: a bar's width, also for an L-shaped corner of bars
-        thickness_px = 2.0 * colour_px / max(cv2.arcLength(outline, True), 1.0)
-        # a solid rectangle must be thin or long itself; an L of two bars may span more
-        short, long_ = sorted((key[2] - key[0], key[3] - key[1]))
-        thin = short <= cfg.bar_width_max_px or long_ >= cfg.bar_elongation_min * short
-        bar = thickness_px <= cfg.bar_width_max_px and (thin or hull_fill <= cfg.corner_fill_max)
-        if not (frame_like or (on_border and bar)):
-            continue  # a solid object that is no bar cut by the border cannot be the frame
-        outline_xy = outline.reshape(-1, 2) + np.array([x0, y0])
-        edges = _hough_edges(outline_xy, roi, (w_px, h_px), cfg)
-        target = FrameTarget(BoundingBox(*key), edges, colour_px, hull_fill)
-        candidates.append(((frame_like, bool(edges), colour_px), target))
-    if not candidates:
-        return None
-    best = max(candidates, key=lambda c: c[0])[1]
-    if cfg.merge_bars:
-        bars = [t for _, t in candidates if t.hull_fill > cfg.frame_fill_max]  # all border bars
-        best = _merge_bars(best, bars, cfg.bar_overlap_min, (w_px, h_px))
-    return best
 
 
 def _borders(b: BoundingBox, image_wh: tuple[int, int]) -> set[str]:

@@ -238,6 +238,15 @@ def test_the_half_resolution_search_finds_the_full_resolution_box() -> None:
     taper[:] = WALL_BGR
     taper[100:300, 0:5] = GREEN_BGR
     taper[40:100, 0:2] = GREEN_BGR
+    # a door cut at the top whose far jamb shows as 2 px on the right border: the jambs
+    # are one door only if that sliver, gone from the half-size mask, is found
+    far_jamb = np.empty((480, 640, 3), np.uint8)
+    far_jamb[:] = WALL_BGR
+    far_jamb[0:334, 380:400] = MAGENTA_BGR
+    far_jamb[0:8, 380:420] = MAGENTA_BGR
+    far_jamb[0:40, 638:640] = MAGENTA_BGR
+    door = find_frame_target(far_jamb, DoorConfig().target)
+    assert door is not None and door.bbox == BoundingBox(380.0, 0.0, 640.0, 334.0)
     drawn = [
         drawn_frame(x0, y0, x0 + w, y0 + h, bar)
         for x0, y0, w, h, bar in (
@@ -252,10 +261,37 @@ def test_the_half_resolution_search_finds_the_full_resolution_box() -> None:
         rendered = [harness.images(p)[0] for p in poses]
         full = dataclasses.replace(cfg, search_width_min_px=640)  # no downscaled search
         found = 0
-        for img in [*rendered, *drawn, slivers, taper]:
+        for img in [*rendered, *drawn, slivers, taper, far_jamb]:
             half, exact = find_frame_target(img, cfg), find_frame_target(img, full)
             assert (half is None) == (exact is None)
             if half is not None and exact is not None:
                 found += 1
                 assert half.bbox == exact.bbox
         assert found >= 15
+
+
+def test_a_cut_frames_corner_is_judged_at_full_resolution() -> None:
+    """A window cut down to the corner of its bars (an L on the image's corner), blurred and
+    noisy as a real camera's: the half-size image blurs the L's hull fill past a corner's,
+    so solid candidates are judged again at full resolution; the result is the full
+    resolution search's (the half-size search alone missed 12 of these 40)."""
+    cfg = WindowConfig().target
+    full = dataclasses.replace(cfg, search_width_min_px=640)
+    found = 0
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        img = np.empty((480, 640, 3), np.uint8)
+        img[:] = WALL_BGR
+        bar_h, bar_w = int(rng.integers(14, 30)), int(rng.integers(8, 22))
+        w, h = int(rng.integers(40, 60)), int(rng.integers(40, 60))
+        img[480 - h : 480 - h + bar_h, 0:w] = GREEN_BGR  # the frame's top bar
+        img[480 - h : 480, w - bar_w : w] = GREEN_BGR  # and its right bar
+        img = cv2.GaussianBlur(img, (0, 0), 1.5)
+        img = np.clip(img.astype(np.int16) + rng.normal(0.0, 12.0, img.shape), 0, 255)
+        img = img.astype(np.uint8)
+        half, exact = find_frame_target(img, cfg), find_frame_target(img, full)
+        assert (half is None) == (exact is None), seed
+        if half is not None and exact is not None:
+            found += 1
+            assert half.bbox == exact.bbox, seed
+    assert found >= 30
