@@ -372,20 +372,38 @@ def _full_resolution_candidate(
     edges: tuple[EdgeSegment, ...],
 ) -> FrameTarget | None:
     """The candidate of a search region ``roi`` (search pixels) judged at full resolution;
-    its straight edges are ``edges``, the search's (they rank candidates and are drawn)."""
+    its straight edges are ``edges``, the search's (they rank candidates and are drawn).
+
+    Where the full-resolution outline reaches a side of the region short of the image's
+    border (a thin part the search's mask lost goes on), the region grows by a block
+    on that side, as the full-resolution search's coarse blocks would have taken it in.
+    """
     h_px, w_px = full.image_bgr.shape[:2]
     k = full.k
-    rect = (roi[0] * k, roi[1] * k, min(w_px, roi[2] * k), min(h_px, roi[3] * k))
-    sub = _opened_region(full.image_bgr, full.cfg, rect)
-    return _candidate(sub, rect, (w_px, h_px), scaled_config(full.cfg, w_px), seen, edges=edges)
+    cfg = scaled_config(full.cfg, w_px)
+    x0, y0 = roi[0] * k, roi[1] * k
+    x1, y1 = min(w_px, roi[2] * k), min(h_px, roi[3] * k)
+    while True:
+        sub = _opened_region(full.image_bgr, full.cfg, (x0, y0, x1, y1))
+        bx, by, bw, bh = cv2.boundingRect(sub)
+        if bw == 0:
+            break
+        left, top = bx == 0 and x0 > 0, by == 0 and y0 > 0
+        right, bottom = bx + bw == x1 - x0 and x1 < w_px, by + bh == y1 - y0 and y1 < h_px
+        if not (left or top or right or bottom):
+            break
+        b = cfg.block_px
+        x0, y0 = (max(0, x0 - b) if left else x0), (max(0, y0 - b) if top else y0)
+        x1, y1 = (min(w_px, x1 + b) if right else x1), (min(h_px, y1 + b) if bottom else y1)
+    return _candidate(sub, (x0, y0, x1, y1), (w_px, h_px), cfg, seen, edges=edges)
 
 
 def _border_slivers(
     mask: NDArray[np.uint8], image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig, k: int
 ) -> bool:
     """Light in the search mask (1 / ``k`` size, in place) every search pixel along the
-    image's border that holds colour of the full-resolution mask where the search's mask
-    has none of that piece; True if it lit any.
+    image's border that holds colour of the full-resolution mask, in pieces the search's
+    mask has at most half of; True if it lit any.
 
     A bar on the border under about 2 k px wide (a door's far jamb at the edge of the
     view) is gone from the search's own mask (its opening keeps a bar on the border from
@@ -412,9 +430,11 @@ def _border_slivers(
         if not np.any(lit & (cv2.dilate(view, _kernel(3)) == 0)):
             continue
         n, labels = cv2.connectedComponents(lit.view(np.uint8), connectivity=8)
-        # only pieces the search's mask has nothing of: the rest would merely widen its bars
-        known = np.unique(labels[view > 0])
-        new = np.setdiff1d(np.arange(1, n), known)
+        # only pieces the search's mask has at most half of (a sliver whose remnants are
+        # too small to be candidates): the rest would merely widen its bars
+        total = np.bincount(labels.ravel(), minlength=n)
+        known = np.bincount(labels[view > 0], minlength=n)
+        new = np.flatnonzero(2 * known[1:] < total[1:]) + 1
         if len(new):
             view[np.isin(labels, new)] = 255
             added = True

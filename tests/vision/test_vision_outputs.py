@@ -247,6 +247,16 @@ def test_the_half_resolution_search_finds_the_full_resolution_box() -> None:
     far_jamb[0:40, 638:640] = MAGENTA_BGR
     door = find_frame_target(far_jamb, DoorConfig().target)
     assert door is not None and door.bbox == BoundingBox(380.0, 0.0, 640.0, 334.0)
+    # the near jamb on the left border, 10 px wide but only 2 px over its top 52 rows: the
+    # half-size search sees it from row 52, and only its region grown at full resolution
+    # reaches the top, where it joins the far jamb
+    thin_top = np.empty((480, 640, 3), np.uint8)
+    thin_top[:] = WALL_BGR
+    thin_top[0:315, 235:262] = MAGENTA_BGR
+    thin_top[52:318, 0:10] = MAGENTA_BGR
+    thin_top[0:52, 0:2] = MAGENTA_BGR
+    door = find_frame_target(thin_top, DoorConfig().target)
+    assert door is not None and door.bbox == BoundingBox(0.0, 0.0, 262.0, 318.0)
     drawn = [
         drawn_frame(x0, y0, x0 + w, y0 + h, bar)
         for x0, y0, w, h, bar in (
@@ -261,7 +271,7 @@ def test_the_half_resolution_search_finds_the_full_resolution_box() -> None:
         rendered = [harness.images(p)[0] for p in poses]
         full = dataclasses.replace(cfg, search_width_min_px=640)  # no downscaled search
         found = 0
-        for img in [*rendered, *drawn, slivers, taper, far_jamb]:
+        for img in [*rendered, *drawn, slivers, taper, far_jamb, thin_top]:
             half, exact = find_frame_target(img, cfg), find_frame_target(img, full)
             assert (half is None) == (exact is None)
             if half is not None and exact is not None:
