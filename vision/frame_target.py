@@ -243,14 +243,15 @@ def find_frame_target(image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig) -> F
     mask = colour_mask(small, cfg.colour, cfg.morph_kernel_px)
     small_cfg, full = scaled_config(cfg, w_px // k), _FullResolution(image_bgr, cfg, k)
     found = _search(mask, small_cfg, full)
-    # a sliver on the border matters where nothing was found, or as a door's far jamb
-    # beside a cut frame (merge_bars); it is searched for only then
-    cut = (
-        cfg.merge_bars
-        and found is not None
-        and bool(_borders(found.bbox, (w_px, h_px)) - {"bottom"})
-    )
-    if (found is None or cut) and _border_slivers(mask, image_bgr, cfg, k):
+    # a sliver on the border matters where nothing was found (on any border), or as a
+    # door's far jamb beside a frame cut by the top or a side (merge_bars; never on the
+    # bottom, which joins no pieces); it is searched for only then
+    borders: set[str] = set()
+    if found is None:
+        borders = {"left", "top", "right", "bottom"}
+    elif cfg.merge_bars and _borders(found.bbox, (w_px, h_px)) - {"bottom"}:
+        borders = {"left", "top", "right"}
+    if borders and _border_slivers(mask, image_bgr, cfg, k, borders):
         found = _search(mask, small_cfg, full)
     if found is None:
         return None
@@ -271,7 +272,9 @@ def _search(
 ) -> FrameTarget | None:
     """The target frame in a colour mask; ``cfg`` scaled to its width.
 
-    Without ``full`` the result is in the mask's pixels; with it, in the full image's.
+    Without ``full`` the result is in the mask's pixels; with it, in the full image's: a
+    solid candidate accepted here has its box refined at full resolution, one rejected
+    here is judged again there.
     """
     h_px, w_px = mask.shape
     cfg = scaled_config(cfg, w_px)
@@ -280,11 +283,15 @@ def _search(
     seen_full: set[tuple[float, float, float, float]] = set()  # and in the full image's
     for roi in _coarse_regions(mask, cfg):
         x0, y0, x1, y1 = roi
-        target = _candidate(mask[y0:y1, x0:x1], roi, (w_px, h_px), cfg, seen, full is None)
-        if target is not None and full is not None:
-            target = _scaled_up(target, full.k)
-            if target.hull_fill > cfg.frame_fill_max:  # solid: judged again at full resolution
-                target = _full_resolution_candidate(full, roi, seen_full, target.edges)
+        target, solid_rejected = _candidate(mask[y0:y1, x0:x1], roi, (w_px, h_px), cfg, seen)
+        if full is not None:
+            if target is not None:
+                target = _scaled_up(target, full.k)
+                if target.hull_fill > cfg.frame_fill_max:  # a bar: its box the full image's
+                    box = _refined_box(full.image_bgr, target.bbox, full.k, full.cfg)
+                    target = dataclasses.replace(target, bbox=box)
+            elif solid_rejected:  # the half-size blur may have made it look so
+                target = _full_resolution_candidate(full, roi, seen_full)
         if target is None:
             continue
         frame_like = target.hull_fill <= cfg.frame_fill_max
@@ -305,39 +312,33 @@ def _candidate(
     image_wh: tuple[int, int],
     cfg: FrameTargetConfig,
     seen: set[tuple[float, float, float, float]],
-    judge_solid: bool = True,
-    edges: tuple[EdgeSegment, ...] | None = None,
-) -> FrameTarget | None:
+) -> tuple[FrameTarget | None, bool]:
     """The largest outline in the mask ``sub`` of the region ``roi`` (x0, y0, x1, y1) of an
     image ``image_wh`` in size, if it can be the frame (see FrameTargetConfig), in the
-    image's pixels; None when it cannot or its box is in ``seen`` (which it joins).
-
-    With ``judge_solid`` False a solid outline is returned unjudged (the caller judges it
-    again at full resolution), and its box is not added to ``seen``. ``edges``, when
-    given, are the outline's straight edges instead of its own Hough transform's.
+    image's pixels; None when it cannot or its box is in ``seen`` (which it joins). The
+    flag: a solid outline within a pixel of the border was rejected (worth a second look
+    at full resolution, where a search at a smaller size found it).
     """
     x0, y0 = roi[0], roi[1]
     contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
-        return None
+        return None, False
     outline = max(contours, key=cv2.contourArea)
     rx, ry, rw, rh = cv2.boundingRect(outline)
     key = (float(x0 + rx), float(y0 + ry), float(x0 + rx + rw), float(y0 + ry + rh))
     if key in seen:
-        return None
+        return None, False
+    seen.add(key)
     colour_px = int(cv2.countNonZero(sub[ry : ry + rh, rx : rx + rw]))
     hull_area = max(float(cv2.contourArea(cv2.convexHull(outline))), 1.0)
     hull_fill = colour_px / hull_area
     frame_like = hull_fill <= cfg.frame_fill_max
-    outline_xy = outline.reshape(-1, 2) + np.array([x0, y0])
-    if not (frame_like or judge_solid):
-        found = _hough_edges(outline_xy, roi, image_wh, cfg)
-        return FrameTarget(BoundingBox(*key), found, colour_px, hull_fill)
-    seen.add(key)
-    if colour_px < cfg.min_area_px:
-        return None
     w_px, h_px = image_wh
     on_border = key[0] <= 0.0 or key[1] <= 0.0 or key[2] >= w_px or key[3] >= h_px
+    near_border = key[0] <= 1.0 or key[1] <= 1.0 or key[2] >= w_px - 1 or key[3] >= h_px - 1
+    solid_worth = not frame_like and near_border  # only a bar on the border can be the frame
+    if colour_px < cfg.min_area_px:
+        return None, solid_worth
     # mean thickness 2 A / P: a bar's width, also for an L-shaped corner of bars
     thickness_px = 2.0 * colour_px / max(cv2.arcLength(outline, True), 1.0)
     # a solid rectangle must be thin or long itself; an L of two bars may span more
@@ -345,10 +346,10 @@ def _candidate(
     thin = short <= cfg.bar_width_max_px or long_ >= cfg.bar_elongation_min * short
     bar = thickness_px <= cfg.bar_width_max_px and (thin or hull_fill <= cfg.corner_fill_max)
     if not (frame_like or (on_border and bar)):
-        return None  # a solid object that is no bar cut by the border cannot be the frame
-    if edges is None:
-        edges = _hough_edges(outline_xy, roi, image_wh, cfg)
-    return FrameTarget(BoundingBox(*key), edges, colour_px, hull_fill)
+        return None, solid_worth  # a solid object that is no bar cut by the border: not it
+    outline_xy = outline.reshape(-1, 2) + np.array([x0, y0])
+    edges = _hough_edges(outline_xy, roi, image_wh, cfg)
+    return FrameTarget(BoundingBox(*key), edges, colour_px, hull_fill), False
 
 
 def _scaled_up(t: FrameTarget, k: int) -> FrameTarget:
@@ -369,10 +370,8 @@ def _full_resolution_candidate(
     full: _FullResolution,
     roi: tuple[int, int, int, int],
     seen: set[tuple[float, float, float, float]],
-    edges: tuple[EdgeSegment, ...],
 ) -> FrameTarget | None:
-    """The candidate of a search region ``roi`` (search pixels) judged at full resolution;
-    its straight edges are ``edges``, the search's (they rank candidates and are drawn).
+    """The candidate of a search region ``roi`` (search pixels) judged at full resolution.
 
     Where the full-resolution outline reaches a side of the region short of the image's
     border (a thin part the search's mask lost goes on), the region grows by a block
@@ -395,11 +394,15 @@ def _full_resolution_candidate(
         b = cfg.block_px
         x0, y0 = (max(0, x0 - b) if left else x0), (max(0, y0 - b) if top else y0)
         x1, y1 = (min(w_px, x1 + b) if right else x1), (min(h_px, y1 + b) if bottom else y1)
-    return _candidate(sub, (x0, y0, x1, y1), (w_px, h_px), cfg, seen, edges=edges)
+    return _candidate(sub, (x0, y0, x1, y1), (w_px, h_px), cfg, seen)[0]
 
 
 def _border_slivers(
-    mask: NDArray[np.uint8], image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig, k: int
+    mask: NDArray[np.uint8],
+    image_bgr: NDArray[np.uint8],
+    cfg: FrameTargetConfig,
+    k: int,
+    borders: set[str],
 ) -> bool:
     """Light in the search mask (1 / ``k`` size, in place) every search pixel along the
     image's border that holds colour of the full-resolution mask, in pieces the search's
@@ -408,20 +411,21 @@ def _border_slivers(
     A bar on the border under about 2 k px wide (a door's far jamb at the edge of the
     view) is gone from the search's own mask (its opening keeps a bar on the border from
     2 search px up) but is a frame's remnant at full resolution. The full-resolution mask
-    of a strip 3 k px wide along each side is pooled: a lit pixel lights its search pixel.
+    of a strip 3 k px wide along each of ``borders`` ("left", "top", "right", "bottom") is
+    pooled: a lit pixel lights its search pixel.
     """
     h_px, w_px = image_bgr.shape[:2]
     b = 3 * k
     if h_px < 2 * b or w_px < 2 * b:
         return False
     added = False
-    strips = (
-        (0, 0, b, h_px),
-        (w_px - b, 0, w_px, h_px),
-        (0, 0, w_px, b),
-        (0, h_px - b, w_px, h_px),
-    )
-    for x0, y0, x1, y1 in strips:
+    strips = {
+        "left": (0, 0, b, h_px),
+        "right": (w_px - b, 0, w_px, h_px),
+        "top": (0, 0, w_px, b),
+        "bottom": (0, h_px - b, w_px, h_px),
+    }
+    for x0, y0, x1, y1 in (strips[side] for side in sorted(borders)):
         strip = _opened_region(image_bgr, cfg, (x0, y0, x1, y1))
         pooled = cv2.resize(strip, ((x1 - x0) // k, (y1 - y0) // k), interpolation=cv2.INTER_AREA)
         lit = pooled > 0
