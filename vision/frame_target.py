@@ -228,12 +228,13 @@ def find_frame_target(image_bgr: NDArray[np.uint8], cfg: FrameTargetConfig) -> F
     """The target frame in ``image_bgr`` (already checked), or None when there is none.
 
     The search runs on the image area-averaged down by k (search_downscale), its sizes
-    scaled alike. A hollow candidate (the frame seen whole) is judged there; a solid one
-    (the remnant of a frame cut by the border: bars and corners, whose shape figures the
-    averaging blurs) is judged again at full resolution in its region; bars on the
-    border too thin for the search's opening are taken from a full-resolution strip
-    along the border (_border_slivers). The winner's box sides are then refined at full
-    resolution (_refined_box), so the box is the full-resolution mask's.
+    scaled alike, and judges its candidates there. A solid one it accepts (a bar of a
+    frame cut by the border) has its box refined at full resolution; one it rejects on
+    the border (a corner whose shape the averaging blurs) is judged again at full
+    resolution in its region; bars on the border too thin for the search's opening are
+    taken from full-resolution strips along the border (_border_slivers) where they can
+    matter. The winner's box sides are refined at full resolution (_refined_box), so the
+    box is the full-resolution mask's.
     """
     h_px, w_px = image_bgr.shape[:2]
     k = search_downscale(w_px, h_px, cfg)
