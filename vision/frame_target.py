@@ -392,9 +392,11 @@ def _full_resolution_candidate(
         right, bottom = bx + bw == x1 - x0 and x1 < w_px, by + bh == y1 - y0 and y1 < h_px
         if not (left or top or right or bottom):
             break
-        b = cfg.block_px
-        x0, y0 = (max(0, x0 - b) if left else x0), (max(0, y0 - b) if top else y0)
-        x1, y1 = (min(w_px, x1 + b) if right else x1), (min(h_px, y1 + b) if bottom else y1)
+        block_px = cfg.block_px
+        x0 = max(0, x0 - block_px) if left else x0
+        y0 = max(0, y0 - block_px) if top else y0
+        x1 = min(w_px, x1 + block_px) if right else x1
+        y1 = min(h_px, y1 + block_px) if bottom else y1
     return _candidate(sub, (x0, y0, x1, y1), (w_px, h_px), cfg, seen)[0]
 
 
@@ -416,15 +418,15 @@ def _border_slivers(
     pooled: a lit pixel lights its search pixel.
     """
     h_px, w_px = image_bgr.shape[:2]
-    b = 3 * k
-    if h_px < 2 * b or w_px < 2 * b:
+    strip_px = 3 * k
+    if h_px < 2 * strip_px or w_px < 2 * strip_px:
         return False
     added = False
     strips = {
-        "left": (0, 0, b, h_px),
-        "right": (w_px - b, 0, w_px, h_px),
-        "top": (0, 0, w_px, b),
-        "bottom": (0, h_px - b, w_px, h_px),
+        "left": (0, 0, strip_px, h_px),
+        "right": (w_px - strip_px, 0, w_px, h_px),
+        "top": (0, 0, w_px, strip_px),
+        "bottom": (0, h_px - strip_px, w_px, h_px),
     }
     for x0, y0, x1, y1 in (strips[side] for side in sorted(borders)):
         strip = _opened_region(image_bgr, cfg, (x0, y0, x1, y1))
@@ -462,14 +464,14 @@ def _refined_box(
     h_px, w_px = image_bgr.shape[:2]
     x0, y0 = int(coarse.x_min_px), int(coarse.y_min_px)
     x1, y1 = int(coarse.x_max_px), int(coarse.y_max_px)
-    m = 2 * k
-    rows = (max(0, y0 - m), min(h_px, y1 + m))
-    cols = (max(0, x0 - m), min(w_px, x1 + m))
+    margin_px = 2 * k
+    rows = (max(0, y0 - margin_px), min(h_px, y1 + margin_px))
+    cols = (max(0, x0 - margin_px), min(w_px, x1 + margin_px))
     return BoundingBox(
-        float(_side_px(image_bgr, cfg, x0, rows, 0, -1, m)),
-        float(_side_px(image_bgr, cfg, y0, cols, 1, -1, m)),
-        float(_side_px(image_bgr, cfg, x1, rows, 0, +1, m)),
-        float(_side_px(image_bgr, cfg, y1, cols, 1, +1, m)),
+        float(_side_px(image_bgr, cfg, x0, rows, 0, -1, margin_px)),
+        float(_side_px(image_bgr, cfg, y0, cols, 1, -1, margin_px)),
+        float(_side_px(image_bgr, cfg, x1, rows, 0, +1, margin_px)),
+        float(_side_px(image_bgr, cfg, y1, cols, 1, +1, margin_px)),
     )
 
 
@@ -480,12 +482,13 @@ def _side_px(
     across: tuple[int, int],
     axis: int,
     outward: int,
-    m: int,
+    margin_px: int,
 ) -> int:
     """One side of the box: ``axis`` 0 a column (x), 1 a row (y); ``outward`` -1 the
-    box's minimum side, +1 its maximum; ``across`` the strip's extent along the side."""
-    size = image_bgr.shape[1 - axis]
-    lo, hi = max(0, coarse_px - m), min(size, coarse_px + m)
+    box's minimum side, +1 its maximum; ``across`` the strip's extent along the side,
+    ``margin_px`` its half width across it (and the step it moves outwards by)."""
+    size_px = image_bgr.shape[1 - axis]
+    lo, hi = max(0, coarse_px - margin_px), min(size_px, coarse_px + margin_px)
     side = coarse_px
     while True:
         rect = (lo, across[0], hi, across[1]) if axis == 0 else (across[0], lo, across[1], hi)
@@ -496,12 +499,12 @@ def _side_px(
             side = lit[axis]
             if side > lo or lo == 0:
                 return side
-            lo, hi = max(0, lo - m), lo
+            lo, hi = max(0, lo - margin_px), lo
         else:
             side = lit[axis + 2]
-            if side < hi or hi == size:
+            if side < hi or hi == size_px:
                 return side
-            lo, hi = hi, min(size, hi + m)
+            lo, hi = hi, min(size_px, hi + margin_px)
 
 
 def _opened_region(

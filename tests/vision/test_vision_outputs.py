@@ -46,6 +46,15 @@ def drawn_frame(x0: int, y0: int, x1: int, y1: int, bar_px: int, colour=GREEN_BG
     return img
 
 
+def painted(*patches: tuple[slice, slice, tuple[int, int, int]]) -> np.ndarray:
+    """A wall-coloured 640 x 480 image with each (rows, columns, BGR) patch painted on it."""
+    img = np.empty((480, 640, 3), np.uint8)
+    img[:] = WALL_BGR
+    for rows, cols, colour in patches:
+        img[rows, cols] = colour
+    return img
+
+
 def test_window_box_is_pixel_exact_on_a_drawn_frame() -> None:
     result = recognise_window(drawn_frame(150, 100, 451, 371, 24))
     assert result.found and result.task is Task.WINDOW
@@ -234,27 +243,26 @@ def test_the_half_resolution_search_finds_the_full_resolution_box() -> None:
     slivers[200:203, 300:640] = GREEN_BGR  # a 3-row bar reaching the right border
     # a bar on the left border whose upper part is 2 px wide: gone from the half-size
     # search's mask, so the top side is found by moving its strip up 60 px
-    taper = np.empty((480, 640, 3), np.uint8)
-    taper[:] = WALL_BGR
-    taper[100:300, 0:5] = GREEN_BGR
-    taper[40:100, 0:2] = GREEN_BGR
+    taper = painted(
+        (slice(100, 300), slice(0, 5), GREEN_BGR), (slice(40, 100), slice(0, 2), GREEN_BGR)
+    )
     # a door cut at the top whose far jamb shows as 2 px on the right border: the jambs
     # are one door only if that sliver, gone from the half-size mask, is found
-    far_jamb = np.empty((480, 640, 3), np.uint8)
-    far_jamb[:] = WALL_BGR
-    far_jamb[0:334, 380:400] = MAGENTA_BGR
-    far_jamb[0:8, 380:420] = MAGENTA_BGR
-    far_jamb[0:40, 638:640] = MAGENTA_BGR
+    far_jamb = painted(
+        (slice(0, 334), slice(380, 400), MAGENTA_BGR),  # the near jamb
+        (slice(0, 8), slice(380, 420), MAGENTA_BGR),  # and the lintel's corner
+        (slice(0, 40), slice(638, 640), MAGENTA_BGR),  # the far jamb's sliver
+    )
     door = find_frame_target(far_jamb, DoorConfig().target)
     assert door is not None and door.bbox == BoundingBox(380.0, 0.0, 640.0, 334.0)
     # the near jamb on the left border, 10 px wide but only 2 px over its top 52 rows: the
     # half-size search sees it from row 52, and only its region grown at full resolution
     # reaches the top, where it joins the far jamb
-    thin_top = np.empty((480, 640, 3), np.uint8)
-    thin_top[:] = WALL_BGR
-    thin_top[0:315, 235:262] = MAGENTA_BGR
-    thin_top[52:318, 0:10] = MAGENTA_BGR
-    thin_top[0:52, 0:2] = MAGENTA_BGR
+    thin_top = painted(
+        (slice(0, 315), slice(235, 262), MAGENTA_BGR),  # the far jamb
+        (slice(52, 318), slice(0, 10), MAGENTA_BGR),  # the near jamb
+        (slice(0, 52), slice(0, 2), MAGENTA_BGR),  # and its thin top
+    )
     door = find_frame_target(thin_top, DoorConfig().target)
     assert door is not None and door.bbox == BoundingBox(0.0, 0.0, 262.0, 318.0)
     drawn = [
